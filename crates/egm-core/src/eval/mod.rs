@@ -1,0 +1,1 @@
+//! (eval) see module docs in the files below.

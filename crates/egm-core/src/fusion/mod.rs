@@ -1,0 +1,1 @@
+//! Multi-sensor fusion (issue 3): cloud → scan projection, filters, 360° merger.

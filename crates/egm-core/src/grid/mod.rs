@@ -1,0 +1,1 @@
+//! (grid) see module docs in the files below.

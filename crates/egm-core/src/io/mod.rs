@@ -1,0 +1,1 @@
+//! (io) see module docs in the files below.

@@ -1,0 +1,19 @@
+//! The PyO3 module `egm_py._egm`: conversions, errors and GIL release only.
+//! Each area has its own file with a `register` function.
+
+use pyo3::prelude::*;
+
+mod errors;
+mod fusion;
+mod sim;
+mod slam;
+
+#[pymodule]
+fn _egm(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    errors::register(m)?;
+    slam::register(m)?;
+    fusion::register(m)?;
+    sim::register(m)?;
+    Ok(())
+}
