@@ -105,3 +105,36 @@ mod tests {
         assert!(normalize_angle(0.5) == 0.5);
     }
 }
+
+/// A sensor mounting in 3D: position (m) and roll/pitch/yaw (rad, applied yaw·pitch·roll)
+/// of the sensor frame in `base_link`. Sensor frames follow REP 103 body axes
+/// (x forward, y left, z up), so a camera tilted down has a positive pitch.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Pose3 {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+    pub roll: f64,
+    pub pitch: f64,
+    pub yaw: f64,
+}
+
+impl Pose3 {
+    pub fn is_finite(&self) -> bool {
+        [self.x, self.y, self.z, self.roll, self.pitch, self.yaw]
+            .iter()
+            .all(|v| v.is_finite())
+    }
+
+    pub fn to_isometry(&self) -> nalgebra::Isometry3<f64> {
+        nalgebra::Isometry3::from_parts(
+            nalgebra::Translation3::new(self.x, self.y, self.z),
+            nalgebra::UnitQuaternion::from_euler_angles(self.roll, self.pitch, self.yaw),
+        )
+    }
+
+    /// The planar part (x, y, yaw), for sensors mounted level.
+    pub fn to_pose2(&self) -> Pose2 {
+        Pose2::new(self.x, self.y, self.yaw)
+    }
+}
