@@ -1,1 +1,1 @@
-//! (matching) see module docs in the files below.
+//! (matching)

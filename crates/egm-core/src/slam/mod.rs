@@ -1,1 +1,1 @@
-//! (slam) see module docs in the files below.
+//! (slam)

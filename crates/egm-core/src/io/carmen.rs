@@ -1,0 +1,305 @@
+//! CARMEN log reader: `FLASER`, `ROBOTLASER1` and `ODOM` lines; `#` comments; gzip.
+//!
+//! FLASER carries no field of view: `n` beams are taken to cover 180° evenly and centred
+//! (beam i at −π/2 + (i + ½)·π/n). No-return readings are the sensor's maximum: unless the
+//! caller gives `range_max`, the largest reading of the log becomes `range_max` (so those
+//! readings are "no hit", REP 117) when it occurs on at least 1% of the scans; otherwise
+//! `range_max` is just above it.
+
+use crate::error::{EgmError, Result};
+use crate::geometry::Pose2;
+use crate::scan::LaserScan;
+use std::path::{Path, PathBuf};
+
+/// One laser reading with the odometry at its time, in file order (the acquisition order:
+/// some logs have timestamps that run backwards).
+#[derive(Debug, Clone)]
+pub struct LaserRecord {
+    pub scan: LaserScan,
+    /// Raw odometry pose of the robot at the scan's time.
+    pub odom: Pose2,
+    /// The laser's mounting in `base_link`.
+    pub laser_mount: Pose2,
+}
+
+#[derive(Debug, Clone)]
+pub struct OdomRecord {
+    pub stamp: f64,
+    pub pose: Pose2,
+    pub tv: f64,
+    pub rv: f64,
+}
+
+#[derive(Debug, Clone, Default)]
+pub struct CarmenLog {
+    pub lasers: Vec<LaserRecord>,
+    pub odometry: Vec<OdomRecord>,
+    /// Lines of kinds this reader skips (e.g. `PARAM`, `TRUEPOS`), counted by kind.
+    pub skipped: Vec<(String, usize)>,
+}
+
+#[derive(Debug, Clone, Default)]
+pub struct CarmenOptions {
+    /// The sensor's no-return value; `None` derives it from the log (see module docs).
+    pub range_max: Option<f32>,
+}
+
+pub fn read_carmen(path: &Path, options: &CarmenOptions) -> Result<CarmenLog> {
+    let text = super::read_text(path)?;
+    parse_carmen(&text, path, options)
+}
+
+struct Tokens<'a> {
+    path: &'a Path,
+    line: usize,
+    it: std::str::SplitAsciiWhitespace<'a>,
+}
+
+impl<'a> Tokens<'a> {
+    fn err(&self, token: &str, reason: impl Into<String>) -> EgmError {
+        EgmError::Parse {
+            path: self.path.to_path_buf(),
+            line: self.line,
+            token: token.to_string(),
+            reason: reason.into(),
+        }
+    }
+    fn next_str(&mut self, what: &str) -> Result<&'a str> {
+        let line = self.line;
+        let path: PathBuf = self.path.to_path_buf();
+        self.it.next().ok_or_else(|| EgmError::Parse {
+            path,
+            line,
+            token: String::new(),
+            reason: format!("line ends before {what}"),
+        })
+    }
+    fn f64(&mut self, what: &str) -> Result<f64> {
+        let t = self.next_str(what)?;
+        let v: f64 = t
+            .parse()
+            .map_err(|_| self.err(t, format!("{what} is not a number")))?;
+        Ok(v)
+    }
+    fn finite(&mut self, what: &str) -> Result<f64> {
+        let t = self.next_str(what)?;
+        match t.parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            _ => Err(self.err(t, format!("{what} must be a finite number"))),
+        }
+    }
+    fn count(&mut self, what: &str) -> Result<usize> {
+        let t = self.next_str(what)?;
+        t.parse::<usize>()
+            .map_err(|_| self.err(t, format!("{what} must be a non-negative integer")))
+    }
+    fn ranges(&mut self, n: usize) -> Result<Vec<f32>> {
+        let mut out = Vec::with_capacity(n);
+        for i in 0..n {
+            // NaN/inf are legal readings (REP 117); anything unparsable is not.
+            let v = self.f64(&format!("range {i}"))?;
+            out.push(v as f32);
+        }
+        Ok(out)
+    }
+}
+
+fn check_count(t: &Tokens, n: usize, what: &str) -> Result<()> {
+    if n == 0 || n > 100_000 {
+        return Err(t.err(&n.to_string(), format!("{what} must be between 1 and 100000")));
+    }
+    Ok(())
+}
+
+pub fn parse_carmen(text: &str, path: &Path, options: &CarmenOptions) -> Result<CarmenLog> {
+    let mut log = CarmenLog::default();
+    let mut skipped: std::collections::BTreeMap<String, usize> = Default::default();
+    // Scans carry a placeholder range_max until the whole log has been read.
+    let mut fov_of_scan: Vec<Option<f32>> = Vec::new();
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let mut t = Tokens {
+            path,
+            line: i + 1,
+            it: line.split_ascii_whitespace(),
+        };
+        let kind = t.next_str("the message kind")?;
+        match kind {
+            "FLASER" | "RLASER" => {
+                let n = t.count("the beam count")?;
+                check_count(&t, n, "the beam count")?;
+                let ranges = t.ranges(n)?;
+                let _laser = (t.finite("x")?, t.finite("y")?, t.finite("theta")?);
+                let odom = Pose2::new(
+                    t.finite("odom_x")?,
+                    t.finite("odom_y")?,
+                    t.finite("odom_theta")?,
+                );
+                let stamp = t.finite("ipc_timestamp")?;
+                let inc = std::f32::consts::PI / n as f32;
+                log.lasers.push(LaserRecord {
+                    scan: LaserScan {
+                        stamp,
+                        angle_min: -std::f32::consts::FRAC_PI_2 + 0.5 * inc,
+                        angle_increment: inc,
+                        range_min: 0.0,
+                        range_max: f32::INFINITY,
+                        ranges,
+                    },
+                    odom,
+                    laser_mount: Pose2::IDENTITY,
+                });
+                fov_of_scan.push(None);
+            }
+            "ROBOTLASER1" => {
+                let _laser_type = t.f64("laser_type")?;
+                let start_angle = t.finite("start_angle")? as f32;
+                let fov = t.finite("field_of_view")? as f32;
+                let res = t.finite("angular_resolution")? as f32;
+                let max_range = t.finite("maximum_range")? as f32;
+                let _accuracy = t.f64("accuracy")?;
+                let _remission_mode = t.f64("remission_mode")?;
+                let n = t.count("num_readings")?;
+                check_count(&t, n, "num_readings")?;
+                let ranges = t.ranges(n)?;
+                let nrem = t.count("num_remissions")?;
+                for k in 0..nrem {
+                    t.f64(&format!("remission {k}"))?;
+                }
+                let laser = Pose2::new(t.finite("laser_x")?, t.finite("laser_y")?, t.finite("laser_theta")?);
+                let robot = Pose2::new(t.finite("robot_x")?, t.finite("robot_y")?, t.finite("robot_theta")?);
+                for what in ["tv", "rv", "forward_safety_dist", "side_safety_dist", "turn_axis"] {
+                    t.f64(what)?;
+                }
+                let stamp = t.finite("ipc_timestamp")?;
+                if !(res > 0.0) {
+                    return Err(t.err(&res.to_string(), "angular_resolution must be > 0"));
+                }
+                log.lasers.push(LaserRecord {
+                    scan: LaserScan {
+                        stamp,
+                        angle_min: start_angle,
+                        angle_increment: if n > 1 { fov / (n - 1) as f32 } else { res },
+                        range_min: 0.0,
+                        range_max: max_range,
+                        ranges,
+                    },
+                    odom: robot,
+                    laser_mount: laser.relative_to(&robot),
+                });
+                fov_of_scan.push(Some(max_range));
+            }
+            "ODOM" => {
+                let pose = Pose2::new(t.finite("x")?, t.finite("y")?, t.finite("theta")?);
+                let tv = t.finite("tv")?;
+                let rv = t.finite("rv")?;
+                let _accel = t.f64("accel")?;
+                let stamp = t.finite("ipc_timestamp")?;
+                log.odometry.push(OdomRecord { stamp, pose, tv, rv });
+            }
+            other => *skipped.entry(other.to_string()).or_default() += 1,
+        }
+    }
+    if log.lasers.is_empty() {
+        return Err(EgmError::BadFile {
+            path: path.to_path_buf(),
+            reason: "no laser messages (FLASER, RLASER or ROBOTLASER1) in the log".into(),
+        });
+    }
+    let range_max = match options.range_max {
+        Some(r) if r > 0.0 => r,
+        Some(r) => return Err(EgmError::invalid("range_max", r, "must be > 0")),
+        None => derive_range_max(&log.lasers),
+    };
+    for (rec, own) in log.lasers.iter_mut().zip(&fov_of_scan) {
+        if own.is_none() {
+            rec.scan.range_max = range_max;
+        }
+    }
+    log.skipped = skipped.into_iter().collect();
+    Ok(log)
+}
+
+/// The log's no-return value: its largest finite reading if at least 1% of the scans
+/// contain it, else a value just above the largest reading (every reading is then a hit).
+fn derive_range_max(lasers: &[LaserRecord]) -> f32 {
+    let max = lasers
+        .iter()
+        .flat_map(|l| l.scan.ranges.iter().copied())
+        .filter(|r| r.is_finite())
+        .fold(0.0f32, f32::max);
+    let scans_at_max = lasers
+        .iter()
+        .filter(|l| l.scan.ranges.contains(&max))
+        .count();
+    if max > 0.0 && scans_at_max * 100 >= lasers.len() {
+        max
+    } else {
+        max.max(1.0) * 1.0001
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(s: &str) -> Result<CarmenLog> {
+        parse_carmen(s, Path::new("t.clf"), &CarmenOptions::default())
+    }
+
+    #[test]
+    fn flaser_layout_is_centred_180_degrees() {
+        let log = parse("FLASER 4 1 2 3 4 0 0 0 1 2 0.5 10.0 h 10.0\n").expect("parses");
+        let s = &log.lasers[0].scan;
+        let deg = |a: f32| a.to_degrees();
+        assert!((deg(s.angle_min) + 67.5).abs() < 1e-4);
+        assert!((deg(s.angle_max()) - 67.5).abs() < 1e-4);
+        assert_eq!(log.lasers[0].odom, Pose2::new(1.0, 2.0, 0.5));
+        assert_eq!(s.stamp, 10.0);
+    }
+
+    #[test]
+    fn bad_token_names_file_line_and_token() {
+        let e = parse("# c\nFLASER 2 1.0 x2 0 0 0 0 0 0 1 h 1\n").expect_err("must fail");
+        let msg = e.to_string();
+        assert!(msg.contains("t.clf:2"), "{msg}");
+        assert!(msg.contains("\"x2\""), "{msg}");
+    }
+
+    #[test]
+    fn truncated_line_is_an_error() {
+        let e = parse("FLASER 3 1.0 2.0\n").expect_err("must fail");
+        assert!(e.to_string().contains("line ends before"), "{e}");
+    }
+
+    #[test]
+    fn empty_log_is_an_error() {
+        let e = parse("# nothing\nODOM 0 0 0 0 0 0 1 h 1\n").expect_err("must fail");
+        assert!(e.to_string().contains("no laser messages"), "{e}");
+    }
+
+    #[test]
+    fn max_reading_becomes_no_return() {
+        let mut s = String::new();
+        for k in 0..10 {
+            s += &format!("FLASER 3 1.0 81.9 2.0 0 0 0 0 0 0 {k} h {k}\n");
+        }
+        let log = parse(&s).expect("parses");
+        let scan = &log.lasers[0].scan;
+        assert_eq!(scan.range_max, 81.9);
+        assert!(!scan.is_hit(81.9) && scan.is_hit(2.0));
+    }
+
+    #[test]
+    fn robotlaser1_reads_mount_and_fov() {
+        let line = "ROBOTLASER1 0 -1.5 3.0 0.01 30 0.01 0 3 1 2 3 0 0.1 0 0 0 0 0 0 0 0.5 0.5 0 7.0 h 7.0\n";
+        let log = parse(line).expect("parses");
+        let r = &log.lasers[0];
+        assert!((r.scan.angle_increment - 1.5).abs() < 1e-6);
+        assert!((r.laser_mount.x - 0.1).abs() < 1e-9);
+        assert_eq!(r.scan.range_max, 30.0);
+    }
+}
