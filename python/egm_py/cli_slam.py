@@ -1,7 +1,107 @@
-"""`egm slam` and `egm eval`."""
+"""`egm slam` (map a log or bag) and `egm eval` (score a trajectory)."""
 
 from __future__ import annotations
 
+import json
+import platform
+import resource
+import time
+from pathlib import Path
 
-def register(sub) -> None:  # filled in with the SLAM work
-    pass
+from egm_py._egm import Slam, evaluate_relations, slam_presets
+from egm_py.logs import open_log
+from egm_py.progress import Progress
+
+
+def register(sub) -> None:
+    p = sub.add_parser("slam", help="build a map from a CARMEN log or a ROS bag")
+    p.add_argument("log", help="CARMEN .clf/.log (gzip ok) or ROS .bag / ROS 2 bag folder")
+    p.add_argument("--preset", default="egm", choices=slam_presets())
+    p.add_argument("--particles", type=int, default=None)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--config", default=None, help="JSON object laid over the preset")
+    p.add_argument("--out", default="out/slam", help="output folder")
+    p.add_argument("--relations", default=None, help="score the run against this file")
+    p.add_argument("--scan-topic", default="/scan")
+    p.add_argument("--odom-topic", default="/odom")
+    p.add_argument("--progress", action="store_true", help="force the progress bar")
+    p.set_defaults(func=run_slam)
+
+    e = sub.add_parser("eval", help="score a TUM trajectory with a relations file")
+    e.add_argument("trajectory")
+    e.add_argument("relations")
+    e.add_argument("--json", action="store_true", help="print the full result as JSON")
+    e.set_defaults(func=run_eval)
+
+
+def map_log(log, slam: Slam, progress: Progress | None = None, chunk: int = 250) -> float:
+    """Feeds the whole log to the filter in chunks (GIL released inside); wall seconds."""
+    t0 = time.perf_counter()
+    n = len(log)
+    for start in range(0, n, chunk):
+        slam.process_log(log, start, min(start + chunk, n))
+        if progress:
+            x, y, th = slam.best_pose
+            progress.update(min(start + chunk, n), f"pose ({x:.1f}, {y:.1f})")
+    return time.perf_counter() - t0
+
+
+def format_relations(r: dict) -> str:
+    t, rot = r["trans"], r["rot_deg"]
+    return (
+        f"relations: {r['matched']} matched, {r['missed']} missed | "
+        f"translation {t['mean']:.4f} ± {t['std']:.4f} m | rotation {rot['mean']:.3f} ± {rot['std']:.3f} deg"
+    )
+
+
+def run_slam(args) -> int:
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    t_read = time.perf_counter()
+    log = open_log(args.log, args.scan_topic, args.odom_topic)
+    t_read = time.perf_counter() - t_read
+    slam = Slam(args.preset, config=args.config, particles=args.particles, seed=args.seed)
+    progress = Progress(len(log), "egm slam", enabled=True if args.progress else None)
+    wall = map_log(log, slam, progress)
+    slam.save_map(str(out / "map.yaml"), str(out / "map.png"))
+    slam.save_trajectory(str(out / "trajectory.tum"))
+    stats = json.loads(slam.stats_json())
+    stamps = log.stamps
+    span = float(stamps.max() - stamps.min()) if len(stamps) else 0.0
+    tiles, tile_bytes = slam.map_memory()
+    run = {
+        "log": str(args.log),
+        "preset": args.preset,
+        "seed": args.seed,
+        "config": json.loads(slam.config_json()),
+        "scans": len(log),
+        "updates": len(stats),
+        "resamples": sum(s["resampled"] for s in stats),
+        "timing": {
+            "read_s": t_read,
+            "slam_s": wall,
+            "log_span_s": span,
+            "real_time_factor": span / wall if wall > 0 else None,
+            "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+            "map_tiles": tiles,
+            "map_tile_mib": tile_bytes / 2**20,
+        },
+        "host": platform.node(),
+        "per_update": stats,
+    }
+    print(
+        f"{len(log)} scans, {run['updates']} updates, {run['resamples']} resamplings in {wall:.1f} s "
+        f"(x{run['timing']['real_time_factor']:.0f} real time) -> {out}/"
+    )
+    if args.relations:
+        r = json.loads(evaluate_relations(str(out / "trajectory.tum"), args.relations))
+        run["relations"] = r
+        print(format_relations(r))
+    (out / "run.json").write_text(json.dumps(run, indent=1))
+    return 0
+
+
+def run_eval(args) -> int:
+    r = json.loads(evaluate_relations(args.trajectory, args.relations))
+    print(json.dumps(r, indent=1) if args.json else format_relations(r))
+    return 0

@@ -1,7 +1,390 @@
-//! Python bindings for the slam area.
+//! Python bindings of the SLAM core: `LaserLog` (a log in memory), `Slam` (the filter),
+//! `evaluate_relations`, map and trajectory writers.
 
+use crate::errors::to_py;
+use egm_core::eval::relations_error;
+use egm_core::io::carmen::{self, CarmenOptions, LaserRecord};
+use egm_core::io::{map_files, relations, tum};
+use egm_core::slam::{Slam, SlamConfig};
+use egm_core::{EgmError, LaserScan, Pose2};
+use numpy::{
+    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
+use pyo3::exceptions::PyIndexError;
 use pyo3::prelude::*;
+use std::path::PathBuf;
 
-pub fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+fn pose_of(t: (f64, f64, f64), what: &str) -> PyResult<Pose2> {
+    let p = Pose2::new(t.0, t.1, t.2);
+    if !p.is_finite() {
+        return Err(to_py(EgmError::invalid(
+            what,
+            format!("{t:?}"),
+            "must be finite",
+        )));
+    }
+    Ok(p)
+}
+
+/// Laser scans with the odometry at their times, in acquisition order.
+#[pyclass(module = "egm_py._egm")]
+pub struct LaserLog {
+    records: Vec<LaserRecord>,
+}
+
+#[pymethods]
+impl LaserLog {
+    /// Reads a CARMEN log (`FLASER`, `ROBOTLASER1`, `ODOM`; gzip is detected).
+    #[staticmethod]
+    #[pyo3(signature = (path, range_max=None))]
+    fn read_carmen(py: Python<'_>, path: PathBuf, range_max: Option<f32>) -> PyResult<Self> {
+        let log = py
+            .detach(|| carmen::read_carmen(&path, &CarmenOptions { range_max }))
+            .map_err(to_py)?;
+        Ok(LaserLog {
+            records: log.lasers,
+        })
+    }
+
+    /// Builds a log from arrays: `stamps` (n), `odom` (n, 3), `ranges` (n, beams).
+    #[staticmethod]
+    #[pyo3(signature = (stamps, odom, ranges, angle_min, angle_increment, range_min, range_max, mount=(0.0, 0.0, 0.0)))]
+    #[allow(clippy::too_many_arguments)]
+    fn from_arrays(
+        stamps: PyReadonlyArray1<'_, f64>,
+        odom: PyReadonlyArray2<'_, f64>,
+        ranges: PyReadonlyArray2<'_, f32>,
+        angle_min: f32,
+        angle_increment: f32,
+        range_min: f32,
+        range_max: f32,
+        mount: (f64, f64, f64),
+    ) -> PyResult<Self> {
+        let n = stamps.len();
+        let shape_err = |what: &str, expected: usize, got: usize| {
+            to_py(EgmError::ShapeMismatch {
+                what: what.to_string(),
+                expected,
+                got,
+            })
+        };
+        if odom.shape() != [n, 3] {
+            return Err(shape_err(
+                "odom rows (shape must be (n, 3))",
+                n,
+                odom.shape()[0],
+            ));
+        }
+        if odom.shape()[1] != 3 {
+            return Err(shape_err("odom columns", 3, odom.shape()[1]));
+        }
+        if ranges.shape()[0] != n {
+            return Err(shape_err("ranges rows", n, ranges.shape()[0]));
+        }
+        let mount = pose_of(mount, "mount")?;
+        let (st, od, rg) = (stamps.as_array(), odom.as_array(), ranges.as_array());
+        let mut records = Vec::with_capacity(n);
+        for i in 0..n {
+            let scan = LaserScan {
+                stamp: st[i],
+                angle_min,
+                angle_increment,
+                range_min,
+                range_max,
+                ranges: rg.row(i).to_vec(),
+            };
+            scan.validate().map_err(to_py)?;
+            records.push(LaserRecord {
+                scan,
+                odom: pose_of((od[[i, 0]], od[[i, 1]], od[[i, 2]]), "odom")?,
+                laser_mount: mount,
+            });
+        }
+        Ok(LaserLog { records })
+    }
+
+    fn __len__(&self) -> usize {
+        self.records.len()
+    }
+
+    /// Scan stamps (s), shape (n,).
+    #[getter]
+    fn stamps<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_iter(py, self.records.iter().map(|r| r.scan.stamp))
+    }
+
+    /// Odometry poses (x, y, θ) at the scans, shape (n, 3).
+    #[getter]
+    fn odom<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let flat: Vec<f64> = self
+            .records
+            .iter()
+            .flat_map(|r| [r.odom.x, r.odom.y, r.odom.theta])
+            .collect();
+        PyArray1::from_vec(py, flat).reshape([self.records.len(), 3])
+    }
+
+    /// Scan `i` as a dict of the LaserScan fields (ranges as a numpy array).
+    fn scan<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+        let r = self.records.get(i).ok_or_else(|| {
+            PyIndexError::new_err(format!(
+                "scan index {i} out of range (log has {})",
+                self.records.len()
+            ))
+        })?;
+        let d = pyo3::types::PyDict::new(py);
+        d.set_item("stamp", r.scan.stamp)?;
+        d.set_item("angle_min", r.scan.angle_min)?;
+        d.set_item("angle_increment", r.scan.angle_increment)?;
+        d.set_item("range_min", r.scan.range_min)?;
+        d.set_item("range_max", r.scan.range_max)?;
+        d.set_item("ranges", PyArray1::from_slice(py, &r.scan.ranges))?;
+        d.set_item("odom", (r.odom.x, r.odom.y, r.odom.theta))?;
+        Ok(d)
+    }
+}
+
+/// The RBPF SLAM (GMapping / Enhanced GMapping).
+#[pyclass(module = "egm_py._egm", name = "Slam")]
+pub struct PySlam {
+    slam: Slam,
+}
+
+#[pymethods]
+impl PySlam {
+    /// `preset`: "egm" or "gm"; `config`: a JSON object (str) laid over the preset.
+    #[new]
+    #[pyo3(signature = (preset="egm", config=None, particles=None, seed=None))]
+    fn new(
+        preset: &str,
+        config: Option<&str>,
+        particles: Option<i64>,
+        seed: Option<u64>,
+    ) -> PyResult<Self> {
+        let mut cfg = SlamConfig::preset(preset).map_err(to_py)?;
+        if let Some(json) = config {
+            cfg = overlay(&cfg, json).map_err(to_py)?;
+        }
+        if let Some(n) = particles {
+            if n <= 0 {
+                return Err(to_py(EgmError::invalid("particles", n, "must be >= 1")));
+            }
+            cfg.particles = n as usize;
+        }
+        if let Some(s) = seed {
+            cfg.seed = s;
+        }
+        Ok(PySlam {
+            slam: Slam::new(cfg).map_err(to_py)?,
+        })
+    }
+
+    /// The full configuration as JSON.
+    fn config_json(&self) -> PyResult<String> {
+        serde_json::to_string_pretty(self.slam.config())
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
+    }
+
+    /// Feeds one scan. `odom` = (x, y, θ) of the robot; `mount` = the laser in base_link.
+    /// Returns True when the filter updated on this scan.
+    #[pyo3(signature = (odom, ranges, angle_min, angle_increment, range_max, stamp, range_min=0.0, mount=(0.0, 0.0, 0.0)))]
+    #[allow(clippy::too_many_arguments)]
+    fn update(
+        &mut self,
+        py: Python<'_>,
+        odom: (f64, f64, f64),
+        ranges: PyReadonlyArray1<'_, f32>,
+        angle_min: f32,
+        angle_increment: f32,
+        range_max: f32,
+        stamp: f64,
+        range_min: f32,
+        mount: (f64, f64, f64),
+    ) -> PyResult<bool> {
+        let scan = LaserScan {
+            stamp,
+            angle_min,
+            angle_increment,
+            range_min,
+            range_max,
+            ranges: ranges.as_slice()?.to_vec(),
+        };
+        let (odom, mount) = (pose_of(odom, "odom")?, pose_of(mount, "mount")?);
+        let slam = &mut self.slam;
+        py.detach(|| slam.process(odom, &scan, &mount))
+            .map_err(to_py)
+    }
+
+    /// Processes scans `start..end` of a log (GIL released). Returns the updates done.
+    #[pyo3(signature = (log, start=0, end=None))]
+    fn process_log(
+        &mut self,
+        py: Python<'_>,
+        log: &LaserLog,
+        start: usize,
+        end: Option<usize>,
+    ) -> PyResult<usize> {
+        let end = end.unwrap_or(log.records.len()).min(log.records.len());
+        let slam = &mut self.slam;
+        let recs = &log.records[start.min(end)..end];
+        py.detach(|| {
+            let mut n = 0;
+            for r in recs {
+                n += slam.process(r.odom, &r.scan, &r.laser_mount)? as usize;
+            }
+            Ok(n)
+        })
+        .map_err(to_py)
+    }
+
+    /// The best particle's current pose (x, y, θ).
+    #[getter]
+    fn best_pose(&self) -> (f64, f64, f64) {
+        let p = self.slam.best_pose();
+        (p.x, p.y, p.theta)
+    }
+
+    /// Particles as an (N, 4) array: x, y, θ, normalised weight.
+    #[getter]
+    fn particles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let w = self.slam.weights();
+        let flat: Vec<f64> = self
+            .slam
+            .particles()
+            .iter()
+            .zip(w)
+            .flat_map(|(p, &w)| [p.pose.x, p.pose.y, p.pose.theta, w])
+            .collect();
+        PyArray1::from_vec(py, flat).reshape([w.len(), 4])
+    }
+
+    /// The best particle's map: (probabilities (H, W) float32 with -1 = unknown, row 0 at
+    /// the bottom; resolution; origin (x, y, θ)).
+    fn map<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyArray2<f32>>, f64, (f64, f64, f64))> {
+        let m = py.detach(|| self.slam.map());
+        let arr = PyArray1::from_vec(py, m.data).reshape([m.height, m.width])?;
+        Ok((arr, m.resolution, (m.origin.x, m.origin.y, m.origin.theta)))
+    }
+
+    /// Writes map.yaml + map.pgm (map_server) and, if given, a PNG.
+    #[pyo3(signature = (yaml_path, png_path=None))]
+    fn save_map(
+        &self,
+        py: Python<'_>,
+        yaml_path: PathBuf,
+        png_path: Option<PathBuf>,
+    ) -> PyResult<()> {
+        py.detach(|| {
+            let m = self.slam.map();
+            map_files::write_map(&m, &yaml_path)?;
+            if let Some(p) = &png_path {
+                map_files::write_png(&m, p)?;
+            }
+            Ok(())
+        })
+        .map_err(to_py)
+    }
+
+    /// The pose of every scan so far, shape (n, 4): stamp, x, y, θ.
+    fn trajectory<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let t = self.slam.trajectory();
+        let flat: Vec<f64> = t
+            .iter()
+            .flat_map(|p| [p.stamp, p.pose.x, p.pose.y, p.pose.theta])
+            .collect();
+        PyArray1::from_vec(py, flat).reshape([t.len(), 4])
+    }
+
+    fn save_trajectory(&self, path: PathBuf) -> PyResult<()> {
+        tum::write_tum(&path, &self.slam.trajectory()).map_err(to_py)
+    }
+
+    /// Per-update statistics (N_eff, resampling, scores, timing) as JSON.
+    fn stats_json(&self) -> PyResult<String> {
+        serde_json::to_string(self.slam.stats())
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
+    }
+
+    /// (tiles alive across particles, their bytes).
+    fn map_memory(&self) -> (usize, usize) {
+        self.slam.map_memory()
+    }
+
+    #[getter]
+    fn scans_processed(&self) -> usize {
+        self.slam.scans_processed()
+    }
+}
+
+fn overlay(base: &SlamConfig, json: &str) -> egm_core::Result<SlamConfig> {
+    fn merge(a: &mut serde_json::Value, b: serde_json::Value) {
+        match (a, b) {
+            (serde_json::Value::Object(a), serde_json::Value::Object(b)) => {
+                for (k, v) in b {
+                    merge(a.entry(k).or_insert(serde_json::Value::Null), v);
+                }
+            }
+            (a, b) => *a = b,
+        }
+    }
+    let bad = |e: serde_json::Error| EgmError::invalid("config", json, e.to_string());
+    let mut v = serde_json::to_value(base).map_err(bad)?;
+    merge(&mut v, serde_json::from_str(json).map_err(bad)?);
+    let cfg: SlamConfig = serde_json::from_value(v).map_err(bad)?;
+    cfg.validate()?;
+    Ok(cfg)
+}
+
+/// Scores a trajectory (n, 4: stamp, x, y, θ) or a TUM file against a relations file.
+#[pyfunction]
+fn evaluate_relations(
+    py: Python<'_>,
+    trajectory: &Bound<'_, PyAny>,
+    relations_path: PathBuf,
+) -> PyResult<String> {
+    let traj: Vec<tum::StampedPose> = if let Ok(path) = trajectory.extract::<PathBuf>() {
+        tum::read_tum(&path).map_err(to_py)?
+    } else {
+        let arr: PyReadonlyArray2<'_, f64> = trajectory.extract()?;
+        if arr.shape()[1] != 4 {
+            return Err(to_py(EgmError::ShapeMismatch {
+                what: "trajectory columns (stamp, x, y, θ)".into(),
+                expected: 4,
+                got: arr.shape()[1],
+            }));
+        }
+        let a = arr.as_array();
+        (0..a.nrows())
+            .map(|i| tum::StampedPose {
+                stamp: a[[i, 0]],
+                pose: Pose2::new(a[[i, 1]], a[[i, 2]], a[[i, 3]]),
+            })
+            .collect()
+    };
+    py.detach(|| {
+        let rels = relations::read_relations(&relations_path)?;
+        relations_error(&traj, &rels)
+    })
+    .map_err(to_py)
+    .and_then(|r| {
+        serde_json::to_string(&r)
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
+    })
+}
+
+/// Names of the built-in SLAM presets.
+#[pyfunction]
+fn slam_presets() -> Vec<&'static str> {
+    SlamConfig::preset_names()
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<LaserLog>()?;
+    m.add_class::<PySlam>()?;
+    m.add_function(wrap_pyfunction!(evaluate_relations, m)?)?;
+    m.add_function(wrap_pyfunction!(slam_presets, m)?)?;
     Ok(())
 }

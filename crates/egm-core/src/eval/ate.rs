@@ -17,7 +17,11 @@ pub struct AteResult {
     pub alignment: Pose2,
 }
 
-pub fn absolute_trajectory_error(est: &[StampedPose], gt: &[StampedPose], tol: f64) -> Result<AteResult> {
+pub fn absolute_trajectory_error(
+    est: &[StampedPose],
+    gt: &[StampedPose],
+    tol: f64,
+) -> Result<AteResult> {
     let lookup = PoseLookup::new(gt, tol);
     let pairs: Vec<(Pose2, Pose2)> = est
         .iter()
@@ -79,7 +83,10 @@ mod tests {
         let t = Pose2::new(4.0, -1.0, 1.3);
         let est: Vec<StampedPose> = gt
             .iter()
-            .map(|p| StampedPose { stamp: p.stamp, pose: t.compose(&p.pose) })
+            .map(|p| StampedPose {
+                stamp: p.stamp,
+                pose: t.compose(&p.pose),
+            })
             .collect();
         let r = absolute_trajectory_error(&est, &gt, 1e-3).expect("ate");
         assert!(r.rmse < 1e-9, "{}", r.rmse);

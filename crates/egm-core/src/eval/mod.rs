@@ -17,7 +17,8 @@ pub struct PoseLookup {
 
 impl PoseLookup {
     pub fn new(traj: &[StampedPose], tol: f64) -> Self {
-        let mut sorted: Vec<(f64, usize)> = traj.iter().enumerate().map(|(i, p)| (p.stamp, i)).collect();
+        let mut sorted: Vec<(f64, usize)> =
+            traj.iter().enumerate().map(|(i, p)| (p.stamp, i)).collect();
         sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
         PoseLookup {
             sorted,

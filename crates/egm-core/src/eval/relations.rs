@@ -88,17 +88,36 @@ mod tests {
     use crate::geometry::Pose2;
 
     fn traj(poses: &[(f64, Pose2)]) -> Vec<StampedPose> {
-        poses.iter().map(|&(stamp, pose)| StampedPose { stamp, pose }).collect()
+        poses
+            .iter()
+            .map(|&(stamp, pose)| StampedPose { stamp, pose })
+            .collect()
     }
 
     #[test]
     fn perfect_trajectory_scores_zero_even_in_another_frame() {
-        let gt = [Pose2::new(0.0, 0.0, 0.0), Pose2::new(1.0, 0.5, 0.3), Pose2::new(2.0, 0.0, 1.2)];
+        let gt = [
+            Pose2::new(0.0, 0.0, 0.0),
+            Pose2::new(1.0, 0.5, 0.3),
+            Pose2::new(2.0, 0.0, 1.2),
+        ];
         let frame = Pose2::new(5.0, -3.0, 2.0);
-        let est = traj(&[(1.0, frame.compose(&gt[0])), (2.0, frame.compose(&gt[1])), (3.0, frame.compose(&gt[2]))]);
+        let est = traj(&[
+            (1.0, frame.compose(&gt[0])),
+            (2.0, frame.compose(&gt[1])),
+            (3.0, frame.compose(&gt[2])),
+        ]);
         let rels = vec![
-            Relation { t1: 1.0, t2: 2.0, delta: gt[1].relative_to(&gt[0]) },
-            Relation { t1: 1.0, t2: 3.0, delta: gt[2].relative_to(&gt[0]) },
+            Relation {
+                t1: 1.0,
+                t2: 2.0,
+                delta: gt[1].relative_to(&gt[0]),
+            },
+            Relation {
+                t1: 1.0,
+                t2: 3.0,
+                delta: gt[2].relative_to(&gt[0]),
+            },
         ];
         let r = relations_error(&est, &rels).expect("scores");
         assert_eq!(r.matched, 2);
@@ -107,8 +126,15 @@ mod tests {
 
     #[test]
     fn known_offset_is_measured() {
-        let est = traj(&[(1.0, Pose2::new(0.0, 0.0, 0.0)), (2.0, Pose2::new(1.1, 0.0, 0.0))]);
-        let rels = vec![Relation { t1: 1.0, t2: 2.0, delta: Pose2::new(1.0, 0.0, 0.0) }];
+        let est = traj(&[
+            (1.0, Pose2::new(0.0, 0.0, 0.0)),
+            (2.0, Pose2::new(1.1, 0.0, 0.0)),
+        ]);
+        let rels = vec![Relation {
+            t1: 1.0,
+            t2: 2.0,
+            delta: Pose2::new(1.0, 0.0, 0.0),
+        }];
         let r = relations_error(&est, &rels).expect("scores");
         assert!((r.trans.mean - 0.1).abs() < 1e-9);
     }
@@ -116,7 +142,11 @@ mod tests {
     #[test]
     fn no_matching_stamps_is_an_error() {
         let est = traj(&[(1.0, Pose2::IDENTITY)]);
-        let rels = vec![Relation { t1: 10.0, t2: 20.0, delta: Pose2::IDENTITY }];
+        let rels = vec![Relation {
+            t1: 10.0,
+            t2: 20.0,
+            delta: Pose2::IDENTITY,
+        }];
         assert!(relations_error(&est, &rels).is_err());
     }
 }

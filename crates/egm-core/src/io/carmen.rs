@@ -106,7 +106,10 @@ impl<'a> Tokens<'a> {
 
 fn check_count(t: &Tokens, n: usize, what: &str) -> Result<()> {
     if n == 0 || n > 100_000 {
-        return Err(t.err(&n.to_string(), format!("{what} must be between 1 and 100000")));
+        return Err(t.err(
+            &n.to_string(),
+            format!("{what} must be between 1 and 100000"),
+        ));
     }
     Ok(())
 }
@@ -169,9 +172,23 @@ pub fn parse_carmen(text: &str, path: &Path, options: &CarmenOptions) -> Result<
                 for k in 0..nrem {
                     t.f64(&format!("remission {k}"))?;
                 }
-                let laser = Pose2::new(t.finite("laser_x")?, t.finite("laser_y")?, t.finite("laser_theta")?);
-                let robot = Pose2::new(t.finite("robot_x")?, t.finite("robot_y")?, t.finite("robot_theta")?);
-                for what in ["tv", "rv", "forward_safety_dist", "side_safety_dist", "turn_axis"] {
+                let laser = Pose2::new(
+                    t.finite("laser_x")?,
+                    t.finite("laser_y")?,
+                    t.finite("laser_theta")?,
+                );
+                let robot = Pose2::new(
+                    t.finite("robot_x")?,
+                    t.finite("robot_y")?,
+                    t.finite("robot_theta")?,
+                );
+                for what in [
+                    "tv",
+                    "rv",
+                    "forward_safety_dist",
+                    "side_safety_dist",
+                    "turn_axis",
+                ] {
                     t.f64(what)?;
                 }
                 let stamp = t.finite("ipc_timestamp")?;
@@ -198,7 +215,12 @@ pub fn parse_carmen(text: &str, path: &Path, options: &CarmenOptions) -> Result<
                 let rv = t.finite("rv")?;
                 let _accel = t.f64("accel")?;
                 let stamp = t.finite("ipc_timestamp")?;
-                log.odometry.push(OdomRecord { stamp, pose, tv, rv });
+                log.odometry.push(OdomRecord {
+                    stamp,
+                    pose,
+                    tv,
+                    rv,
+                });
             }
             other => *skipped.entry(other.to_string()).or_default() += 1,
         }

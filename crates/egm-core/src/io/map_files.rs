@@ -29,7 +29,11 @@ fn pixel(p: f32) -> u8 {
 fn image_rows(map: &OccupancyMap) -> Vec<u8> {
     let mut px = Vec::with_capacity(map.width * map.height);
     for row in (0..map.height).rev() {
-        px.extend(map.data[row * map.width..(row + 1) * map.width].iter().map(|&p| pixel(p)));
+        px.extend(
+            map.data[row * map.width..(row + 1) * map.width]
+                .iter()
+                .map(|&p| pixel(p)),
+        );
     }
     px
 }
@@ -37,8 +41,11 @@ fn image_rows(map: &OccupancyMap) -> Vec<u8> {
 /// Writes `<stem>.pgm` and `<stem>.yaml` (trinary, as map_saver does).
 pub fn write_map(map: &OccupancyMap, yaml_path: &Path) -> Result<()> {
     let pgm_path = yaml_path.with_extension("pgm");
-    let mut pgm = format!("P5\n# egm map, {} m/cell\n{} {}\n255\n", map.resolution, map.width, map.height)
-        .into_bytes();
+    let mut pgm = format!(
+        "P5\n# egm map, {} m/cell\n{} {}\n255\n",
+        map.resolution, map.width, map.height
+    )
+    .into_bytes();
     pgm.extend(image_rows(map));
     std::fs::write(&pgm_path, pgm).map_err(|e| EgmError::io(&pgm_path, e))?;
     let image = pgm_path
@@ -55,7 +62,11 @@ pub fn write_map(map: &OccupancyMap, yaml_path: &Path) -> Result<()> {
 /// Writes a greyscale PNG of the map (same shades as the PGM).
 pub fn write_png(map: &OccupancyMap, path: &Path) -> Result<()> {
     let file = std::fs::File::create(path).map_err(|e| EgmError::io(path, e))?;
-    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), map.width as u32, map.height as u32);
+    let mut enc = png::Encoder::new(
+        std::io::BufWriter::new(file),
+        map.width as u32,
+        map.height as u32,
+    );
     enc.set_color(png::ColorType::Grayscale);
     enc.set_depth(png::BitDepth::Eight);
     let bad = |e: png::EncodingError| EgmError::BadFile {
@@ -115,12 +126,19 @@ pub fn read_map(yaml_path: &Path) -> Result<OccupancyMap> {
             reason: "`origin` must be [x, y, yaw]".into(),
         });
     }
-    let occ = yaml_value(&text, "occupied_thresh").map_or(Ok(OCCUPIED_THRESH as f64), |_| num("occupied_thresh"))?;
-    let free = yaml_value(&text, "free_thresh").map_or(Ok(YAML_FREE_THRESH), |_| num("free_thresh"))?;
+    let occ = yaml_value(&text, "occupied_thresh")
+        .map_or(Ok(OCCUPIED_THRESH as f64), |_| num("occupied_thresh"))?;
+    let free =
+        yaml_value(&text, "free_thresh").map_or(Ok(YAML_FREE_THRESH), |_| num("free_thresh"))?;
     let negate = yaml_value(&text, "negate").is_some_and(|(_, v)| v == "1" || v == "true");
     let img_path = yaml_path.parent().unwrap_or(Path::new(".")).join(image);
     let (w, h, px) = read_pgm(&img_path)?;
-    let mut map = OccupancyMap::new(w, h, resolution, Pose2::new(origin[0], origin[1], origin[2]))?;
+    let mut map = OccupancyMap::new(
+        w,
+        h,
+        resolution,
+        Pose2::new(origin[0], origin[1], origin[2]),
+    )?;
     for r in 0..h {
         for c in 0..w {
             let v = px[r * w + c] as f64 / 255.0;
@@ -165,18 +183,28 @@ fn read_pgm(path: &Path) -> Result<(usize, usize, Vec<u8>)> {
     if fields.len() < 4 || (fields[0] != "P5" && fields[0] != "P2") {
         return Err(bad("not a PGM image (P5 or P2 header expected)"));
     }
-    let dim = |s: &str| s.parse::<usize>().map_err(|_| bad(&format!("bad PGM header value {s:?}")));
+    let dim = |s: &str| {
+        s.parse::<usize>()
+            .map_err(|_| bad(&format!("bad PGM header value {s:?}")))
+    };
     let (w, h, maxval) = (dim(&fields[1])?, dim(&fields[2])?, dim(&fields[3])?);
     if w == 0 || h == 0 || maxval == 0 || maxval > 255 {
         return Err(bad("PGM must be 8-bit with non-zero size"));
     }
     let px: Vec<u8> = if fields[0] == "P5" {
-        let data = bytes.get(i + 1..i + 1 + w * h).ok_or_else(|| bad("PGM pixel data is truncated"))?;
-        data.iter().map(|&v| (v as usize * 255 / maxval) as u8).collect()
+        let data = bytes
+            .get(i + 1..i + 1 + w * h)
+            .ok_or_else(|| bad("PGM pixel data is truncated"))?;
+        data.iter()
+            .map(|&v| (v as usize * 255 / maxval) as u8)
+            .collect()
     } else {
         let vals: Vec<u8> = String::from_utf8_lossy(&bytes[i..])
             .split_ascii_whitespace()
-            .map(|t| t.parse::<usize>().map(|v| (v.min(maxval) * 255 / maxval) as u8))
+            .map(|t| {
+                t.parse::<usize>()
+                    .map(|v| (v.min(maxval) * 255 / maxval) as u8)
+            })
             .collect::<std::result::Result<_, _>>()
             .map_err(|_| bad("PGM pixel value is not a number"))?;
         if vals.len() < w * h {

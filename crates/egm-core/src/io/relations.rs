@@ -32,7 +32,10 @@ pub fn parse_relations(text: &str, path: &Path) -> Result<Vec<Relation>> {
             reason: reason.to_string(),
         };
         if toks.len() < 8 {
-            return Err(err(line, "a relation needs 8 fields: t1 t2 x y z roll pitch yaw"));
+            return Err(err(
+                line,
+                "a relation needs 8 fields: t1 t2 x y z roll pitch yaw",
+            ));
         }
         let mut v = [0.0f64; 8];
         for (k, t) in toks[..8].iter().enumerate() {

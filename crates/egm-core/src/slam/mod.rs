@@ -1,1 +1,15 @@
-//! (slam)
+//! Rao-Blackwellized particle filter SLAM (GMapping) and its enhanced variant (EGM):
+//! motion model → scan-matching proposal → log-domain weights → N_eff (eq. 9) →
+//! resampling when the policy says so → normalisation (eq. 10) → jitter of low-weight
+//! particles → map update.
+
+mod config;
+mod motion;
+mod rbpf;
+mod resampling;
+mod trajectory;
+
+pub use config::{JitterConfig, ResamplingConfig, ResamplingPolicy, SlamConfig};
+pub use motion::MotionModel;
+pub use rbpf::{Particle, Slam, UpdateStats};
+pub use resampling::{effective_sample_size, normalize_log_weights, resample, ResamplingScheme};

@@ -1,0 +1,348 @@
+//! The per-particle map of the RBPF: a reflection (hit / visit count) grid in small tiles
+//! shared between particles. Cloning a grid copies tile pointers only; writing a tile that
+//! another particle still uses copies that tile first (`Arc::make_mut`), so resampling costs
+//! pointers, not cells.
+//!
+//! Each cell also keeps the mean of the beam endpoints that hit it, so scan matching is
+//! accurate below the cell size (GMapping's idea).
+
+use crate::geometry::Pose2;
+use crate::grid::OccupancyMap;
+use std::sync::Arc;
+
+const TILE_SHIFT: i32 = 3;
+/// Cells along a tile's edge.
+pub const TILE_CELLS: i32 = 1 << TILE_SHIFT;
+const TILE_MASK: i32 = TILE_CELLS - 1;
+const CELLS_PER_TILE: usize = (TILE_CELLS * TILE_CELLS) as usize;
+/// Sub-cell position unit: a cell edge is 65536 units.
+const SUB: f64 = 65536.0;
+
+/// 6 bytes: counts saturate at 255 (both are halved, keeping the ratio, so the map can
+/// still change), the hit mean is a fixed-point offset inside the cell.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Cell {
+    pub hits: u8,
+    pub visits: u8,
+    mean_x: u16,
+    mean_y: u16,
+}
+
+impl Cell {
+    /// Probability of reflection, or `None` if never observed.
+    #[inline]
+    pub fn occupancy(&self) -> Option<f32> {
+        (self.visits > 0).then(|| self.hits as f32 / self.visits as f32)
+    }
+
+    #[inline]
+    fn saturate(&mut self) {
+        if self.visits == u8::MAX {
+            self.visits = 128;
+            self.hits = ((self.hits as u16 + 1) / 2) as u8;
+        }
+    }
+}
+
+#[derive(Clone)]
+struct Tile {
+    cells: [Cell; CELLS_PER_TILE],
+}
+
+/// A growable grid of shared tiles, in integer cell coordinates `(floor(x/res), floor(y/res))`.
+#[derive(Clone)]
+pub struct SlamGrid {
+    resolution: f64,
+    inv_res: f64,
+    /// Tile coordinates of `tiles[0]`, and the table's size in tiles.
+    tx0: i32,
+    ty0: i32,
+    ntx: i32,
+    nty: i32,
+    tiles: Vec<Option<Arc<Tile>>>,
+}
+
+impl SlamGrid {
+    pub fn new(resolution: f64) -> Self {
+        SlamGrid {
+            resolution,
+            inv_res: 1.0 / resolution,
+            tx0: 0,
+            ty0: 0,
+            ntx: 0,
+            nty: 0,
+            tiles: Vec::new(),
+        }
+    }
+
+    pub fn resolution(&self) -> f64 {
+        self.resolution
+    }
+
+    #[inline]
+    pub fn world_to_cell(&self, x: f64, y: f64) -> (i32, i32) {
+        (
+            (x * self.inv_res).floor() as i32,
+            (y * self.inv_res).floor() as i32,
+        )
+    }
+
+    #[inline]
+    fn tile_index(&self, cx: i32, cy: i32) -> Option<usize> {
+        let tx = (cx >> TILE_SHIFT) - self.tx0;
+        let ty = (cy >> TILE_SHIFT) - self.ty0;
+        if tx < 0 || ty < 0 || tx >= self.ntx || ty >= self.nty {
+            return None;
+        }
+        Some((ty * self.ntx + tx) as usize)
+    }
+
+    #[inline]
+    fn offset(cx: i32, cy: i32) -> usize {
+        (((cy & TILE_MASK) << TILE_SHIFT) | (cx & TILE_MASK)) as usize
+    }
+
+    /// The cell, or `None` where nothing was ever observed.
+    #[inline]
+    pub fn cell(&self, cx: i32, cy: i32) -> Option<&Cell> {
+        let t = self.tiles[self.tile_index(cx, cy)?].as_deref()?;
+        Some(&t.cells[Self::offset(cx, cy)])
+    }
+
+    /// The mean hit point of a cell, in world coordinates.
+    #[inline]
+    pub fn hit_mean(&self, cx: i32, cy: i32, cell: &Cell) -> (f64, f64) {
+        (
+            (cx as f64 + cell.mean_x as f64 / SUB) * self.resolution,
+            (cy as f64 + cell.mean_y as f64 / SUB) * self.resolution,
+        )
+    }
+
+    /// Makes sure tiles covering cells `[x0, x1] × [y0, y1]` have slots (with margin).
+    pub fn reserve(&mut self, x0: i32, y0: i32, x1: i32, y1: i32) {
+        let (ta, tb) = (x0 >> TILE_SHIFT, x1 >> TILE_SHIFT);
+        let (ua, ub) = (y0 >> TILE_SHIFT, y1 >> TILE_SHIFT);
+        if self.ntx > 0
+            && ta >= self.tx0
+            && ua >= self.ty0
+            && tb < self.tx0 + self.ntx
+            && ub < self.ty0 + self.nty
+        {
+            return;
+        }
+        const MARGIN: i32 = 16;
+        let (nx0, ny0, nx1, ny1) = if self.ntx == 0 {
+            (ta - MARGIN, ua - MARGIN, tb + MARGIN, ub + MARGIN)
+        } else {
+            (
+                if ta < self.tx0 { ta - MARGIN } else { self.tx0 },
+                if ua < self.ty0 { ua - MARGIN } else { self.ty0 },
+                if tb >= self.tx0 + self.ntx {
+                    tb + MARGIN
+                } else {
+                    self.tx0 + self.ntx - 1
+                },
+                if ub >= self.ty0 + self.nty {
+                    ub + MARGIN
+                } else {
+                    self.ty0 + self.nty - 1
+                },
+            )
+        };
+        let (ntx, nty) = (nx1 - nx0 + 1, ny1 - ny0 + 1);
+        let mut tiles = vec![None; (ntx * nty) as usize];
+        for ty in 0..self.nty {
+            for tx in 0..self.ntx {
+                let old = (ty * self.ntx + tx) as usize;
+                let new = ((ty + self.ty0 - ny0) * ntx + (tx + self.tx0 - nx0)) as usize;
+                tiles[new] = self.tiles[old].take();
+            }
+        }
+        self.tiles = tiles;
+        (self.tx0, self.ty0, self.ntx, self.nty) = (nx0, ny0, ntx, nty);
+    }
+
+    /// Writable cell; the caller has reserved it. Copies a shared tile on first write.
+    #[inline]
+    fn cell_mut(&mut self, cx: i32, cy: i32) -> Option<&mut Cell> {
+        let i = self.tile_index(cx, cy)?;
+        let tile = self.tiles[i].get_or_insert_with(|| {
+            Arc::new(Tile {
+                cells: [Cell::default(); CELLS_PER_TILE],
+            })
+        });
+        Some(&mut Arc::make_mut(tile).cells[Self::offset(cx, cy)])
+    }
+
+    /// A beam passed through the cell.
+    #[inline]
+    pub fn mark_free(&mut self, cx: i32, cy: i32) {
+        if let Some(c) = self.cell_mut(cx, cy) {
+            c.saturate();
+            c.visits += 1;
+        }
+    }
+
+    /// A beam ended at world point (x, y) inside cell (cx, cy).
+    #[inline]
+    pub fn mark_hit(&mut self, cx: i32, cy: i32, x: f64, y: f64) {
+        let (fx, fy) = (
+            ((x * self.inv_res - cx as f64) * SUB).clamp(0.0, SUB - 1.0),
+            ((y * self.inv_res - cy as f64) * SUB).clamp(0.0, SUB - 1.0),
+        );
+        if let Some(c) = self.cell_mut(cx, cy) {
+            c.saturate();
+            c.visits += 1;
+            c.hits += 1;
+            let n = c.hits as f64;
+            c.mean_x = (c.mean_x as f64 + (fx - c.mean_x as f64) / n).round() as u16;
+            c.mean_y = (c.mean_y as f64 + (fy - c.mean_y as f64) / n).round() as u16;
+        }
+    }
+
+    /// Integrates one scan: cells along each beam are free, the end cell of a hit is
+    /// occupied. `endpoints` are world points; `hit[i]` says whether beam i ended on an
+    /// obstacle (else it only clears free space up to its end).
+    pub fn integrate(&mut self, origin: (f64, f64), endpoints: &[(f64, f64)], hit: &[bool]) {
+        let (ox, oy) = self.world_to_cell(origin.0, origin.1);
+        let (mut x0, mut y0, mut x1, mut y1) = (ox, oy, ox, oy);
+        for &(x, y) in endpoints {
+            let (cx, cy) = self.world_to_cell(x, y);
+            (x0, y0, x1, y1) = (x0.min(cx), y0.min(cy), x1.max(cx), y1.max(cy));
+        }
+        self.reserve(x0, y0, x1, y1);
+        for (&(x, y), &is_hit) in endpoints.iter().zip(hit) {
+            let (cx, cy) = self.world_to_cell(x, y);
+            super::for_each_cell_on_ray(ox, oy, cx, cy, |fx, fy| self.mark_free(fx, fy));
+            if is_hit {
+                self.mark_hit(cx, cy, x, y);
+            } else {
+                self.mark_free(cx, cy);
+            }
+        }
+    }
+
+    /// Number of allocated tiles and how many of them this grid alone holds.
+    pub fn tile_counts(&self) -> (usize, usize) {
+        let mut all = 0;
+        let mut own = 0;
+        for t in self.tiles.iter().flatten() {
+            all += 1;
+            if Arc::strong_count(t) == 1 {
+                own += 1;
+            }
+        }
+        (all, own)
+    }
+
+    /// Bytes of one tile, for memory accounting.
+    pub const TILE_BYTES: usize = std::mem::size_of::<Tile>();
+
+    /// The observed area as an [`OccupancyMap`] (probabilities; unknown = -1).
+    pub fn to_occupancy_map(&self) -> OccupancyMap {
+        let (mut a, mut b, mut c, mut d) = (i32::MAX, i32::MAX, i32::MIN, i32::MIN);
+        for ty in 0..self.nty {
+            for tx in 0..self.ntx {
+                if self.tiles[(ty * self.ntx + tx) as usize].is_some() {
+                    (a, b, c, d) = (a.min(tx), b.min(ty), c.max(tx), d.max(ty));
+                }
+            }
+        }
+        if a == i32::MAX {
+            let mut m = OccupancyMap {
+                width: 1,
+                height: 1,
+                resolution: self.resolution,
+                origin: Pose2::IDENTITY,
+                data: vec![OccupancyMap::UNKNOWN],
+            };
+            m.data[0] = OccupancyMap::UNKNOWN;
+            return m;
+        }
+        let (cx0, cy0) = ((a + self.tx0) << TILE_SHIFT, (b + self.ty0) << TILE_SHIFT);
+        let w = ((c - a + 1) << TILE_SHIFT) as usize;
+        let h = ((d - b + 1) << TILE_SHIFT) as usize;
+        let mut data = vec![OccupancyMap::UNKNOWN; w * h];
+        for r in 0..h {
+            for col in 0..w {
+                if let Some(p) = self
+                    .cell(cx0 + col as i32, cy0 + r as i32)
+                    .and_then(Cell::occupancy)
+                {
+                    data[r * w + col] = p;
+                }
+            }
+        }
+        OccupancyMap {
+            width: w,
+            height: h,
+            resolution: self.resolution,
+            origin: Pose2::new(
+                cx0 as f64 * self.resolution,
+                cy0 as f64 * self.resolution,
+                0.0,
+            ),
+            data,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clone_shares_tiles_until_written() {
+        let mut a = SlamGrid::new(0.05);
+        a.integrate((0.0, 0.0), &[(1.0, 0.0)], &[true]);
+        let mut b = a.clone();
+        assert_eq!(b.tile_counts().1, 0, "all tiles shared after clone");
+        b.integrate((0.0, 0.0), &[(0.0, 1.0)], &[true]);
+        let (ca, cb) = (a.world_to_cell(0.0, 1.0), b.world_to_cell(0.0, 1.0));
+        assert!(a
+            .cell(ca.0, ca.1)
+            .and_then(Cell::occupancy)
+            .is_none_or(|p| p == 0.0));
+        assert_eq!(b.cell(cb.0, cb.1).and_then(Cell::occupancy), Some(1.0));
+    }
+
+    #[test]
+    fn hit_mean_is_sub_cell_accurate() {
+        let mut g = SlamGrid::new(0.05);
+        g.integrate((0.0, 0.0), &[(1.0123, 0.0311)], &[true]);
+        let (cx, cy) = g.world_to_cell(1.0123, 0.0311);
+        let c = *g.cell(cx, cy).expect("cell");
+        let (mx, my) = g.hit_mean(cx, cy, &c);
+        assert!((mx - 1.0123).abs() < 1e-5 && (my - 0.0311).abs() < 1e-5);
+    }
+
+    #[test]
+    fn grows_in_every_direction_and_keeps_cells() {
+        let mut g = SlamGrid::new(0.1);
+        g.integrate((0.0, 0.0), &[(5.0, 5.0)], &[true]);
+        g.integrate((0.0, 0.0), &[(-40.0, -30.0)], &[true]);
+        let (cx, cy) = g.world_to_cell(5.0, 5.0);
+        assert_eq!(g.cell(cx, cy).and_then(Cell::occupancy), Some(1.0));
+        let m = g.to_occupancy_map();
+        assert!(m.width as f64 * 0.1 >= 45.0);
+    }
+
+    #[test]
+    fn counts_saturate_without_overflow() {
+        let mut g = SlamGrid::new(0.1);
+        for _ in 0..1000 {
+            g.integrate((0.0, 0.0), &[(1.0, 0.0)], &[true]);
+        }
+        let (cx, cy) = g.world_to_cell(1.0, 0.0);
+        assert_eq!(g.cell(cx, cy).and_then(Cell::occupancy), Some(1.0));
+    }
+}
+
+impl SlamGrid {
+    /// Visits the address of every allocated tile (to count shared tiles once).
+    pub fn for_each_tile_ptr(&self, mut f: impl FnMut(usize)) {
+        for t in self.tiles.iter().flatten() {
+            f(Arc::as_ptr(t) as usize);
+        }
+    }
+}

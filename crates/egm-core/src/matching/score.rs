@@ -1,0 +1,97 @@
+//! How well a scan fits a map at a pose. For each endpoint, the nearest hit mean among the
+//! occupied cells of a small window, whose cell one step back along the beam is not
+//! occupied (so a beam cannot "match" a wall from behind), gives the distance d.
+
+use super::PreparedScan;
+use crate::geometry::Pose2;
+use crate::grid::SlamGrid;
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(default)]
+pub struct ScoreConfig {
+    /// Search window half-width in cells (GMapping `kernelSize`).
+    pub kernel: i32,
+    /// A cell with reflection probability above this is occupied.
+    pub occupied_threshold: f32,
+    /// Score kernel: each beam adds exp(−d²/`score_sigma`) (GMapping `sigma`, m²).
+    pub score_sigma: f64,
+    /// Likelihood: each matched beam adds −d²/`likelihood_sigma` (GMapping `lsigma`).
+    pub likelihood_sigma: f64,
+    /// Log-likelihood (before division by `likelihood_sigma`) of a beam that matches
+    /// nothing (GMapping's `nullLikelihood`).
+    pub null_likelihood: f64,
+}
+
+impl Default for ScoreConfig {
+    fn default() -> Self {
+        ScoreConfig {
+            kernel: 1,
+            occupied_threshold: 0.2,
+            score_sigma: 0.05,
+            likelihood_sigma: 0.075,
+            null_likelihood: -0.5,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Evaluation {
+    pub score: f64,
+    pub log_likelihood: f64,
+    pub matched: usize,
+}
+
+/// Squared distance from world point `e` to the nearest acceptable hit mean, if any.
+#[inline]
+fn nearest_hit_sq(grid: &SlamGrid, cfg: &ScoreConfig, e: (f64, f64), f: (f64, f64)) -> Option<f64> {
+    let (ex, ey) = grid.world_to_cell(e.0, e.1);
+    let (fx, fy) = grid.world_to_cell(f.0, f.1);
+    let k = cfg.kernel;
+    let mut best = f64::INFINITY;
+    for dy in -k..=k {
+        for dx in -k..=k {
+            let Some(c) = grid.cell(ex + dx, ey + dy) else {
+                continue;
+            };
+            if !c.occupancy().is_some_and(|p| p > cfg.occupied_threshold) {
+                continue;
+            }
+            let free_ok = grid
+                .cell(fx + dx, fy + dy)
+                .and_then(|c| c.occupancy())
+                .is_none_or(|p| p <= cfg.occupied_threshold);
+            if !free_ok {
+                continue;
+            }
+            let (mx, my) = grid.hit_mean(ex + dx, ey + dy, c);
+            let d2 = (mx - e.0).powi(2) + (my - e.1).powi(2);
+            best = best.min(d2);
+        }
+    }
+    best.is_finite().then_some(best)
+}
+
+/// Evaluates the scan at robot pose `pose`.
+pub fn evaluate(
+    grid: &SlamGrid,
+    scan: &PreparedScan,
+    pose: &Pose2,
+    cfg: &ScoreConfig,
+) -> Evaluation {
+    let (s, c) = pose.theta.sin_cos();
+    let to_world = |p: &(f64, f64)| (pose.x + c * p.0 - s * p.1, pose.y + s * p.0 + c * p.1);
+    let mut ev = Evaluation::default();
+    let no_hit = cfg.null_likelihood / cfg.likelihood_sigma;
+    for (h, f) in scan.hits.iter().zip(&scan.free) {
+        match nearest_hit_sq(grid, cfg, to_world(h), to_world(f)) {
+            Some(d2) => {
+                ev.score += (-d2 / cfg.score_sigma).exp();
+                ev.log_likelihood += -d2 / cfg.likelihood_sigma;
+                ev.matched += 1;
+            }
+            None => ev.log_likelihood += no_hit,
+        }
+    }
+    ev
+}

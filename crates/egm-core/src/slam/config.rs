@@ -1,0 +1,229 @@
+//! SLAM configuration: one plain struct per component; presets are JSON data files
+//! (`crates/egm-core/presets/*.json`) laid over [`SlamConfig::default`].
+
+use super::motion::MotionModel;
+use super::resampling::ResamplingScheme;
+use crate::error::{EgmError, Result};
+use crate::matching::MatcherConfig;
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum ResamplingPolicy {
+    /// Resample after every update (classic GM as the paper describes it).
+    Always,
+    /// Resample only when N_eff < `threshold` · N (eq. 9; GMapping `resampleThreshold`).
+    Ess { threshold: f64 },
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(default)]
+pub struct ResamplingConfig {
+    pub policy: ResamplingPolicy,
+    pub scheme: ResamplingScheme,
+}
+
+impl Default for ResamplingConfig {
+    fn default() -> Self {
+        ResamplingConfig {
+            policy: ResamplingPolicy::Ess { threshold: 0.5 },
+            scheme: ResamplingScheme::Systematic,
+        }
+    }
+}
+
+/// Degeneracy handling: Gaussian noise added to the poses of the lowest-weight particles
+/// after an update that did not resample.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(default)]
+pub struct JitterConfig {
+    /// Fraction of particles (lowest weights first) that get noise; 0 disables.
+    pub fraction: f64,
+    /// Standard deviation of the position noise (m).
+    pub sigma_xy: f64,
+    /// Standard deviation of the heading noise (rad).
+    pub sigma_theta: f64,
+}
+
+impl Default for JitterConfig {
+    fn default() -> Self {
+        JitterConfig {
+            fraction: 0.0,
+            sigma_xy: 0.02,
+            sigma_theta: 0.01,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(default)]
+pub struct SlamConfig {
+    /// Number of particles.
+    pub particles: usize,
+    /// Map cell size (m) (GMapping `delta`).
+    pub resolution: f64,
+    /// Beams are matched up to this range; longer ones only clear free space up to it (m)
+    /// (GMapping `maxUrange`).
+    pub usable_range: f64,
+    /// No-return beams (≥ range_max or +inf) clear free space up to `usable_range`.
+    pub clear_no_return: bool,
+    /// Use every (beam_skip+1)-th beam in matching (GMapping `lskip`).
+    pub beam_skip: usize,
+    /// Update the filter after this much travel (m) (GMapping `linearUpdate`).
+    pub linear_update: f64,
+    /// ... or this much rotation (rad) (GMapping `angularUpdate`).
+    pub angular_update: f64,
+    /// ... or this much time (s) since the last update; negative disables
+    /// (GMapping `temporalUpdate`).
+    pub temporal_update: f64,
+    pub motion: MotionModel,
+    pub matcher: MatcherConfig,
+    /// A match whose score is below this keeps the odometry pose (GMapping `minimumScore`).
+    pub minimum_score: f64,
+    /// Likelihood gain: weights are exp((l − l_max) / (obs_gain · N)) (GMapping `ogain`).
+    pub obs_gain: f64,
+    pub resampling: ResamplingConfig,
+    pub jitter: JitterConfig,
+    /// Poses between two updates are blended from both neighbouring corrected poses
+    /// (offline smoothing of the output trajectory); else chained from the previous one.
+    pub interpolate_trajectory: bool,
+    pub seed: u64,
+}
+
+impl Default for SlamConfig {
+    fn default() -> Self {
+        SlamConfig {
+            particles: 30,
+            resolution: 0.05,
+            usable_range: 30.0,
+            clear_no_return: false,
+            beam_skip: 0,
+            linear_update: 1.0,
+            angular_update: 0.5,
+            temporal_update: -1.0,
+            motion: MotionModel::default(),
+            matcher: MatcherConfig::default(),
+            minimum_score: 0.0,
+            obs_gain: 3.0,
+            resampling: ResamplingConfig::default(),
+            jitter: JitterConfig::default(),
+            interpolate_trajectory: true,
+            seed: 0,
+        }
+    }
+}
+
+const PRESETS: &[(&str, &str)] = &[
+    ("gm", include_str!("../../presets/gm.json")),
+    ("egm", include_str!("../../presets/egm.json")),
+];
+
+impl SlamConfig {
+    /// Names of the built-in presets.
+    pub fn preset_names() -> Vec<&'static str> {
+        PRESETS.iter().map(|(n, _)| *n).collect()
+    }
+
+    /// A built-in preset (`gm`: classic GMapping as the paper's baseline, `egm`: Enhanced).
+    pub fn preset(name: &str) -> Result<Self> {
+        let (_, text) = PRESETS.iter().find(|(n, _)| *n == name).ok_or_else(|| {
+            EgmError::invalid(
+                "preset",
+                name,
+                format!("known presets: {}", Self::preset_names().join(", ")),
+            )
+        })?;
+        Self::from_json(text)
+    }
+
+    /// Parses a (partial) JSON configuration over the defaults.
+    pub fn from_json(text: &str) -> Result<Self> {
+        let cfg: SlamConfig = serde_json::from_str(text).map_err(|e| {
+            EgmError::invalid(
+                "slam config",
+                format!("line {} column {}", e.line(), e.column()),
+                e.to_string(),
+            )
+        })?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        let pos = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(EgmError::invalid(name, v, "must be finite and > 0"))
+            }
+        };
+        if self.particles == 0 || self.particles > 1_000_000 {
+            return Err(EgmError::invalid(
+                "particles",
+                self.particles,
+                "must be between 1 and 1000000",
+            ));
+        }
+        pos("resolution", self.resolution)?;
+        pos("usable_range", self.usable_range)?;
+        pos("obs_gain", self.obs_gain)?;
+        for (n, v) in [
+            ("linear_update", self.linear_update),
+            ("angular_update", self.angular_update),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(EgmError::invalid(n, v, "must be finite and >= 0"));
+            }
+        }
+        self.motion.validate()?;
+        if let ResamplingPolicy::Ess { threshold } = self.resampling.policy {
+            if !(0.0..=1.0).contains(&threshold) {
+                return Err(EgmError::invalid(
+                    "resampling.policy.threshold",
+                    threshold,
+                    "must be in [0, 1]",
+                ));
+            }
+        }
+        if !(0.0..=1.0).contains(&self.jitter.fraction) {
+            return Err(EgmError::invalid(
+                "jitter.fraction",
+                self.jitter.fraction,
+                "must be in [0, 1]",
+            ));
+        }
+        if !(self.jitter.sigma_xy >= 0.0 && self.jitter.sigma_theta >= 0.0) {
+            return Err(EgmError::invalid(
+                "jitter.sigma",
+                self.jitter.sigma_xy,
+                "sigmas must be >= 0",
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_parse_and_differ_where_the_paper_says() {
+        let gm = SlamConfig::preset("gm").expect("gm");
+        let egm = SlamConfig::preset("egm").expect("egm");
+        assert_eq!(gm.resampling.policy, ResamplingPolicy::Always);
+        assert!(matches!(
+            egm.resampling.policy,
+            ResamplingPolicy::Ess { .. }
+        ));
+        assert!(egm.jitter.fraction > 0.0 && gm.jitter.fraction == 0.0);
+    }
+
+    #[test]
+    fn unknown_preset_and_bad_values_are_errors() {
+        assert!(SlamConfig::preset("fastslam").is_err());
+        assert!(SlamConfig::from_json(r#"{"particles": 0}"#).is_err());
+        assert!(SlamConfig::from_json(r#"{"particles": -3}"#).is_err());
+        assert!(SlamConfig::from_json(r#"{"resolution": -0.05}"#).is_err());
+    }
+}

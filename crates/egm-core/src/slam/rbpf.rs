@@ -1,0 +1,338 @@
+//! The particle filter (the paper's Algorithm 1 over GMapping's structure).
+
+use super::config::{ResamplingPolicy, SlamConfig};
+use super::resampling::{effective_sample_size, normalize_log_weights, resample};
+use super::trajectory::TrajectoryNode;
+use crate::error::{EgmError, Result};
+use crate::geometry::{normalize_angle, Pose2};
+use crate::grid::{OccupancyMap, SlamGrid};
+use crate::io::tum::StampedPose;
+use crate::matching::PreparedScan;
+use crate::scan::LaserScan;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::sync::Arc;
+
+#[derive(Clone)]
+pub struct Particle {
+    pub pose: Pose2,
+    /// Log-likelihood accumulated since the last resampling.
+    pub log_weight: f64,
+    pub map: SlamGrid,
+    node: Arc<TrajectoryNode>,
+}
+
+/// What one filter update did (written to run.json).
+#[derive(Debug, Clone, Serialize)]
+pub struct UpdateStats {
+    pub scan_index: usize,
+    pub stamp: f64,
+    pub n_eff: f64,
+    pub resampled: bool,
+    pub best_score: f64,
+    pub mean_score: f64,
+    /// Particles whose match scored below `minimum_score` and kept the odometry pose.
+    pub fallbacks: usize,
+    pub jittered: usize,
+    pub seconds: f64,
+}
+
+struct ScanRecord {
+    stamp: f64,
+    odom: Pose2,
+    /// Updates done up to and including this scan (the scan's keyframe is `updates - 1`).
+    updates: usize,
+}
+
+pub struct Slam {
+    cfg: SlamConfig,
+    particles: Vec<Particle>,
+    rng: ChaCha8Rng,
+    last_odom: Option<Pose2>,
+    since_update: (f64, f64),
+    last_update_stamp: f64,
+    scans: Vec<ScanRecord>,
+    /// Scan index of each update (keyframe).
+    keyframe_scans: Vec<usize>,
+    stats: Vec<UpdateStats>,
+    weights: Vec<f64>,
+    beams: Option<usize>,
+}
+
+impl Slam {
+    pub fn new(cfg: SlamConfig) -> Result<Self> {
+        cfg.validate()?;
+        let grid = SlamGrid::new(cfg.resolution);
+        let root = TrajectoryNode::new(Pose2::IDENTITY, None);
+        let particles = (0..cfg.particles)
+            .map(|_| Particle {
+                pose: Pose2::IDENTITY,
+                log_weight: 0.0,
+                map: grid.clone(),
+                node: root.clone(),
+            })
+            .collect();
+        Ok(Slam {
+            rng: ChaCha8Rng::seed_from_u64(cfg.seed),
+            weights: vec![1.0 / cfg.particles as f64; cfg.particles],
+            cfg,
+            particles,
+            last_odom: None,
+            since_update: (0.0, 0.0),
+            last_update_stamp: f64::NEG_INFINITY,
+            scans: Vec::new(),
+            keyframe_scans: Vec::new(),
+            stats: Vec::new(),
+            beams: None,
+        })
+    }
+
+    pub fn config(&self) -> &SlamConfig {
+        &self.cfg
+    }
+
+    /// Feeds one scan with the odometry pose at its time and the laser's mounting in
+    /// `base_link`. Returns whether the filter updated (matched and mapped) on it.
+    pub fn process(&mut self, odom: Pose2, scan: &LaserScan, mount: &Pose2) -> Result<bool> {
+        scan.validate()?;
+        if !odom.is_finite() {
+            return Err(EgmError::invalid(
+                "odometry pose",
+                format!("{odom:?}"),
+                "must be finite",
+            ));
+        }
+        if !mount.is_finite() {
+            return Err(EgmError::invalid(
+                "laser mount",
+                format!("{mount:?}"),
+                "must be finite",
+            ));
+        }
+        match self.beams {
+            None => self.beams = Some(scan.len()),
+            Some(n) if n != scan.len() => {
+                return Err(EgmError::ShapeMismatch {
+                    what: format!(
+                        "beam count of scan {} (stamp {})",
+                        self.scans.len(),
+                        scan.stamp
+                    ),
+                    expected: n,
+                    got: scan.len(),
+                })
+            }
+            _ => {}
+        }
+        let first = self.last_odom.is_none();
+        if let Some(prev) = self.last_odom {
+            let delta = odom.relative_to(&prev);
+            let motion = self.cfg.motion;
+            for p in &mut self.particles {
+                p.pose = motion.sample(&p.pose, &delta, &mut self.rng);
+            }
+            self.since_update.0 += delta.translation_norm();
+            self.since_update.1 += delta.theta.abs();
+        }
+        self.last_odom = Some(odom);
+        let due = first
+            || self.since_update.0 >= self.cfg.linear_update
+            || self.since_update.1 >= self.cfg.angular_update
+            || (self.cfg.temporal_update >= 0.0
+                && scan.stamp - self.last_update_stamp >= self.cfg.temporal_update);
+        if due {
+            self.update(scan, mount, first);
+            self.since_update = (0.0, 0.0);
+            self.last_update_stamp = scan.stamp;
+            self.keyframe_scans.push(self.scans.len());
+        }
+        self.scans.push(ScanRecord {
+            stamp: scan.stamp,
+            odom,
+            updates: self.keyframe_scans.len(),
+        });
+        Ok(due)
+    }
+
+    fn update(&mut self, scan: &LaserScan, mount: &Pose2, first: bool) {
+        let t0 = std::time::Instant::now();
+        let cfg = &self.cfg;
+        let prepared = PreparedScan::new(
+            scan,
+            mount,
+            cfg.usable_range,
+            cfg.resolution,
+            cfg.beam_skip,
+            cfg.clear_no_return,
+        );
+        let matcher = cfg.matcher.matcher();
+        let min_score = cfg.minimum_score;
+        // Proposal + weights, one particle per task (no shared mutable state).
+        let results: Vec<(f64, bool)> = if first {
+            vec![(0.0, false); self.particles.len()]
+        } else {
+            self.particles
+                .par_iter_mut()
+                .map(|p| {
+                    let m = matcher.refine(&p.map, &prepared, p.pose);
+                    let fallback = m.score < min_score;
+                    if !fallback {
+                        p.pose = m.pose;
+                    }
+                    let ll = if fallback {
+                        crate::matching::evaluate(&p.map, &prepared, &p.pose, &score_config(cfg))
+                            .log_likelihood
+                    } else {
+                        m.log_likelihood
+                    };
+                    p.log_weight += ll;
+                    (m.score, fallback)
+                })
+                .collect()
+        };
+        let n = self.particles.len();
+        let log_w: Vec<f64> = self.particles.iter().map(|p| p.log_weight).collect();
+        normalize_log_weights(&log_w, 1.0 / (cfg.obs_gain * n as f64), &mut self.weights);
+        let n_eff = effective_sample_size(&self.weights);
+        let resampled = !first
+            && match cfg.resampling.policy {
+                ResamplingPolicy::Always => true,
+                ResamplingPolicy::Ess { threshold } => n_eff < threshold * n as f64,
+            };
+        let mut jittered = 0;
+        if resampled {
+            let idx = resample(cfg.resampling.scheme, &self.weights, n, &mut self.rng);
+            self.particles = idx.iter().map(|&i| self.particles[i].clone()).collect();
+            for p in &mut self.particles {
+                p.log_weight = 0.0;
+            }
+            self.weights.iter_mut().for_each(|w| *w = 1.0 / n as f64);
+        } else if !first && cfg.jitter.fraction > 0.0 {
+            let k = (cfg.jitter.fraction * n as f64).round() as usize;
+            let mut order: Vec<usize> = (0..n).collect();
+            order.sort_by(|&a, &b| self.weights[a].total_cmp(&self.weights[b]));
+            let j = &cfg.jitter;
+            for &i in order.iter().take(k) {
+                let p = &mut self.particles[i];
+                let g = |rng: &mut ChaCha8Rng| rng.sample::<f64, _>(StandardNormal);
+                p.pose.x += j.sigma_xy * g(&mut self.rng);
+                p.pose.y += j.sigma_xy * g(&mut self.rng);
+                p.pose.theta = normalize_angle(p.pose.theta + j.sigma_theta * g(&mut self.rng));
+                jittered += 1;
+            }
+        }
+        // Map update at each particle's pose; shared tiles are copied on write.
+        self.particles.par_iter_mut().for_each(|p| {
+            let (s, c) = p.pose.theta.sin_cos();
+            let tf = |q: &(f64, f64)| (p.pose.x + c * q.0 - s * q.1, p.pose.y + s * q.0 + c * q.1);
+            let ends: Vec<(f64, f64)> = prepared.rays.iter().map(tf).collect();
+            p.map
+                .integrate(tf(&prepared.origin), &ends, &prepared.ray_hit);
+            p.node = TrajectoryNode::new(p.pose, if first { None } else { Some(p.node.clone()) });
+        });
+        let scores: Vec<f64> = results.iter().map(|r| r.0).collect();
+        self.stats.push(UpdateStats {
+            scan_index: self.scans.len(),
+            stamp: scan.stamp,
+            n_eff,
+            resampled,
+            best_score: scores.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            mean_score: scores.iter().sum::<f64>() / n as f64,
+            fallbacks: results.iter().filter(|r| r.1).count(),
+            jittered,
+            seconds: t0.elapsed().as_secs_f64(),
+        });
+    }
+
+    pub fn particles(&self) -> &[Particle] {
+        &self.particles
+    }
+
+    /// Normalised weights as of the last update.
+    pub fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+
+    pub fn best_index(&self) -> usize {
+        (0..self.particles.len())
+            .max_by(|&a, &b| {
+                self.particles[a]
+                    .log_weight
+                    .total_cmp(&self.particles[b].log_weight)
+            })
+            .unwrap_or(0)
+    }
+
+    pub fn best_pose(&self) -> Pose2 {
+        self.particles[self.best_index()].pose
+    }
+
+    pub fn stats(&self) -> &[UpdateStats] {
+        &self.stats
+    }
+
+    pub fn scans_processed(&self) -> usize {
+        self.scans.len()
+    }
+
+    /// The best particle's map.
+    pub fn map(&self) -> OccupancyMap {
+        self.particles[self.best_index()].map.to_occupancy_map()
+    }
+
+    /// Tiles alive across all particles (shared ones once) and their bytes.
+    pub fn map_memory(&self) -> (usize, usize) {
+        let mut seen = std::collections::HashSet::new();
+        for p in &self.particles {
+            p.map.for_each_tile_ptr(|ptr| {
+                seen.insert(ptr);
+            });
+        }
+        (seen.len(), seen.len() * SlamGrid::TILE_BYTES)
+    }
+
+    /// The best particle's pose at every scan processed so far. Between two updates the
+    /// pose follows odometry from the update before (or, with `interpolate_trajectory`, is
+    /// blended between the corrections of the updates on either side).
+    pub fn trajectory(&self) -> Vec<StampedPose> {
+        let kf = self.particles[self.best_index()].node.path();
+        let kf_odom = |k: usize| self.scans.get(self.keyframe_scans[k]).map(|s| s.odom);
+        let mut out = Vec::with_capacity(self.scans.len());
+        for (i, s) in self.scans.iter().enumerate() {
+            let k = s.updates.saturating_sub(1).min(kf.len() - 1);
+            let from_prev = kf[k].compose(&s.odom.relative_to(&kf_odom(k).unwrap_or(s.odom)));
+            let pose = match (self.cfg.interpolate_trajectory, kf.get(k + 1)) {
+                (true, Some(next)) if self.keyframe_scans[k] != i => {
+                    let (a, b) = (self.keyframe_scans[k], self.keyframe_scans[k + 1]);
+                    let next_odom = kf_odom(k + 1).unwrap_or(s.odom);
+                    let from_next = next.compose(&s.odom.relative_to(&next_odom));
+                    let t = (i - a) as f64 / (b - a) as f64;
+                    Pose2::new(
+                        from_prev.x + t * (from_next.x - from_prev.x),
+                        from_prev.y + t * (from_next.y - from_prev.y),
+                        normalize_angle(
+                            from_prev.theta
+                                + t * normalize_angle(from_next.theta - from_prev.theta),
+                        ),
+                    )
+                }
+                _ => from_prev,
+            };
+            out.push(StampedPose {
+                stamp: s.stamp,
+                pose,
+            });
+        }
+        out
+    }
+}
+
+fn score_config(cfg: &SlamConfig) -> crate::matching::ScoreConfig {
+    match &cfg.matcher {
+        crate::matching::MatcherConfig::HillClimb(m) => m.score,
+        crate::matching::MatcherConfig::Icp(m) => m.score,
+    }
+}

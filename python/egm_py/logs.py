@@ -1,0 +1,76 @@
+"""Opening laser logs: CARMEN files (read in Rust) and ROS 1/2 bags (read with the
+optional `rosbags` package), both as an `egm_py.LaserLog`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from egm_py._egm import LaserLog
+
+
+def open_log(path: str | Path, scan_topic: str = "/scan", odom_topic: str = "/odom") -> LaserLog:
+    """A CARMEN log (.clf/.log, optionally gzipped) or a ROS bag (.bag file or a ROS 2
+    bag folder)."""
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"{p}: no such file or directory")
+    if p.suffix == ".bag" or p.is_dir() or p.suffix in (".db3", ".mcap"):
+        return read_bag(p, scan_topic, odom_topic)
+    return LaserLog.read_carmen(str(p))
+
+
+def _yaw(q) -> float:
+    return float(np.arctan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z)))
+
+
+def _stamp(header) -> float:
+    return header.stamp.sec + header.stamp.nanosec * 1e-9
+
+
+def read_bag(path: Path, scan_topic: str = "/scan", odom_topic: str = "/odom") -> LaserLog:
+    """sensor_msgs/LaserScan + nav_msgs/Odometry from a ROS 1 or ROS 2 bag. The odometry
+    pose at each scan is interpolated between the odometry messages around its stamp.
+    Scans are kept in the bag's recording order (the acquisition order)."""
+    try:
+        from rosbags.highlevel import AnyReader
+    except ImportError as e:  # pragma: no cover - depends on the environment
+        raise ImportError("reading bags needs the optional package: pip install 'egm[bags]'") from e
+
+    scans, odom = [], []
+    header = None
+    with AnyReader([path]) as reader:
+        topics = {c.topic for c in reader.connections}
+        for t in (scan_topic, odom_topic):
+            if t not in topics:
+                raise ValueError(f"{path}: topic {t!r} not in the bag (topics: {sorted(topics)})")
+        conns = [c for c in reader.connections if c.topic in (scan_topic, odom_topic)]
+        for conn, _t, raw in reader.messages(connections=conns):
+            msg = reader.deserialize(raw, conn.msgtype)
+            if conn.topic == scan_topic:
+                if header is None:
+                    header = (msg.angle_min, msg.angle_increment, msg.range_min, msg.range_max)
+                scans.append((_stamp(msg.header), np.asarray(msg.ranges, dtype=np.float32)))
+            else:
+                p = msg.pose.pose
+                odom.append((_stamp(msg.header), p.position.x, p.position.y, _yaw(p.orientation)))
+    if not scans:
+        raise ValueError(f"{path}: no messages on {scan_topic!r}")
+    if len(odom) < 1:
+        raise ValueError(f"{path}: no messages on {odom_topic!r}")
+    beams = {len(r) for _, r in scans}
+    if len(beams) != 1:
+        raise ValueError(f"{path}: scans on {scan_topic!r} have different beam counts {sorted(beams)}")
+    od = np.array(sorted(odom))
+    stamps = np.array([s for s, _ in scans])
+    yaw = np.unwrap(od[:, 3])
+    pose = np.stack(
+        [np.interp(stamps, od[:, 0], od[:, 1]), np.interp(stamps, od[:, 0], od[:, 2]),
+         np.interp(stamps, od[:, 0], yaw)],
+        axis=1,
+    )
+    pose[:, 2] = (pose[:, 2] + np.pi) % (2 * np.pi) - np.pi
+    ranges = np.stack([r for _, r in scans])
+    amin, ainc, rmin, rmax = header
+    return LaserLog.from_arrays(stamps, pose, ranges, amin, ainc, rmin, rmax)
