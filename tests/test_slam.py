@@ -1,0 +1,127 @@
+"""The SLAM face from Python: bad input gives clear exceptions; real logs map."""
+
+import json
+
+import numpy as np
+import pytest
+
+import egm_py
+from egm_py import EgmFormatError, LaserLog, Slam
+from egm_py.cli import main
+
+
+def write(tmp_path, name, text):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def flaser(n, stamp, ranges=None, x=0.0):
+    r = ranges if ranges is not None else [2.0] * n
+    return f"FLASER {n} {' '.join(map(str, r))} {x} 0 0 {x} 0 0 {stamp} host {stamp}\n"
+
+
+def test_malformed_carmen_line_names_file_line_and_token(tmp_path):
+    log = write(tmp_path, "bad.clf", "# header\n" + flaser(3, 1.0) + "FLASER 3 1.0 oops 2.0 0 0 0 0 0 0 2 h 2\n")
+    with pytest.raises(EgmFormatError) as e:
+        LaserLog.read_carmen(str(log))
+    msg = str(e.value)
+    assert "bad.clf:3" in msg and '"oops"' in msg
+
+
+def test_missing_file_is_oserror(tmp_path):
+    with pytest.raises(OSError, match="nope.clf"):
+        LaserLog.read_carmen(str(tmp_path / "nope.clf"))
+    with pytest.raises(FileNotFoundError):
+        egm_py.open_log(tmp_path / "nope.clf")
+
+
+def test_empty_log_is_an_error(tmp_path):
+    log = write(tmp_path, "empty.clf", "# nothing here\n")
+    with pytest.raises(EgmFormatError, match="no laser messages"):
+        LaserLog.read_carmen(str(log))
+
+
+def test_negative_or_zero_particles_are_rejected():
+    for n in (-3, 0):
+        with pytest.raises(ValueError, match="particles"):
+            Slam("egm", particles=n)
+    with pytest.raises(ValueError, match="preset"):
+        Slam("nonsense")
+    with pytest.raises(ValueError, match="resolution"):
+        Slam("egm", config='{"resolution": -1}')
+
+
+def test_mismatched_beam_counts_are_rejected():
+    slam = Slam("egm", particles=3)
+    r = np.full(10, 2.0, dtype=np.float32)
+    slam.update((0, 0, 0), r, -1.0, 0.2, 30.0, 0.0)
+    with pytest.raises(ValueError, match="expected 10, got 9"):
+        slam.update((0.1, 0, 0), r[:9], -1.0, 0.2, 30.0, 0.1)
+
+
+def test_nan_and_inf_ranges_follow_rep117():
+    slam = Slam("egm", particles=3)
+    r = np.full(10, 2.0, dtype=np.float32)
+    r[2], r[3] = np.nan, np.inf
+    assert slam.update((0, 0, 0), r, -1.0, 0.2, 30.0, 0.0)
+    with pytest.raises(ValueError, match="angle_increment"):
+        slam.update((0, 0, 0), r, -1.0, 0.0, 30.0, 0.1)
+    with pytest.raises(ValueError, match="odom"):
+        slam.update((np.nan, 0, 0), r, -1.0, 0.2, 30.0, 0.1)
+
+
+def test_relations_without_matching_stamps_is_an_error(tmp_path):
+    traj = write(tmp_path, "t.tum", "1.0 0 0 0 0 0 0 1\n2.0 1 0 0 0 0 0 1\n")
+    rel = write(tmp_path, "r.relations", "50 60 1 0 0 0 0 0\n")
+    with pytest.raises(ValueError, match="no relation"):
+        egm_py.evaluate_relations(str(traj), str(rel))
+    ok = write(tmp_path, "ok.relations", "1.0 2.0 1 0 0 0 0 0\n")
+    r = json.loads(egm_py.evaluate_relations(str(traj), str(ok)))
+    assert r["matched"] == 1 and r["trans"]["mean"] < 1e-9
+
+
+def test_from_arrays_checks_shapes():
+    with pytest.raises(ValueError, match="odom"):
+        LaserLog.from_arrays(np.zeros(3), np.zeros((2, 3)), np.zeros((3, 5), np.float32), -1.0, 0.5, 0.0, 10.0)
+    with pytest.raises(ValueError, match="ranges"):
+        LaserLog.from_arrays(np.zeros(3), np.zeros((3, 3)), np.zeros((2, 5), np.float32), -1.0, 0.5, 0.0, 10.0)
+
+
+def test_api_exposes_particles_map_and_trajectory(tmp_path):
+    lines = "".join(flaser(20, 0.1 * i, [3.0 + 0.01 * (k % 5) for k in range(20)], x=0.02 * i) for i in range(80))
+    log = LaserLog.read_carmen(str(write(tmp_path, "walk.clf", lines)))
+    slam = Slam("egm", particles=7, seed=3)
+    slam.process_log(log)
+    assert slam.particles.shape == (7, 4)
+    assert np.isclose(slam.particles[:, 3].sum(), 1.0)
+    grid, res, origin = slam.map()
+    assert grid.ndim == 2 and res == 0.05 and len(origin) == 3
+    assert (grid > 0.5).any() and (grid == 0).any()
+    traj = slam.trajectory()
+    assert traj.shape == (80, 4)
+    assert np.allclose(traj[:, 0], log.stamps)
+
+
+def test_cli_slam_writes_outputs(tmp_path):
+    lines = "".join(flaser(20, 0.1 * i, [3.0] * 20, x=0.02 * i) for i in range(60))
+    log = write(tmp_path, "walk.clf", lines)
+    out = tmp_path / "run"
+    assert main(["slam", str(log), "--particles", "5", "--out", str(out)]) == 0
+    for f in ("map.pgm", "map.yaml", "map.png", "trajectory.tum", "run.json"):
+        assert (out / f).stat().st_size > 0, f
+    run = json.loads((out / "run.json").read_text())
+    assert run["scans"] == 60 and run["config"]["particles"] == 5
+    assert len(run["per_update"]) == run["updates"] >= 2
+    assert main(["slam", str(tmp_path / "missing.clf"), "--out", str(out)]) == 2
+
+
+def test_aces_maps_with_small_local_error(datasets):
+    """The first 2000 scans of ACES: the relations inside that span are matched closely."""
+    log = egm_py.open_log(datasets / "aces" / "aces.clf")
+    slam = Slam("egm", seed=1)
+    slam.process_log(log, 0, 2000)
+    r = json.loads(egm_py.evaluate_relations(slam.trajectory(), str(datasets / "aces" / "aces.relations")))
+    assert r["matched"] > 200
+    assert r["trans"]["mean"] < 0.08, r["trans"]
+    assert r["rot_deg"]["mean"] < 2.0, r["rot_deg"]
