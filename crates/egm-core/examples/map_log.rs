@@ -71,6 +71,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let span = log.lasers.last().map_or(0.0, |l| l.scan.stamp) - log.lasers[0].scan.stamp;
     let stats = slam.stats();
     let resamples = stats.iter().filter(|s| s.resampled).count();
+    let evals = stats.iter().map(|s| s.mean_evaluations).sum::<f64>() / stats.len() as f64;
+    println!("mean evaluations per match {evals:.1}");
     println!(
         "scans {} updates {} resamples {} | read {:.1}s total {:.1}s | real-time x{:.0} | peak {:.0} MiB | tiles {:?}",
         slam.scans_processed(),

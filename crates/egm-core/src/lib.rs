@@ -12,6 +12,7 @@ pub mod io;
 pub mod matching;
 pub mod scan;
 pub mod slam;
+pub mod synthetic;
 
 pub use error::{EgmError, Result};
 pub use geometry::Pose2;

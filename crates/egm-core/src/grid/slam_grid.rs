@@ -35,6 +35,13 @@ impl Cell {
         (self.visits > 0).then(|| self.hits as f32 / self.visits as f32)
     }
 
+    /// Reflection probability above `threshold` (never true for an unobserved cell when
+    /// `threshold` ≥ 0). No division: this sits in the scan matcher's inner loop.
+    #[inline]
+    pub fn is_occupied(&self, threshold: f32) -> bool {
+        self.hits as f32 > threshold * self.visits as f32
+    }
+
     #[inline]
     fn saturate(&mut self) {
         if self.visits == u8::MAX {

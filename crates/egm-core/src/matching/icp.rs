@@ -42,7 +42,7 @@ impl IcpMatcher {
             for dx in -k..=k {
                 let (cx, cy) = (ex + dx, ey + dy);
                 let Some(c) = grid.cell(cx, cy) else { continue };
-                if c.occupancy().is_some_and(|p| p > thr) {
+                if c.is_occupied(thr) {
                     let (mx, my) = grid.hit_mean(cx, cy, c);
                     let d2 = (mx - e.0).powi(2) + (my - e.1).powi(2);
                     if best.is_none_or(|(b, _, _)| d2 < b) {
@@ -58,7 +58,7 @@ impl IcpMatcher {
         for dy in -2..=2 {
             for dx in -2..=2 {
                 if let Some(c) = grid.cell(qx + dx, qy + dy) {
-                    if c.occupancy().is_some_and(|p| p > thr) {
+                    if c.is_occupied(thr) {
                         let m = grid.hit_mean(qx + dx, qy + dy, c);
                         pts[n as usize] = m;
                         n += 1.0;

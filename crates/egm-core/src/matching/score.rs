@@ -54,13 +54,12 @@ fn nearest_hit_sq(grid: &SlamGrid, cfg: &ScoreConfig, e: (f64, f64), f: (f64, f6
             let Some(c) = grid.cell(ex + dx, ey + dy) else {
                 continue;
             };
-            if !c.occupancy().is_some_and(|p| p > cfg.occupied_threshold) {
+            if !c.is_occupied(cfg.occupied_threshold) {
                 continue;
             }
             let free_ok = grid
                 .cell(fx + dx, fy + dy)
-                .and_then(|c| c.occupancy())
-                .is_none_or(|p| p <= cfg.occupied_threshold);
+                .is_none_or(|c| !c.is_occupied(cfg.occupied_threshold));
             if !free_ok {
                 continue;
             }

@@ -37,9 +37,12 @@ pub struct UpdateStats {
     /// Particles whose match scored below `minimum_score` and kept the odometry pose.
     pub fallbacks: usize,
     pub jittered: usize,
+    /// Mean score evaluations per particle spent by the matcher.
+    pub mean_evaluations: f64,
     pub seconds: f64,
 }
 
+#[derive(Clone)]
 struct ScanRecord {
     stamp: f64,
     odom: Pose2,
@@ -47,6 +50,8 @@ struct ScanRecord {
     updates: usize,
 }
 
+/// Cloning is cheap: particle maps share their tiles.
+#[derive(Clone)]
 pub struct Slam {
     cfg: SlamConfig,
     particles: Vec<Particle>,
@@ -171,8 +176,8 @@ impl Slam {
         let matcher = cfg.matcher.matcher();
         let min_score = cfg.minimum_score;
         // Proposal + weights, one particle per task (no shared mutable state).
-        let results: Vec<(f64, bool)> = if first {
-            vec![(0.0, false); self.particles.len()]
+        let results: Vec<(f64, bool, u32)> = if first {
+            vec![(0.0, false, 0); self.particles.len()]
         } else {
             self.particles
                 .par_iter_mut()
@@ -189,7 +194,7 @@ impl Slam {
                         m.log_likelihood
                     };
                     p.log_weight += ll;
-                    (m.score, fallback)
+                    (m.score, fallback, m.evaluations)
                 })
                 .collect()
         };
@@ -243,6 +248,7 @@ impl Slam {
             mean_score: scores.iter().sum::<f64>() / n as f64,
             fallbacks: results.iter().filter(|r| r.1).count(),
             jittered,
+            mean_evaluations: results.iter().map(|r| r.2 as f64).sum::<f64>() / n as f64,
             seconds: t0.elapsed().as_secs_f64(),
         });
     }
