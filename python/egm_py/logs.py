@@ -30,9 +30,12 @@ def _stamp(header) -> float:
 
 
 def read_bag(path: Path, scan_topic: str = "/scan", odom_topic: str = "/odom") -> LaserLog:
-    """sensor_msgs/LaserScan + nav_msgs/Odometry from a ROS 1 or ROS 2 bag. The odometry
-    pose at each scan is interpolated between the odometry messages around its stamp.
-    Scans are kept in the bag's recording order (the acquisition order)."""
+    """sensor_msgs/LaserScan + nav_msgs/Odometry from a ROS 1 or ROS 2 bag.
+
+    Scans come in acquisition order: by ROS 1 `header.seq` when the bag has it (a bag
+    reader yields messages by stamp, and some logs have stamps that run backwards), else
+    by stamp. The odometry pose of a scan is that of the latest odometry message at or
+    before its stamp; the scan header is the bag's own."""
     try:
         from rosbags.highlevel import AnyReader
     except ImportError as e:  # pragma: no cover - depends on the environment
@@ -51,7 +54,8 @@ def read_bag(path: Path, scan_topic: str = "/scan", odom_topic: str = "/odom") -
             if conn.topic == scan_topic:
                 if header is None:
                     header = (msg.angle_min, msg.angle_increment, msg.range_min, msg.range_max)
-                scans.append((_stamp(msg.header), np.asarray(msg.ranges, dtype=np.float32)))
+                seq = getattr(msg.header, "seq", None)
+                scans.append((seq, _stamp(msg.header), np.asarray(msg.ranges, dtype=np.float32)))
             else:
                 p = msg.pose.pose
                 odom.append((_stamp(msg.header), p.position.x, p.position.y, _yaw(p.orientation)))
@@ -59,18 +63,16 @@ def read_bag(path: Path, scan_topic: str = "/scan", odom_topic: str = "/odom") -
         raise ValueError(f"{path}: no messages on {scan_topic!r}")
     if len(odom) < 1:
         raise ValueError(f"{path}: no messages on {odom_topic!r}")
-    beams = {len(r) for _, r in scans}
+    if all(s[0] is not None for s in scans):
+        scans.sort(key=lambda s: s[0])
+    beams = {len(r) for _, _, r in scans}
     if len(beams) != 1:
         raise ValueError(f"{path}: scans on {scan_topic!r} have different beam counts {sorted(beams)}")
     od = np.array(sorted(odom))
-    stamps = np.array([s for s, _ in scans])
-    yaw = np.unwrap(od[:, 3])
-    pose = np.stack(
-        [np.interp(stamps, od[:, 0], od[:, 1]), np.interp(stamps, od[:, 0], od[:, 2]),
-         np.interp(stamps, od[:, 0], yaw)],
-        axis=1,
-    )
-    pose[:, 2] = (pose[:, 2] + np.pi) % (2 * np.pi) - np.pi
-    ranges = np.stack([r for _, r in scans])
+    stamps = np.array([s for _, s, _ in scans])
+    # The latest odometry at or before each scan (the first one for scans before it).
+    latest = np.clip(np.searchsorted(od[:, 0], stamps, side="right") - 1, 0, len(od) - 1)
+    pose = od[latest, 1:4]
+    ranges = np.stack([r for _, _, r in scans])
     amin, ainc, rmin, rmax = header
     return LaserLog.from_arrays(stamps, pose, ranges, amin, ainc, rmin, rmax)
