@@ -9,8 +9,9 @@ import sys
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="egm", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
-    from egm_py import cli_slam
+    from egm_py import cli_demo, cli_slam
 
+    cli_demo.register(sub)
     cli_slam.register(sub)
     return parser
 

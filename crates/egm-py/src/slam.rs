@@ -375,6 +375,31 @@ fn evaluate_relations(
     })
 }
 
+/// The built-in synthetic world's drive: (log, truth (n, 4): stamp, x, y, θ).
+#[pyfunction]
+#[pyo3(signature = (seed=0))]
+fn synthetic_drive<'py>(py: Python<'py>, seed: u64) -> PyResult<(LaserLog, Bound<'py, PyArray2<f64>>)> {
+    let d = egm_core::synthetic::drive(seed);
+    let truth: Vec<f64> = d
+        .truth
+        .iter()
+        .zip(&d.scans)
+        .flat_map(|(p, s)| [s.stamp, p.x, p.y, p.theta])
+        .collect();
+    let records = d
+        .odom
+        .into_iter()
+        .zip(d.scans)
+        .map(|(odom, scan)| LaserRecord {
+            scan,
+            odom,
+            laser_mount: Pose2::IDENTITY,
+        })
+        .collect();
+    let n = truth.len() / 4;
+    Ok((LaserLog { records }, PyArray1::from_vec(py, truth).reshape([n, 4])?))
+}
+
 /// Names of the built-in SLAM presets.
 #[pyfunction]
 fn slam_presets() -> Vec<&'static str> {
@@ -386,5 +411,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySlam>()?;
     m.add_function(wrap_pyfunction!(evaluate_relations, m)?)?;
     m.add_function(wrap_pyfunction!(slam_presets, m)?)?;
+    m.add_function(wrap_pyfunction!(synthetic_drive, m)?)?;
     Ok(())
 }

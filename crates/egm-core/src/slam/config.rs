@@ -96,7 +96,7 @@ impl Default for SlamConfig {
             particles: 30,
             resolution: 0.05,
             usable_range: 30.0,
-            clear_no_return: false,
+            clear_no_return: true,
             beam_skip: 0,
             linear_update: 1.0,
             angular_update: 0.5,

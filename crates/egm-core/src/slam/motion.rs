@@ -20,12 +20,16 @@ pub struct MotionModel {
     pub stt: f64,
 }
 
+/// The defaults reproduce the noise that GMapping's code applies with its defaults
+/// (srr 0.1, srt 0.2, str 0.1, stt 0.2): its sampler uses `srt` for the rotation noise
+/// from translation and `str` for the translation noise from rotation, the reverse of its
+/// documentation. Here the names mean what the documentation says, so the values swap.
 impl Default for MotionModel {
     fn default() -> Self {
         MotionModel {
             srr: 0.1,
-            srt: 0.2,
-            str: 0.1,
+            srt: 0.1,
+            str: 0.2,
             stt: 0.2,
         }
     }
