@@ -16,7 +16,8 @@ fn warmed_filter(particles: usize, scans: usize) -> (Slam, egm_core::synthetic::
     cfg.particles = particles;
     let mut slam = Slam::new(cfg).expect("config");
     for i in 0..scans {
-        slam.process(d.odom[i], &d.scans[i], &Pose2::IDENTITY).expect("process");
+        slam.process(d.odom[i], &d.scans[i], &Pose2::IDENTITY)
+            .expect("process");
     }
     (slam, d)
 }
@@ -27,7 +28,9 @@ fn scan_matching(c: &mut Criterion) {
     let scan = PreparedScan::new(&d.scans[300], &Pose2::IDENTITY, 30.0, 0.05, 0, false);
     let matcher = HillClimbMatcher::default();
     let guess = slam.best_pose().compose(&Pose2::new(0.03, -0.02, 0.01));
-    c.bench_function("scan_match/hill_climb_180_beams", |b| b.iter(|| matcher.refine(grid, &scan, guess)));
+    c.bench_function("scan_match/hill_climb_180_beams", |b| {
+        b.iter(|| matcher.refine(grid, &scan, guess))
+    });
 }
 
 fn filter_update(c: &mut Criterion) {
@@ -42,7 +45,10 @@ fn filter_update(c: &mut Criterion) {
         g.bench_function(format!("{particles}_particles"), |b| {
             b.iter_batched(
                 || slam.clone(),
-                |mut s| s.process(d.odom[k], &d.scans[k], &Pose2::IDENTITY).expect("update"),
+                |mut s| {
+                    s.process(d.odom[k], &d.scans[k], &Pose2::IDENTITY)
+                        .expect("update")
+                },
                 BatchSize::LargeInput,
             )
         });
@@ -52,11 +58,19 @@ fn filter_update(c: &mut Criterion) {
 
 fn resampling(c: &mut Criterion) {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-    let w: Vec<f64> = (0..1000).map(|i| ((i * 7919) % 1000) as f64 + 1.0).collect();
+    let w: Vec<f64> = (0..1000)
+        .map(|i| ((i * 7919) % 1000) as f64 + 1.0)
+        .collect();
     let sum: f64 = w.iter().sum();
     let w: Vec<f64> = w.iter().map(|x| x / sum).collect();
-    for scheme in [ResamplingScheme::Systematic, ResamplingScheme::Multinomial, ResamplingScheme::Residual] {
-        c.bench_function(&format!("resample/{scheme:?}_1000"), |b| b.iter(|| resample(scheme, &w, 1000, &mut rng)));
+    for scheme in [
+        ResamplingScheme::Systematic,
+        ResamplingScheme::Multinomial,
+        ResamplingScheme::Residual,
+    ] {
+        c.bench_function(&format!("resample/{scheme:?}_1000"), |b| {
+            b.iter(|| resample(scheme, &w, 1000, &mut rng))
+        });
     }
 }
 

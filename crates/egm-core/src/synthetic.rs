@@ -26,8 +26,18 @@ pub fn world() -> Vec<Segment> {
         ((-1.0, 7.0), (-1.0, -1.0)),
     ];
     // Square pillars make the room non-symmetric.
-    for &(cx, cy, h) in &[(3.0, 3.0, 0.4), (7.5, 2.5, 0.6), (5.0, 5.5, 0.3), (9.0, 5.0, 0.25)] {
-        let c = [(cx - h, cy - h), (cx + h, cy - h), (cx + h, cy + h), (cx - h, cy + h)];
+    for &(cx, cy, h) in &[
+        (3.0, 3.0, 0.4),
+        (7.5, 2.5, 0.6),
+        (5.0, 5.5, 0.3),
+        (9.0, 5.0, 0.25),
+    ] {
+        let c = [
+            (cx - h, cy - h),
+            (cx + h, cy - h),
+            (cx + h, cy + h),
+            (cx - h, cy + h),
+        ];
         for i in 0..4 {
             w.push((c[i], c[(i + 1) % 4]));
         }
@@ -75,7 +85,11 @@ pub fn drive(seed: u64) -> Drive {
             let steps = ((b.0 - a.0).hypot(b.1 - a.1) / 0.05) as usize;
             for k in 1..=steps {
                 let f = k as f64 / steps as f64;
-                truth.push(Pose2::new(a.0 + f * (b.0 - a.0), a.1 + f * (b.1 - a.1), heading));
+                truth.push(Pose2::new(
+                    a.0 + f * (b.0 - a.0),
+                    a.1 + f * (b.1 - a.1),
+                    heading,
+                ));
             }
         }
     }

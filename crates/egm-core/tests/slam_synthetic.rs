@@ -3,8 +3,8 @@
 use egm_core::eval::absolute_trajectory_error;
 use egm_core::io::tum::StampedPose;
 use egm_core::slam::{Slam, SlamConfig};
-use egm_core::{LaserScan, Pose2};
 use egm_core::synthetic::{drive, Drive};
+use egm_core::{LaserScan, Pose2};
 
 fn run(cfg: SlamConfig, odom: &[Pose2], scans: &[LaserScan]) -> Vec<StampedPose> {
     let mut slam = Slam::new(cfg).expect("config");
@@ -18,7 +18,10 @@ fn stamped(poses: &[Pose2]) -> Vec<StampedPose> {
     poses
         .iter()
         .enumerate()
-        .map(|(i, &pose)| StampedPose { stamp: i as f64 * 0.1, pose })
+        .map(|(i, &pose)| StampedPose {
+            stamp: i as f64 * 0.1,
+            pose,
+        })
         .collect()
 }
 
@@ -26,15 +29,25 @@ fn stamped(poses: &[Pose2]) -> Vec<StampedPose> {
 fn slam_beats_odometry_on_a_known_world() {
     let Drive { truth, odom, scans } = drive(1);
     let gt = stamped(&truth);
-    let odo_ate = absolute_trajectory_error(&stamped(&odom), &gt, 1e-3).expect("ate").rmse;
+    let odo_ate = absolute_trajectory_error(&stamped(&odom), &gt, 1e-3)
+        .expect("ate")
+        .rmse;
     for preset in ["egm", "gm"] {
         let mut cfg = SlamConfig::preset(preset).expect("preset");
         cfg.particles = 15;
         let est = run(cfg, &odom, &scans);
         assert_eq!(est.len(), truth.len(), "a pose for every scan");
-        let ate = absolute_trajectory_error(&est, &gt, 1e-3).expect("ate").rmse;
-        assert!(ate < 0.08, "{preset}: ATE {ate:.3} m (odometry {odo_ate:.3} m)");
-        assert!(ate < odo_ate / 3.0, "{preset}: ATE {ate:.3} m vs odometry {odo_ate:.3} m");
+        let ate = absolute_trajectory_error(&est, &gt, 1e-3)
+            .expect("ate")
+            .rmse;
+        assert!(
+            ate < 0.08,
+            "{preset}: ATE {ate:.3} m (odometry {odo_ate:.3} m)"
+        );
+        assert!(
+            ate < odo_ate / 3.0,
+            "{preset}: ATE {ate:.3} m vs odometry {odo_ate:.3} m"
+        );
     }
 }
 
@@ -47,7 +60,10 @@ fn same_seed_same_run_different_seed_different_run() {
     cfg.seed = 5;
     let a = run(cfg.clone(), &odom[..n], &scans[..n]);
     let b = run(cfg.clone(), &odom[..n], &scans[..n]);
-    assert_eq!(a, b, "same seed must give the same trajectory (also with rayon)");
+    assert_eq!(
+        a, b,
+        "same seed must give the same trajectory (also with rayon)"
+    );
     cfg.seed = 6;
     let c = run(cfg, &odom[..n], &scans[..n]);
     assert_ne!(a, c);
@@ -60,7 +76,9 @@ fn icp_matcher_also_maps_the_world() {
     cfg.particles = 10;
     cfg.matcher = egm_core::matching::MatcherConfig::Icp(Default::default());
     let est = run(cfg, &odom, &scans);
-    let ate = absolute_trajectory_error(&est, &stamped(&truth), 1e-3).expect("ate").rmse;
+    let ate = absolute_trajectory_error(&est, &stamped(&truth), 1e-3)
+        .expect("ate")
+        .rmse;
     assert!(ate < 0.15, "ICP ATE {ate:.3} m");
 }
 
@@ -68,10 +86,13 @@ fn icp_matcher_also_maps_the_world() {
 fn bad_scans_are_errors_not_panics() {
     let Drive { odom, scans, .. } = drive(4);
     let mut slam = Slam::new(SlamConfig::default()).expect("config");
-    slam.process(odom[0], &scans[0], &Pose2::IDENTITY).expect("first scan");
+    slam.process(odom[0], &scans[0], &Pose2::IDENTITY)
+        .expect("first scan");
     let mut short = scans[1].clone();
     short.ranges.truncate(90);
-    let e = slam.process(odom[1], &short, &Pose2::IDENTITY).expect_err("beam count changed");
+    let e = slam
+        .process(odom[1], &short, &Pose2::IDENTITY)
+        .expect_err("beam count changed");
     assert!(e.to_string().contains("expected 180, got 90"), "{e}");
     let mut bad = scans[1].clone();
     bad.angle_increment = 0.0;
@@ -83,5 +104,6 @@ fn bad_scans_are_errors_not_panics() {
     odd.ranges[3] = f32::NAN;
     odd.ranges[4] = f32::INFINITY;
     odd.ranges[5] = f32::NEG_INFINITY;
-    slam.process(odom[1], &odd, &Pose2::IDENTITY).expect("NaN/inf readings are legal");
+    slam.process(odom[1], &odd, &Pose2::IDENTITY)
+        .expect("NaN/inf readings are legal");
 }

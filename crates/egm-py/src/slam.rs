@@ -378,7 +378,10 @@ fn evaluate_relations(
 /// The built-in synthetic world's drive: (log, truth (n, 4): stamp, x, y, θ).
 #[pyfunction]
 #[pyo3(signature = (seed=0))]
-fn synthetic_drive<'py>(py: Python<'py>, seed: u64) -> PyResult<(LaserLog, Bound<'py, PyArray2<f64>>)> {
+fn synthetic_drive<'py>(
+    py: Python<'py>,
+    seed: u64,
+) -> PyResult<(LaserLog, Bound<'py, PyArray2<f64>>)> {
     let d = egm_core::synthetic::drive(seed);
     let truth: Vec<f64> = d
         .truth
@@ -397,7 +400,10 @@ fn synthetic_drive<'py>(py: Python<'py>, seed: u64) -> PyResult<(LaserLog, Bound
         })
         .collect();
     let n = truth.len() / 4;
-    Ok((LaserLog { records }, PyArray1::from_vec(py, truth).reshape([n, 4])?))
+    Ok((
+        LaserLog { records },
+        PyArray1::from_vec(py, truth).reshape([n, 4])?,
+    ))
 }
 
 /// Names of the built-in SLAM presets.

@@ -51,6 +51,13 @@ impl Cell {
     }
 }
 
+/// floor() without a libm call (the baseline x86-64 target has no rounding instruction).
+#[inline]
+fn fast_floor(v: f64) -> i32 {
+    let i = v as i32;
+    i - ((i as f64) > v) as i32
+}
+
 #[derive(Clone)]
 struct Tile {
     cells: [Cell; CELLS_PER_TILE],
@@ -88,10 +95,27 @@ impl SlamGrid {
 
     #[inline]
     pub fn world_to_cell(&self, x: f64, y: f64) -> (i32, i32) {
-        (
-            (x * self.inv_res).floor() as i32,
-            (y * self.inv_res).floor() as i32,
-        )
+        (fast_floor(x * self.inv_res), fast_floor(y * self.inv_res))
+    }
+
+    /// The cells of the tile holding (cx, cy), indexed by [`SlamGrid::cell_offset`], if
+    /// that tile was ever written. Lets a caller read a whole window with one lookup.
+    #[inline]
+    pub fn tile_cells(&self, cx: i32, cy: i32) -> Option<&[Cell]> {
+        Some(&self.tiles[self.tile_index(cx, cy)?].as_deref()?.cells[..])
+    }
+
+    /// Index of cell (cx, cy) inside its tile's cells.
+    #[inline]
+    pub fn cell_offset(cx: i32, cy: i32) -> usize {
+        Self::offset(cx, cy)
+    }
+
+    /// Whether the window of half-width `k` around (cx, cy) lies inside one tile.
+    #[inline]
+    pub fn window_in_one_tile(cx: i32, cy: i32, k: i32) -> bool {
+        let (ox, oy) = (cx & TILE_MASK, cy & TILE_MASK);
+        ox >= k && oy >= k && ox < TILE_CELLS - k && oy < TILE_CELLS - k
     }
 
     #[inline]
@@ -245,8 +269,10 @@ impl SlamGrid {
     /// Bytes of one tile, for memory accounting.
     pub const TILE_BYTES: usize = std::mem::size_of::<Tile>();
 
-    /// The observed area as an [`OccupancyMap`] (probabilities; unknown = -1).
-    pub fn to_occupancy_map(&self) -> OccupancyMap {
+    /// The observed area as a trinary [`OccupancyMap`] like GMapping's ROS node publishes:
+    /// 1 where the reflection probability exceeds `occupied_threshold`, 0 where observed and
+    /// not, -1 where never observed.
+    pub fn to_occupancy_map(&self, occupied_threshold: f32) -> OccupancyMap {
         let (mut a, mut b, mut c, mut d) = (i32::MAX, i32::MAX, i32::MIN, i32::MIN);
         for ty in 0..self.nty {
             for tx in 0..self.ntx {
@@ -256,15 +282,13 @@ impl SlamGrid {
             }
         }
         if a == i32::MAX {
-            let mut m = OccupancyMap {
+            return OccupancyMap {
                 width: 1,
                 height: 1,
                 resolution: self.resolution,
                 origin: Pose2::IDENTITY,
                 data: vec![OccupancyMap::UNKNOWN],
             };
-            m.data[0] = OccupancyMap::UNKNOWN;
-            return m;
         }
         let (cx0, cy0) = ((a + self.tx0) << TILE_SHIFT, (b + self.ty0) << TILE_SHIFT);
         let w = ((c - a + 1) << TILE_SHIFT) as usize;
@@ -276,7 +300,7 @@ impl SlamGrid {
                     .cell(cx0 + col as i32, cy0 + r as i32)
                     .and_then(Cell::occupancy)
                 {
-                    data[r * w + col] = p;
+                    data[r * w + col] = if p > occupied_threshold { 1.0 } else { 0.0 };
                 }
             }
         }
@@ -330,7 +354,7 @@ mod tests {
         g.integrate((0.0, 0.0), &[(-40.0, -30.0)], &[true]);
         let (cx, cy) = g.world_to_cell(5.0, 5.0);
         assert_eq!(g.cell(cx, cy).and_then(Cell::occupancy), Some(1.0));
-        let m = g.to_occupancy_map();
+        let m = g.to_occupancy_map(0.25);
         assert!(m.width as f64 * 0.1 >= 45.0);
     }
 

@@ -96,8 +96,15 @@ impl<'a> Tokens<'a> {
     fn ranges(&mut self, n: usize) -> Result<Vec<f32>> {
         let mut out = Vec::with_capacity(n);
         for i in 0..n {
-            // NaN/inf are legal readings (REP 117); anything unparsable is not.
-            let v = self.f64(&format!("range {i}"))?;
+            // NaN/inf are legal readings (REP 117); anything unparsable is not. The field
+            // name is only formatted on error: this loop reads millions of tokens.
+            let t = self
+                .it
+                .next()
+                .ok_or_else(|| self.err("", format!("line ends before range {i}")))?;
+            let v: f64 = t
+                .parse()
+                .map_err(|_| self.err(t, format!("range {i} is not a number")))?;
             out.push(v as f32);
         }
         Ok(out)

@@ -48,24 +48,57 @@ fn nearest_hit_sq(grid: &SlamGrid, cfg: &ScoreConfig, e: (f64, f64), f: (f64, f6
     let (ex, ey) = grid.world_to_cell(e.0, e.1);
     let (fx, fy) = grid.world_to_cell(f.0, f.1);
     let k = cfg.kernel;
+    // Most windows lie inside one tile: then one tile lookup serves the whole window.
+    let one_tile =
+        |cx, cy| SlamGrid::window_in_one_tile(cx, cy, k).then(|| grid.tile_cells(cx, cy));
+    match (one_tile(ex, ey), one_tile(fx, fy)) {
+        (Some(None), _) => None,
+        (Some(Some(hit_tile)), Some(free_tile)) => window(
+            grid,
+            cfg,
+            e,
+            (ex, ey),
+            (fx, fy),
+            |x, y| hit_tile.get(SlamGrid::cell_offset(x, y)),
+            |x, y| free_tile.and_then(|t| t.get(SlamGrid::cell_offset(x, y))),
+        ),
+        _ => window(
+            grid,
+            cfg,
+            e,
+            (ex, ey),
+            (fx, fy),
+            |x, y| grid.cell(x, y),
+            |x, y| grid.cell(x, y),
+        ),
+    }
+}
+
+#[inline(always)]
+fn window<'g>(
+    grid: &SlamGrid,
+    cfg: &ScoreConfig,
+    e: (f64, f64),
+    (ex, ey): (i32, i32),
+    (fx, fy): (i32, i32),
+    hit_cell: impl Fn(i32, i32) -> Option<&'g crate::grid::Cell>,
+    free_cell: impl Fn(i32, i32) -> Option<&'g crate::grid::Cell>,
+) -> Option<f64> {
+    let k = cfg.kernel;
+    let thr = cfg.occupied_threshold;
     let mut best = f64::INFINITY;
     for dy in -k..=k {
         for dx in -k..=k {
-            let Some(c) = grid.cell(ex + dx, ey + dy) else {
+            let Some(c) = hit_cell(ex + dx, ey + dy) else {
                 continue;
             };
-            if !c.is_occupied(cfg.occupied_threshold) {
-                continue;
-            }
-            let free_ok = grid
-                .cell(fx + dx, fy + dy)
-                .is_none_or(|c| !c.is_occupied(cfg.occupied_threshold));
-            if !free_ok {
+            if !c.is_occupied(thr)
+                || free_cell(fx + dx, fy + dy).is_some_and(|c| c.is_occupied(thr))
+            {
                 continue;
             }
             let (mx, my) = grid.hit_mean(ex + dx, ey + dy, c);
-            let d2 = (mx - e.0).powi(2) + (my - e.1).powi(2);
-            best = best.min(d2);
+            best = best.min((mx - e.0).powi(2) + (my - e.1).powi(2));
         }
     }
     best.is_finite().then_some(best)

@@ -88,6 +88,9 @@ pub struct SlamConfig {
     /// (offline smoothing of the output trajectory); else chained from the previous one.
     pub interpolate_trajectory: bool,
     pub seed: u64,
+    /// Cells whose reflection probability exceeds this are occupied in the saved map
+    /// (GMapping ROS `occ_thresh`).
+    pub map_occupied_threshold: f32,
 }
 
 impl Default for SlamConfig {
@@ -109,6 +112,7 @@ impl Default for SlamConfig {
             jitter: JitterConfig::default(),
             interpolate_trajectory: true,
             seed: 0,
+            map_occupied_threshold: 0.25,
         }
     }
 }

@@ -286,7 +286,9 @@ impl Slam {
 
     /// The best particle's map.
     pub fn map(&self) -> OccupancyMap {
-        self.particles[self.best_index()].map.to_occupancy_map()
+        self.particles[self.best_index()]
+            .map
+            .to_occupancy_map(self.cfg.map_occupied_threshold)
     }
 
     /// Tiles alive across all particles (shared ones once) and their bytes.
