@@ -180,7 +180,7 @@ proptest! {
         }
         prop_assert!(covered > 0);
         for r in &s.ranges {
-            prop_assert!(r.is_infinite() || (*r as f64 - d).abs() < 1e-4 * d.max(1.0));
+            prop_assert!(!r.is_finite() || (*r as f64 - d).abs() < 1e-4 * d.max(1.0));
         }
     }
 
@@ -217,8 +217,11 @@ proptest! {
         let mut proj = CloudProjector::new(cfg, mount).unwrap();
         let a = proj.project(&all, 0.0);
         let b = proj.project(&inside, 0.0);
-        prop_assert_eq!(&a.ranges, &b.ranges);
+        // Same returns; out-of-band points may only turn "unseen" (NaN) into "empty" (inf).
+        for (ra, rb) in a.ranges.iter().zip(&b.ranges) {
+            prop_assert!(ra == rb || (!ra.is_finite() && !rb.is_finite()), "{} vs {}", ra, rb);
+        }
         let c = proj.project(&outside, 0.0);
-        prop_assert!(c.ranges.iter().all(|r| *r == f32::INFINITY));
+        prop_assert!(c.ranges.iter().all(|r| !r.is_finite()));
     }
 }

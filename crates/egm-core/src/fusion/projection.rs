@@ -6,7 +6,8 @@
 //! floor out, table tops in) and `range_min ≤ √(x²+y²) ≤ range_max`, and binned by bearing;
 //! each bin keeps its nearest point. Points with any NaN/±inf coordinate are dropped.
 //! Empty bins read `+inf` (REP 117 "no return"), or `range_max + inf_epsilon` with
-//! `use_inf = false`. The output scan is in `base_link`: its ranges are measured from the
+//! `use_inf = false`; bins that no valid point fell in at any height (outside the
+//! sensor's field of view) read NaN unless `unseen_nan = false`. The output scan is in `base_link`: its ranges are measured from the
 //! `base_link` origin. Differences from ROS (on purpose): bins are centred on beam angles
 //! (see [`super::bins`]), a point exactly at `angle_max` is kept in the last bin instead of
 //! indexing one past the end, and a full-circle span wraps at ±π.
@@ -39,6 +40,11 @@ pub struct ProjectionConfig {
     pub use_inf: bool,
     /// Added to `range_max` for empty bins when `use_inf` is false (m).
     pub inf_epsilon: f64,
+    /// Bins that no valid point fell in at all, at any height (bearings outside the
+    /// camera's field of view), read NaN ("no information", REP 117) instead of the empty
+    /// value, so a 90° camera does not claim free space behind the robot. `false` gives
+    /// ROS's behaviour (every bin without a kept point is empty).
+    pub unseen_nan: bool,
 }
 
 impl Default for ProjectionConfig {
@@ -53,6 +59,7 @@ impl Default for ProjectionConfig {
             range_max: 10.0,
             use_inf: true,
             inf_epsilon: 1.0,
+            unseen_nan: true,
         }
     }
 }
@@ -104,6 +111,9 @@ impl ProjectionConfig {
     }
 }
 
+const UNSEEN: f32 = f32::INFINITY;
+const SEEN: f32 = f32::MAX;
+
 /// A coordinate type a cloud may come in (numpy gives f32 or f64).
 pub trait CloudScalar: Copy + Send + Sync {
     fn to_f32(self) -> f32;
@@ -141,7 +151,8 @@ pub struct CloudProjector {
     /// Row-major rotation (sensor → base_link) and translation, in f32 for the point loop.
     rot: [f32; 9],
     trans: [f32; 3],
-    /// Nearest squared range per bin.
+    /// Nearest squared range per bin; `UNSEEN` = no point at all, `SEEN` = points but none
+    /// kept (one array, updated with `min`, keeps the loop branch-light).
     best_r2: Vec<f32>,
 }
 
@@ -192,7 +203,7 @@ impl CloudProjector {
         let t = self.trans;
         let bins = self.bins;
         let best = &mut self.best_r2[..];
-        best.fill(f32::INFINITY);
+        best.fill(UNSEEN);
         let mut invalid = 0usize;
         let mut kept = 0usize;
         for p in points {
@@ -203,21 +214,20 @@ impl CloudProjector {
                 continue;
             }
             let z = r[6] * px + r[7] * py + r[8] * pz + t[2];
-            // Written so a NaN z (inf·0 cannot occur here, but be safe) is dropped.
-            if !(z >= zmin && z <= zmax) {
-                continue;
-            }
             let x = r[0] * px + r[1] * py + r[2] * pz + t[0];
             let y = r[3] * px + r[4] * py + r[5] * pz + t[1];
             let r2 = x * x + y * y;
-            if !(r2 >= rmin2 && r2 <= rmax2) {
-                continue;
+            if r2 < rmin2 {
+                continue; // the robot itself, or too near to trust
             }
-            if let Some(k) = bins.index_f32(fast_atan2(y, x)) {
+            let Some(k) = bins.index_f32(fast_atan2(y, x)) else {
+                continue;
+            };
+            if z >= zmin && z <= zmax && r2 <= rmax2 {
                 kept += 1;
-                if r2 < best[k] {
-                    best[k] = r2;
-                }
+                best[k] = best[k].min(r2);
+            } else {
+                best[k] = best[k].min(SEEN); // looked this way, nothing in the band
             }
         }
         let empty = if cfg.use_inf {
@@ -225,16 +235,22 @@ impl CloudProjector {
         } else {
             (cfg.range_max + cfg.inf_epsilon) as f32
         };
+        let unseen = if cfg.unseen_nan { f32::NAN } else { empty };
         out.stamp = stamp;
         out.angle_min = bins.angle_min as f32;
         out.angle_increment = bins.increment as f32;
         out.range_min = cfg.range_min as f32;
         out.range_max = cfg.range_max as f32;
         out.ranges.clear();
-        out.ranges.extend(
-            best.iter()
-                .map(|&b| if b.is_finite() { b.sqrt() } else { empty }),
-        );
+        out.ranges.extend(best.iter().map(|&b| {
+            if b == UNSEEN {
+                unseen
+            } else if b == SEEN {
+                empty
+            } else {
+                b.sqrt()
+            }
+        }));
         ProjectionStats {
             points: points.len(),
             invalid,
@@ -327,6 +343,7 @@ mod tests {
     fn nearest_point_wins_and_empty_is_inf() {
         let cfg = ProjectionConfig {
             angle_increment: PI / 180.0,
+            unseen_nan: false,
             ..ProjectionConfig::default()
         };
         let pts = [[2.0f32, 0.0, 0.5], [1.5, 0.0, 0.5], [3.0, 0.0, 0.5]];
@@ -351,7 +368,10 @@ mod tests {
         let s = p.project(&[[1.0f32, 0.0, -0.4]], 0.0);
         assert!(s.ranges.iter().any(|r| r.is_finite()));
         let s = p.project(&[[1.0f32, 0.0, -0.49]], 0.0);
-        assert!(s.ranges.iter().all(|r| r.is_infinite()));
+        assert!(s.ranges.iter().all(|r| !r.is_finite()));
+        // The floor point's bin was seen (empty = +inf); all others unseen (NaN).
+        assert_eq!(s.ranges[360], f32::INFINITY);
+        assert_eq!(s.ranges.iter().filter(|r| r.is_nan()).count(), 719);
     }
 
     #[test]
@@ -406,6 +426,7 @@ mod tests {
             use_inf: false,
             range_max: 4.0,
             inf_epsilon: 0.5,
+            unseen_nan: false,
             ..ProjectionConfig::default()
         };
         let s = project_cloud::<f32>(&[], level(0.0), cfg, 0.0).unwrap();
