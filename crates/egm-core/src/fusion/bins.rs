@@ -111,21 +111,26 @@ impl AngleBins {
     }
 
     /// The beam a bearing (any angle in [-π, π], e.g. from atan2) falls in, or `None`
-    /// when outside a partial fan. f32 for the per-point hot path.
+    /// when outside a partial fan. f32 for the per-point hot path (see [`BinLanes`]).
     #[inline]
     pub fn index_f32(&self, bearing: f32) -> Option<usize> {
-        let mut t = bearing - self.min_wrapped;
-        if t < 0.0 {
-            t += std::f32::consts::TAU;
-        }
-        if self.full_circle {
-            let k = (t * self.inv_inc_f32 + 0.5) as usize;
-            Some(if k >= self.n { k - self.n } else { k })
-        } else if t <= self.span_f32 {
-            let k = (t * self.inv_inc_f32 + 0.5) as usize;
-            Some(k.min(self.n - 1))
-        } else {
-            None
+        let k = self.lanes().index_or(bearing, -1);
+        (k >= 0).then_some(k as usize)
+    }
+
+    /// The few constants of the branch-free f32 binning, for loops that inline it.
+    #[inline]
+    pub(crate) fn lanes(&self) -> BinLanes {
+        BinLanes {
+            min_wrapped: self.min_wrapped,
+            inv_inc: self.inv_inc_f32,
+            n: self.n as i32,
+            wrap: self.full_circle,
+            span_limit: if self.full_circle {
+                f32::INFINITY
+            } else {
+                self.span_f32
+            },
         }
     }
 
@@ -143,6 +148,46 @@ impl AngleBins {
             Some(k.min(self.n - 1))
         } else {
             None
+        }
+    }
+}
+
+/// Branch-free binning constants (see [`AngleBins::lanes`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct BinLanes {
+    min_wrapped: f32,
+    inv_inc: f32,
+    n: i32,
+    wrap: bool,
+    span_limit: f32,
+}
+
+impl BinLanes {
+    /// The beam of `bearing`, or `outside` when outside a partial fan or not finite;
+    /// selects only (i32 lanes), so LLVM vectorises the loop it sits in.
+    #[inline(always)]
+    pub(crate) fn index_or(&self, bearing: f32, outside: i32) -> i32 {
+        let t = bearing - self.min_wrapped;
+        let t = if t < 0.0 {
+            t + std::f32::consts::TAU
+        } else {
+            t
+        };
+        // Round to nearest through the float's bits (t·inv ∈ [0, 2²²) here): adding 2²³
+        // puts the integer in the mantissa. A plain `as i32` is saturating in Rust and
+        // LLVM scalarises it in the point loop. NaN gives garbage here and is sent
+        // `outside` below.
+        let k = (t * self.inv_inc + 8_388_608.0).to_bits() as i32 - 0x4B00_0000;
+        let k = if self.wrap && k >= self.n {
+            k - self.n
+        } else {
+            k
+        };
+        let k = k.min(self.n - 1);
+        if t <= self.span_limit {
+            k
+        } else {
+            outside
         }
     }
 }
@@ -184,10 +229,8 @@ pub fn fast_atan2(y: f32, x: f32) -> f32 {
     let ax = x.abs();
     let ay = y.abs();
     let mx = ax.max(ay);
-    if mx == 0.0 {
-        return 0.0;
-    }
-    let a = ax.min(ay) / mx;
+    // mx = 0 only for (0, 0); the select keeps the function branch-free.
+    let a = if mx > 0.0 { ax.min(ay) / mx } else { 0.0 };
     let s = a * a;
     let mut r = a
         * (0.999_977_26
@@ -204,6 +247,33 @@ pub fn fast_atan2(y: f32, x: f32) -> f32 {
         -r
     } else {
         r
+    }
+}
+
+#[cfg(test)]
+mod branchless_tests {
+    use super::*;
+
+    #[test]
+    fn f32_index_matches_f64_index() {
+        for b in [
+            AngleBins::span(-PI, PI, PI / 360.0, "p").unwrap(),
+            AngleBins::span(-1.0, 1.0, 0.01, "p").unwrap(),
+            AngleBins::span(2.5, 4.0, 0.02, "p").unwrap(),
+        ] {
+            for i in 0..100_000 {
+                let a = (-PI + TAU * i as f64 / 100_000.0) as f32;
+                let t = (a as f64 - b.angle_min).rem_euclid(TAU);
+                let frac = (t / b.increment).rem_euclid(1.0);
+                // Bin borders and fan ends: f32 and f64 may round either way there.
+                let near_end = (t - b.span64).abs() < 1e-4 || TAU - t < 1e-4 || t < 1e-4;
+                if (frac - 0.5).abs() < 1e-3 || (!b.full_circle && near_end) {
+                    continue;
+                }
+                assert_eq!(b.index_f32(a), b.index(a as f64), "bearing {a}");
+            }
+            assert_eq!(b.lanes().index_or(f32::NAN, 7777), 7777);
+        }
     }
 }
 

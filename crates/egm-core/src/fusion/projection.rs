@@ -175,7 +175,7 @@ impl CloudProjector {
             bins,
             rot,
             trans: [t.x as f32, t.y as f32, t.z as f32],
-            best_r2: vec![f32::INFINITY; bins.n],
+            best_r2: vec![UNSEEN; bins.n + 1],
         })
     }
 
@@ -204,30 +204,46 @@ impl CloudProjector {
         let bins = self.bins;
         let best = &mut self.best_r2[..];
         best.fill(UNSEEN);
+        let trash = bins.n as i32; // extra last bin for dropped points: no branch per point
+        let lanes = bins.lanes();
         let mut invalid = 0usize;
         let mut kept = 0usize;
-        for p in points {
-            let (px, py, pz) = (p[0].to_f32(), p[1].to_f32(), p[2].to_f32());
-            // Any NaN/inf makes the sum non-finite: one test instead of three.
-            if !(px + py + pz).is_finite() {
-                invalid += 1;
-                continue;
+        // Per chunk: de-interleave to SoA, then branch-free arithmetic that LLVM vectorises
+        // (bin index and value per point), then the scatter-min, which cannot be.
+        const CHUNK: usize = 256;
+        let (mut xs, mut ys, mut zs) = ([0f32; CHUNK], [0f32; CHUNK], [0f32; CHUNK]);
+        let mut ks = [0i32; CHUNK];
+        let mut vs = [0f32; CHUNK];
+        for chunk in points.chunks(CHUNK) {
+            let len = chunk.len();
+            for (i, p) in chunk.iter().enumerate() {
+                xs[i] = p[0].to_f32();
+                ys[i] = p[1].to_f32();
+                zs[i] = p[2].to_f32();
             }
-            let z = r[6] * px + r[7] * py + r[8] * pz + t[2];
-            let x = r[0] * px + r[1] * py + r[2] * pz + t[0];
-            let y = r[3] * px + r[4] * py + r[5] * pz + t[1];
-            let r2 = x * x + y * y;
-            if r2 < rmin2 {
-                continue; // the robot itself, or too near to trust
+            let mut bad = 0u32;
+            for i in 0..len {
+                let (px, py, pz) = (xs[i], ys[i], zs[i]);
+                // Any NaN/inf makes the sum non-finite: one test instead of three.
+                let finite = (px + py + pz).is_finite();
+                let z = r[6] * px + r[7] * py + r[8] * pz + t[2];
+                let x = r[0] * px + r[1] * py + r[2] * pz + t[0];
+                let y = r[3] * px + r[4] * py + r[5] * pz + t[1];
+                let r2 = x * x + y * y;
+                let k = lanes.index_or(fast_atan2(y, x), trash);
+                // Too near (the robot itself) or invalid: dropped, not even "seen".
+                let valid = finite & (r2 >= rmin2);
+                let in_band = (z >= zmin) & (z <= zmax) & (r2 <= rmax2);
+                bad += (!finite) as u32;
+                // Out of the band: "looked this way, nothing there" (SEEN).
+                vs[i] = if in_band { r2 } else { SEEN };
+                ks[i] = if valid { k } else { trash };
             }
-            let Some(k) = bins.index_f32(fast_atan2(y, x)) else {
-                continue;
-            };
-            if z >= zmin && z <= zmax && r2 <= rmax2 {
-                kept += 1;
-                best[k] = best[k].min(r2);
-            } else {
-                best[k] = best[k].min(SEEN); // looked this way, nothing in the band
+            invalid += bad as usize;
+            for (&k, &v) in ks[..len].iter().zip(&vs[..len]) {
+                kept += ((v != SEEN) & (k != trash)) as usize;
+                let b = &mut best[k as usize];
+                *b = b.min(v);
             }
         }
         let empty = if cfg.use_inf {
@@ -242,7 +258,7 @@ impl CloudProjector {
         out.range_min = cfg.range_min as f32;
         out.range_max = cfg.range_max as f32;
         out.ranges.clear();
-        out.ranges.extend(best.iter().map(|&b| {
+        out.ranges.extend(best[..bins.n].iter().map(|&b| {
             if b == UNSEEN {
                 unseen
             } else if b == SEEN {
