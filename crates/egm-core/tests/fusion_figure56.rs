@@ -2,6 +2,7 @@
 //! lamp (thin pole, wide head) and a person (two legs, a torso). A LiDAR 0.3 m up sees
 //! only legs and the pole; fusing an RGB-D cloud adds the table top's edge, the lamp head
 //! and the body as continuous boundaries.
+#![allow(clippy::unwrap_used)] // tests may panic
 
 use egm_core::fusion::{
     AngleBins, MergerConfig, NoMotion, ProjectionConfig, ScanMerger, SensorConfig,

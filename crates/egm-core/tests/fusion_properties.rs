@@ -1,4 +1,5 @@
 //! Property tests of the fusion layer (issue 3, "Done when").
+#![allow(clippy::unwrap_used)] // tests may panic
 
 use egm_core::fusion::{
     project_cloud, AngleBins, CloudProjector, MergerConfig, NoMotion, ProjectionConfig, ScanMerger,
@@ -96,12 +97,11 @@ proptest! {
                 want[k] = want[k].min(r);
             }
         }
-        for k in 0..720 {
-            if want[k].is_finite() {
-                prop_assert!((out.ranges[k] - want[k]).abs() <= 1e-5 * want[k],
-                    "bin {}: {} vs {}", k, out.ranges[k], want[k]);
+        for (k, (&w, &got)) in want.iter().zip(&out.ranges).enumerate() {
+            if w.is_finite() {
+                prop_assert!((got - w).abs() <= 1e-5 * w, "bin {}: {} vs {}", k, got, w);
             } else {
-                prop_assert!(!out.ranges[k].is_finite(), "bin {} got {}", k, out.ranges[k]);
+                prop_assert!(!got.is_finite(), "bin {} got {}", k, got);
             }
         }
     }

@@ -2,6 +2,7 @@
 //! (silent, then sending NaN), later comes back; a camera briefly sends truncated clouds.
 //! The merged stream never stops, the status names the failing sensor, and once it is
 //! back the output is what it was before the failure.
+#![allow(clippy::unwrap_used)] // tests may panic
 
 use egm_core::fusion::{
     GarbageReason, MergerConfig, NoMotion, ProjectionConfig, ScanMerger, SensorConfig, SensorState,
@@ -58,7 +59,7 @@ fn camera(mount: &Pose3, w: usize, h: usize) -> Vec<[f32; 3]> {
     let mut pts = Vec::with_capacity(w * h);
     for v in 0..h {
         for u in 0..w {
-            if (u + v * w) % 20 == 0 {
+            if (u + v * w).is_multiple_of(20) {
                 pts.push([f32::NAN; 3]);
                 continue;
             }

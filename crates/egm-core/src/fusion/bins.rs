@@ -236,7 +236,7 @@ pub fn fast_atan2(y: f32, x: f32) -> f32 {
         * (0.999_977_26
             + s * (-0.332_623_47
                 + s * (0.193_543_46
-                    + s * (-0.116_432_87 + s * (0.052_653_32 + s * -0.011_721_20)))));
+                    + s * (-0.116_432_87 + s * (0.052_653_32 + s * -0.011_721_2)))));
     if ay > ax {
         r = FRAC_PI_2 - r;
     }
@@ -251,6 +251,7 @@ pub fn fast_atan2(y: f32, x: f32) -> f32 {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may panic
 mod branchless_tests {
     use super::*;
 
@@ -278,6 +279,7 @@ mod branchless_tests {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may panic
 mod tests {
     use super::*;
 

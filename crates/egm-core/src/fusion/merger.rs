@@ -613,6 +613,7 @@ impl ScanMerger {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may panic
 mod tests {
     use super::super::odometry::NoMotion;
     use super::*;

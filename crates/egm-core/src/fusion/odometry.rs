@@ -144,6 +144,7 @@ impl Odometry for OdometryBuffer {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may panic
 mod tests {
     use super::*;
 

@@ -344,6 +344,7 @@ pub(crate) fn check_mount(m: &Pose3, what: &str) -> Result<()> {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may panic
 mod tests {
     use super::*;
     use std::f64::consts::PI;

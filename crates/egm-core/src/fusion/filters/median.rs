@@ -77,6 +77,7 @@ impl ScanFilter for MedianFilter {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may panic
 mod tests {
     use super::super::scan_of;
     use super::*;

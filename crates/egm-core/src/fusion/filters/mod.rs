@@ -163,6 +163,7 @@ pub(crate) fn scan_of(ranges: &[f32]) -> LaserScan {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may panic
 mod tests {
     use super::*;
 

@@ -78,6 +78,7 @@ impl ScanFilter for NonFiniteConfig {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may panic
 mod tests {
     use super::super::scan_of;
     use super::*;

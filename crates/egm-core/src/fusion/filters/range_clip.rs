@@ -76,6 +76,7 @@ impl ScanFilter for RangeClipConfig {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may panic
 mod tests {
     use super::super::scan_of;
     use super::*;

@@ -86,6 +86,7 @@ impl ScanFilter for SpatialMovingAverage {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may panic
 mod tests {
     use super::super::scan_of;
     use super::*;

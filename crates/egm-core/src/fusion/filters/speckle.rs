@@ -98,6 +98,7 @@ impl ScanFilter for SpeckleFilter {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may panic
 mod tests {
     use super::super::scan_of;
     use super::*;

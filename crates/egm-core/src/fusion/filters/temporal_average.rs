@@ -130,6 +130,7 @@ impl ScanFilter for TemporalMovingAverage {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may panic
 mod tests {
     use super::super::scan_of;
     use super::*;
