@@ -5,15 +5,12 @@
 use crate::errors::to_py;
 use egm_core::fusion::{
     CloudProjector, CloudScalar, FilterChain, FilterConfig, GarbageReason, InputVerdict,
-    MergerConfig, NoMotion, OdometryBuffer, ProjectionConfig, ScanFilter, ScanHeader,
-    ScanMerger, SensorConfig, SensorKind, SensorState,
+    MergerConfig, NoMotion, OdometryBuffer, ProjectionConfig, ScanFilter, ScanHeader, ScanMerger,
+    SensorConfig, SensorKind, SensorState,
 };
 use egm_core::geometry::Pose3;
 use egm_core::{EgmError, LaserScan, Pose2};
-use numpy::{
-    PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArray,
-    PyUntypedArrayMethods,
-};
+use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::sync::Mutex;
@@ -159,7 +156,11 @@ fn with_points<R: Send>(
     f64_fn: impl FnOnce(&[[f64; 3]]) -> R + Send,
 ) -> R {
     fn view<T: CloudScalar + numpy::Element + Copy>(a: &PyReadonlyArray2<'_, T>) -> Vec<[T; 3]> {
-        a.as_array().rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect()
+        a.as_array()
+            .rows()
+            .into_iter()
+            .map(|r| [r[0], r[1], r[2]])
+            .collect()
     }
     match pts {
         Points::F32(a) => match a.as_slice() {
@@ -218,11 +219,16 @@ fn project_cloud<'py>(
     scan_dict(py, &scan)
 }
 
-fn ranges_of<'py>(py: Python<'py>, obj: &Bound<'py, PyAny>) -> PyResult<PyReadonlyArray1<'py, f32>> {
+fn ranges_of<'py>(
+    py: Python<'py>,
+    obj: &Bound<'py, PyAny>,
+) -> PyResult<PyReadonlyArray1<'py, f32>> {
     if let Ok(a) = obj.extract::<PyReadonlyArray1<'py, f32>>() {
         return Ok(a);
     }
-    let arr = py.import("numpy")?.call_method1("asarray", (obj, "float32"))?;
+    let arr = py
+        .import("numpy")?
+        .call_method1("asarray", (obj, "float32"))?;
     let untyped = arr.cast::<PyUntypedArray>()?;
     if untyped.ndim() != 1 {
         return Err(to_py(EgmError::ShapeMismatch {
@@ -249,7 +255,8 @@ fn filter_scan<'py>(
     range_max: f32,
     stamp: f64,
 ) -> PyResult<Bound<'py, PyArray1<f32>>> {
-    let mut chain = FilterChain::from_configs(&filter_configs(py, Some(filters))?).map_err(to_py)?;
+    let mut chain =
+        FilterChain::from_configs(&filter_configs(py, Some(filters))?).map_err(to_py)?;
     let r = ranges_of(py, ranges)?;
     let mut scan = LaserScan {
         stamp,
@@ -391,15 +398,29 @@ impl PyScanMerger {
     }
 
     /// Hands in an (n, 3) cloud (sensor frame); projected and filtered with the GIL released.
-    fn add_cloud(&self, py: Python<'_>, id: &str, points: &Bound<'_, PyAny>, stamp: f64) -> PyResult<String> {
+    fn add_cloud(
+        &self,
+        py: Python<'_>,
+        id: &str,
+        points: &Bound<'_, PyAny>,
+        stamp: f64,
+    ) -> PyResult<String> {
         let pts = points_of(py, points)?;
         let inner = &self.inner;
         let poisoned = || EgmError::invalid("ScanMerger", "lock", "poisoned by an earlier panic");
         let run32 = |p: &[[f32; 3]]| -> Result<InputVerdict, EgmError> {
-            inner.lock().map_err(|_| poisoned())?.merger.add_cloud(id, p, stamp)
+            inner
+                .lock()
+                .map_err(|_| poisoned())?
+                .merger
+                .add_cloud(id, p, stamp)
         };
         let run64 = |p: &[[f64; 3]]| -> Result<InputVerdict, EgmError> {
-            inner.lock().map_err(|_| poisoned())?.merger.add_cloud(id, p, stamp)
+            inner
+                .lock()
+                .map_err(|_| poisoned())?
+                .merger
+                .add_cloud(id, p, stamp)
         };
         let v = with_points(py, &pts, run32, run64).map_err(to_py)?;
         Ok(verdict_str(&v))
@@ -417,7 +438,11 @@ impl PyScanMerger {
     /// Merges at time `now` (your clock, ≥ the sensors' stamps); returns (angle_min,
     /// angle_increment, ranges float32 array) of the 360° scan. Its stamp (the newest
     /// input used) is `last_stamp`.
-    fn merge<'py>(&self, py: Python<'py>, now: f64) -> PyResult<(f32, f32, Bound<'py, PyArray1<f32>>)> {
+    fn merge<'py>(
+        &self,
+        py: Python<'py>,
+        now: f64,
+    ) -> PyResult<(f32, f32, Bound<'py, PyArray1<f32>>)> {
         let inner = &self.inner;
         let out = py.detach(|| -> Result<(f32, f32, Vec<f32>), EgmError> {
             let mut g = inner

@@ -767,6 +767,38 @@ mod tests {
     }
 
     #[test]
+    fn cloud_inputs_checked() {
+        let mut m = ScanMerger::new(MergerConfig::default()).unwrap();
+        let mut cfg = SensorConfig::cloud("cam", Pose3::default(), ProjectionConfig::default());
+        cfg.expected_size = Some(2);
+        m.add_sensor(cfg).unwrap();
+        let e = m
+            .add_cloud_flat("cam", &[1.0f32, 0.0, 0.5, 2.0], 0.0)
+            .unwrap_err();
+        assert!(matches!(e, EgmError::ShapeMismatch { got: 4, .. }), "{e}");
+        assert_eq!(
+            m.add_cloud::<f32>("cam", &[], 0.0).unwrap(),
+            InputVerdict::Garbage(GarbageReason::EmptyCloud)
+        );
+        assert_eq!(
+            m.add_cloud("cam", &[[f32::NAN; 3]; 2], 0.0).unwrap(),
+            InputVerdict::Garbage(GarbageReason::AllNan)
+        );
+        assert_eq!(
+            m.add_cloud("cam", &[[1.0f32, 0.0, 0.5]], 0.0).unwrap(),
+            InputVerdict::Garbage(GarbageReason::Size {
+                expected: 2,
+                got: 1
+            })
+        );
+        let v = m.add_cloud_flat("cam", &[1.0f64, 0.0, 0.5, 1.0, 0.01, 0.5], 0.1);
+        assert_eq!(v.unwrap(), InputVerdict::Accepted);
+        let out = m.merge(0.1, &NoMotion).unwrap();
+        assert!((out.ranges[360] - 1.0).abs() < 1e-4);
+        assert!(m.add_scan("cam", &scan(0.2, vec![1.0; 720])).is_err());
+    }
+
+    #[test]
     fn out_of_order_is_ignored() {
         let mut m = merger_with(&["a"]);
         m.add_scan("a", &scan(1.0, vec![1.0; 720])).unwrap();
