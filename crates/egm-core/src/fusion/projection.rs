@@ -208,22 +208,16 @@ impl CloudProjector {
         let lanes = bins.lanes();
         let mut invalid = 0usize;
         let mut kept = 0usize;
-        // Per chunk: de-interleave to SoA, then branch-free arithmetic that LLVM vectorises
-        // (bin index and value per point), then the scatter-min, which cannot be.
+        // Per chunk: branch-free arithmetic that LLVM vectorises (bin index and value per
+        // point, interleaved loads of the xyz triples), then the scatter-min, which cannot be.
         const CHUNK: usize = 256;
-        let (mut xs, mut ys, mut zs) = ([0f32; CHUNK], [0f32; CHUNK], [0f32; CHUNK]);
         let mut ks = [0i32; CHUNK];
         let mut vs = [0f32; CHUNK];
         for chunk in points.chunks(CHUNK) {
             let len = chunk.len();
-            for (i, p) in chunk.iter().enumerate() {
-                xs[i] = p[0].to_f32();
-                ys[i] = p[1].to_f32();
-                zs[i] = p[2].to_f32();
-            }
             let mut bad = 0u32;
-            for i in 0..len {
-                let (px, py, pz) = (xs[i], ys[i], zs[i]);
+            for (i, p) in chunk.iter().enumerate() {
+                let (px, py, pz) = (p[0].to_f32(), p[1].to_f32(), p[2].to_f32());
                 // Any NaN/inf makes the sum non-finite: one test instead of three.
                 let finite = (px + py + pz).is_finite();
                 let z = r[6] * px + r[7] * py + r[8] * pz + t[2];
