@@ -106,6 +106,17 @@ impl SensorConfig {
         }
     }
 
+    /// A level LiDAR at a planar mounting (x, y, yaw) in base_link.
+    pub fn laser_2d(id: impl Into<String>, mount: Pose2) -> Self {
+        let m = Pose3 {
+            x: mount.x,
+            y: mount.y,
+            yaw: mount.theta,
+            ..Pose3::default()
+        };
+        Self::laser(id, m)
+    }
+
     pub fn cloud(id: impl Into<String>, mount: Pose3, projection: ProjectionConfig) -> Self {
         SensorConfig {
             kind: SensorKind::Cloud(projection),
@@ -643,12 +654,8 @@ mod tests {
     fn mount_offset_and_yaw_are_applied() {
         let mut m = ScanMerger::new(MergerConfig::default()).unwrap();
         // A rear LiDAR 0.3 m behind base_link, looking backwards.
-        let mount = Pose3 {
-            x: -0.3,
-            yaw: PI,
-            ..Pose3::default()
-        };
-        m.add_sensor(SensorConfig::laser("rear", mount)).unwrap();
+        let mount = Pose2::new(-0.3, 0.0, PI);
+        m.add_sensor(SensorConfig::laser_2d("rear", mount)).unwrap();
         let mut r = vec![f32::INFINITY; 720];
         r[360] = 2.0; // straight ahead of the sensor = straight behind the robot
         assert_eq!(
