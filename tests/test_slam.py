@@ -2,10 +2,9 @@
 
 import json
 
+import egm_py
 import numpy as np
 import pytest
-
-import egm_py
 from egm_py import EgmFormatError, LaserLog, Slam
 from egm_py.cli import main
 
@@ -22,7 +21,11 @@ def flaser(n, stamp, ranges=None, x=0.0):
 
 
 def test_malformed_carmen_line_names_file_line_and_token(tmp_path):
-    log = write(tmp_path, "bad.clf", "# header\n" + flaser(3, 1.0) + "FLASER 3 1.0 oops 2.0 0 0 0 0 0 0 2 h 2\n")
+    log = write(
+        tmp_path,
+        "bad.clf",
+        "# header\n" + flaser(3, 1.0) + "FLASER 3 1.0 oops 2.0 0 0 0 0 0 0 2 h 2\n",
+    )
     with pytest.raises(EgmFormatError) as e:
         LaserLog.read_carmen(str(log))
     msg = str(e.value)
@@ -83,13 +86,20 @@ def test_relations_without_matching_stamps_is_an_error(tmp_path):
 
 def test_from_arrays_checks_shapes():
     with pytest.raises(ValueError, match="odom"):
-        LaserLog.from_arrays(np.zeros(3), np.zeros((2, 3)), np.zeros((3, 5), np.float32), -1.0, 0.5, 0.0, 10.0)
+        LaserLog.from_arrays(
+            np.zeros(3), np.zeros((2, 3)), np.zeros((3, 5), np.float32), -1.0, 0.5, 0.0, 10.0
+        )
     with pytest.raises(ValueError, match="ranges"):
-        LaserLog.from_arrays(np.zeros(3), np.zeros((3, 3)), np.zeros((2, 5), np.float32), -1.0, 0.5, 0.0, 10.0)
+        LaserLog.from_arrays(
+            np.zeros(3), np.zeros((3, 3)), np.zeros((2, 5), np.float32), -1.0, 0.5, 0.0, 10.0
+        )
 
 
 def test_api_exposes_particles_map_and_trajectory(tmp_path):
-    lines = "".join(flaser(20, 0.1 * i, [3.0 + 0.01 * (k % 5) for k in range(20)], x=0.02 * i) for i in range(80))
+    lines = "".join(
+        flaser(20, 0.1 * i, [3.0 + 0.01 * (k % 5) for k in range(20)], x=0.02 * i)
+        for i in range(80)
+    )
     log = LaserLog.read_carmen(str(write(tmp_path, "walk.clf", lines)))
     slam = Slam("egm", particles=7, seed=3)
     slam.process_log(log)
@@ -121,7 +131,9 @@ def test_aces_maps_with_small_local_error(datasets):
     log = egm_py.open_log(datasets / "aces" / "aces.clf")
     slam = Slam("egm", seed=1)
     slam.process_log(log, 0, 2000)
-    r = json.loads(egm_py.evaluate_relations(slam.trajectory(), str(datasets / "aces" / "aces.relations")))
+    r = json.loads(
+        egm_py.evaluate_relations(slam.trajectory(), str(datasets / "aces" / "aces.relations"))
+    )
     assert r["matched"] > 200
     assert r["trans"]["mean"] < 0.08, r["trans"]
     assert r["rot_deg"]["mean"] < 2.0, r["rot_deg"]

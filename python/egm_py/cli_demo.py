@@ -63,7 +63,11 @@ def run_demo(args) -> int:
     summary = {}
     for preset in ("egm", "gm"):
         v = np.array([r["ate_m"] for r in rows if r["preset"] == preset])
-        summary[preset] = {"median": float(np.median(v)), "min": float(v.min()), "max": float(v.max())}
+        summary[preset] = {
+            "median": float(np.median(v)),
+            "min": float(v.min()),
+            "max": float(v.max()),
+        }
     summary["odometry"] = {"ate_m": ate(odom, truth)}
     (out / "demo.json").write_text(json.dumps({"runs": rows, "summary": summary}, indent=1))
     fig, ax = plt.subplots(figsize=(8, 5.5))

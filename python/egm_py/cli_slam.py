@@ -50,7 +50,8 @@ def format_relations(r: dict) -> str:
     t, rot = r["trans"], r["rot_deg"]
     return (
         f"relations: {r['matched']} matched, {r['missed']} missed | "
-        f"translation {t['mean']:.4f} ± {t['std']:.4f} m | rotation {rot['mean']:.3f} ± {rot['std']:.3f} deg"
+        f"translation {t['mean']:.4f} ± {t['std']:.4f} m | "
+        f"rotation {rot['mean']:.3f} ± {rot['std']:.3f} deg"
     )
 
 
@@ -90,7 +91,8 @@ def run_slam(args) -> int:
         "per_update": stats,
     }
     print(
-        f"{len(log)} scans, {run['updates']} updates, {run['resamples']} resamplings in {wall:.1f} s "
+        f"{len(log)} scans, {run['updates']} updates, {run['resamples']} resamplings "
+        f"in {wall:.1f} s "
         f"(x{run['timing']['real_time_factor']:.0f} real time) -> {out}/"
     )
     if args.relations:

@@ -67,7 +67,9 @@ def read_bag(path: Path, scan_topic: str = "/scan", odom_topic: str = "/odom") -
         scans.sort(key=lambda s: s[0])
     beams = {len(r) for _, _, r in scans}
     if len(beams) != 1:
-        raise ValueError(f"{path}: scans on {scan_topic!r} have different beam counts {sorted(beams)}")
+        raise ValueError(
+            f"{path}: scans on {scan_topic!r} have different beam counts {sorted(beams)}"
+        )
     od = np.array(sorted(odom))
     stamps = np.array([s for _, s, _ in scans])
     # The latest odometry at or before each scan (the first one for scans before it).

@@ -144,6 +144,9 @@ impl LaserLog {
     }
 }
 
+/// (grid, resolution, origin) as returned by `Slam.map()`.
+type MapTuple<'py> = (Bound<'py, PyArray2<f32>>, f64, (f64, f64, f64));
+
 /// The RBPF SLAM (GMapping / Enhanced GMapping).
 #[pyclass(module = "egm_py._egm", name = "Slam")]
 pub struct PySlam {
@@ -260,10 +263,7 @@ impl PySlam {
 
     /// The best particle's map: (probabilities (H, W) float32 with -1 = unknown, row 0 at
     /// the bottom; resolution; origin (x, y, θ)).
-    fn map<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyArray2<f32>>, f64, (f64, f64, f64))> {
+    fn map<'py>(&self, py: Python<'py>) -> PyResult<MapTuple<'py>> {
         let m = py.detach(|| self.slam.map());
         let arr = PyArray1::from_vec(py, m.data).reshape([m.height, m.width])?;
         Ok((arr, m.resolution, (m.origin.x, m.origin.y, m.origin.theta)))

@@ -46,7 +46,7 @@ impl Cell {
     fn saturate(&mut self) {
         if self.visits == u8::MAX {
             self.visits = 128;
-            self.hits = ((self.hits as u16 + 1) / 2) as u8;
+            self.hits = (self.hits as u16).div_ceil(2) as u8;
         }
     }
 }
@@ -318,6 +318,15 @@ impl SlamGrid {
     }
 }
 
+impl SlamGrid {
+    /// Visits the address of every allocated tile (to count shared tiles once).
+    pub fn for_each_tile_ptr(&self, mut f: impl FnMut(usize)) {
+        for t in self.tiles.iter().flatten() {
+            f(Arc::as_ptr(t) as usize);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -366,14 +375,5 @@ mod tests {
         }
         let (cx, cy) = g.world_to_cell(1.0, 0.0);
         assert_eq!(g.cell(cx, cy).and_then(Cell::occupancy), Some(1.0));
-    }
-}
-
-impl SlamGrid {
-    /// Visits the address of every allocated tile (to count shared tiles once).
-    pub fn for_each_tile_ptr(&self, mut f: impl FnMut(usize)) {
-        for t in self.tiles.iter().flatten() {
-            f(Arc::as_ptr(t) as usize);
-        }
     }
 }
