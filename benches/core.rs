@@ -25,7 +25,7 @@ fn warmed_filter(particles: usize, scans: usize) -> (Slam, egm_core::synthetic::
 fn scan_matching(c: &mut Criterion) {
     let (slam, d) = warmed_filter(1, 300);
     let grid = &slam.particles()[0].map;
-    let scan = PreparedScan::new(&d.scans[300], &Pose2::IDENTITY, 30.0, 0.05, 0, false);
+    let scan = PreparedScan::new(&d.scans[300], &Pose2::IDENTITY, 30.0, 0.05, 0, 0.0);
     let matcher = HillClimbMatcher::default();
     let guess = slam.best_pose().compose(&Pose2::new(0.03, -0.02, 0.01));
     c.bench_function("scan_match/hill_climb_180_beams", |b| {

@@ -19,15 +19,15 @@ pub struct PreparedScan {
 
 impl PreparedScan {
     /// `usable_range`: hits beyond it are not matched and only clear free space up to it.
-    /// `clear_no_return`: whether no-return beams (+inf / ≥ range_max) clear free space up
-    /// to `usable_range`. NaN and readings below `range_min` are ignored.
+    /// `no_return_range`: no-return beams (+inf / ≥ range_max) clear free space up to this
+    /// range (0 = not at all). NaN and readings below `range_min` are ignored.
     pub fn new(
         scan: &LaserScan,
         mount: &Pose2,
         usable_range: f64,
         free_step: f64,
         beam_skip: usize,
-        clear_no_return: bool,
+        no_return_range: f64,
     ) -> Self {
         let mut p = PreparedScan {
             origin: (mount.x, mount.y),
@@ -51,8 +51,11 @@ impl PreparedScan {
                 }
                 p.rays.push(at(r));
                 p.ray_hit.push(true);
-            } else if is_hit || clear_no_return {
-                p.rays.push(at(usable_range.min(r)));
+            } else if is_hit {
+                p.rays.push(at(usable_range));
+                p.ray_hit.push(false);
+            } else if no_return_range > 0.0 {
+                p.rays.push(at(no_return_range));
                 p.ray_hit.push(false);
             }
         }

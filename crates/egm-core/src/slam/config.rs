@@ -65,8 +65,9 @@ pub struct SlamConfig {
     /// Beams are matched up to this range; longer ones only clear free space up to it (m)
     /// (GMapping `maxUrange`).
     pub usable_range: f64,
-    /// No-return beams (≥ range_max or +inf) clear free space up to `usable_range`.
-    pub clear_no_return: bool,
+    /// No-return beams (≥ range_max or +inf) clear free space up to this range (m);
+    /// 0 leaves them out of the map.
+    pub no_return_range: f64,
     /// Use every (beam_skip+1)-th beam in matching (GMapping `lskip`).
     pub beam_skip: usize,
     /// Update the filter after this much travel (m) (GMapping `linearUpdate`).
@@ -99,7 +100,7 @@ impl Default for SlamConfig {
             particles: 30,
             resolution: 0.05,
             usable_range: 30.0,
-            clear_no_return: true,
+            no_return_range: 30.0,
             beam_skip: 0,
             linear_update: 1.0,
             angular_update: 0.5,
@@ -171,6 +172,9 @@ impl SlamConfig {
         pos("resolution", self.resolution)?;
         pos("usable_range", self.usable_range)?;
         pos("obs_gain", self.obs_gain)?;
+        if !(self.no_return_range.is_finite() && self.no_return_range >= 0.0) {
+            return Err(EgmError::invalid("no_return_range", self.no_return_range, "must be finite and >= 0"));
+        }
         for (n, v) in [
             ("linear_update", self.linear_update),
             ("angular_update", self.angular_update),

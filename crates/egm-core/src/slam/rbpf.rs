@@ -171,7 +171,7 @@ impl Slam {
             cfg.usable_range,
             cfg.resolution,
             cfg.beam_skip,
-            cfg.clear_no_return,
+            cfg.no_return_range.min(cfg.usable_range),
         );
         let matcher = cfg.matcher.matcher();
         let min_score = cfg.minimum_score;
