@@ -9,7 +9,9 @@ pub mod fusion;
 pub mod geometry;
 pub mod grid;
 pub mod io;
+pub mod localization;
 pub mod matching;
+pub mod planning;
 pub mod scan;
 pub mod slam;
 

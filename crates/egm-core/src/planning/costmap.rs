@@ -1,0 +1,450 @@
+//! A 2D costmap in the style of ROS costmap_2d: a static layer from the saved map, an
+//! obstacle layer from live scans (marking endpoints, clearing along the ray), and an
+//! inflation layer around every lethal cell. Cost values are costmap_2d's.
+
+use crate::error::{EgmError, Result};
+use crate::geometry::Pose2;
+use crate::grid::OccupancyMap;
+use crate::localization::distance_transform::DistanceTransform;
+use crate::scan::LaserScan;
+use serde::{Deserialize, Serialize};
+
+/// No obstacle near.
+pub const FREE_SPACE: u8 = 0;
+/// Highest cost of a cell the robot's centre may occupy.
+pub const MAX_NON_OBSTACLE: u8 = 252;
+/// The robot's centre here puts its footprint on an obstacle.
+pub const INSCRIBED_INFLATED_OBSTACLE: u8 = 253;
+/// An obstacle.
+pub const LETHAL_OBSTACLE: u8 = 254;
+/// Unknown space (only with `track_unknown_space`).
+pub const NO_INFORMATION: u8 = 255;
+
+/// Costmap parameters (costmap_2d names where they exist).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CostmapConfig {
+    /// Inscribed radius of the (circular) robot, m. costmap_2d's default is 0.46; 0.3 fits
+    /// the Tiago-like base (0.27 m) with a small margin.
+    pub robot_radius: f64,
+    /// Cells within this distance of an obstacle get an inflated cost (m) (costmap_2d 0.55).
+    pub inflation_radius: f64,
+    /// Decay of the inflated cost beyond the inscribed radius, 1/m (costmap_2d 10).
+    pub cost_scaling_factor: f64,
+    /// Map occupancy at or above which the static layer is lethal (map_server 0.65).
+    pub occupied_thresh: f32,
+    /// Unknown map cells stay `NO_INFORMATION` instead of free (costmap_2d false).
+    pub track_unknown_space: bool,
+    /// Scan endpoints nearer than this mark obstacles (m) (costmap_2d 2.5).
+    pub obstacle_range: f64,
+    /// Rays clear free space up to this distance (m) (costmap_2d 3.0).
+    pub raytrace_range: f64,
+    /// A `+inf` reading (REP 117: nothing within range) clears its whole ray up to
+    /// `raytrace_range`. costmap_2d drops such readings unless `inf_is_valid`.
+    pub clear_on_no_return: bool,
+}
+
+impl Default for CostmapConfig {
+    fn default() -> Self {
+        CostmapConfig {
+            robot_radius: 0.3,
+            inflation_radius: 0.55,
+            cost_scaling_factor: 10.0,
+            occupied_thresh: 0.65,
+            track_unknown_space: false,
+            obstacle_range: 2.5,
+            raytrace_range: 3.0,
+            clear_on_no_return: true,
+        }
+    }
+}
+
+impl CostmapConfig {
+    pub fn validate(&self) -> Result<()> {
+        let pos = |name: &str, v: f64| -> Result<()> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(EgmError::invalid(name, v, "must be finite and > 0"))
+            }
+        };
+        pos("robot_radius", self.robot_radius)?;
+        if !(self.inflation_radius.is_finite() && self.inflation_radius >= self.robot_radius) {
+            return Err(EgmError::invalid(
+                "inflation_radius",
+                self.inflation_radius,
+                format!("must be finite and >= robot_radius ({})", self.robot_radius),
+            ));
+        }
+        if !(self.cost_scaling_factor.is_finite() && self.cost_scaling_factor >= 0.0) {
+            return Err(EgmError::invalid(
+                "cost_scaling_factor",
+                self.cost_scaling_factor,
+                "must be finite and >= 0",
+            ));
+        }
+        if !(self.occupied_thresh > 0.0 && self.occupied_thresh <= 1.0) {
+            return Err(EgmError::invalid(
+                "occupied_thresh",
+                self.occupied_thresh,
+                "must be in (0, 1]",
+            ));
+        }
+        pos("obstacle_range", self.obstacle_range)?;
+        pos("raytrace_range", self.raytrace_range)?;
+        Ok(())
+    }
+}
+
+/// The costmap. Cell (0, 0) is the lower-left one, as in [`OccupancyMap`].
+#[derive(Debug, Clone)]
+pub struct Costmap {
+    cfg: CostmapConfig,
+    pub width: usize,
+    pub height: usize,
+    pub resolution: f64,
+    pub origin: Pose2,
+    static_layer: Vec<u8>,
+    /// `LETHAL_OBSTACLE` where a scan marked an obstacle, else `FREE_SPACE`.
+    obstacle_layer: Vec<u8>,
+    master: Vec<u8>,
+    // inflation machinery, kept across updates
+    edt: DistanceTransform,
+    lethal: Vec<bool>,
+    sqdist: Vec<f32>,
+    /// Cost by squared distance in cells.
+    lut: Vec<u8>,
+    cos_o: f64,
+    sin_o: f64,
+}
+
+impl Costmap {
+    /// Builds the static layer from `map` and inflates it.
+    pub fn from_map(map: &OccupancyMap, cfg: CostmapConfig) -> Result<Self> {
+        cfg.validate()?;
+        if map.data.len() != map.width * map.height {
+            return Err(EgmError::ShapeMismatch {
+                what: "map.data".into(),
+                expected: map.width * map.height,
+                got: map.data.len(),
+            });
+        }
+        let static_layer = map
+            .data
+            .iter()
+            .map(|&p| {
+                if p < 0.0 || !p.is_finite() {
+                    if cfg.track_unknown_space {
+                        NO_INFORMATION
+                    } else {
+                        FREE_SPACE
+                    }
+                } else if p >= cfg.occupied_thresh {
+                    LETHAL_OBSTACLE
+                } else {
+                    FREE_SPACE
+                }
+            })
+            .collect();
+        let n = map.width * map.height;
+        let (sin_o, cos_o) = map.origin.theta.sin_cos();
+        let mut cm = Costmap {
+            width: map.width,
+            height: map.height,
+            resolution: map.resolution,
+            origin: map.origin,
+            static_layer,
+            obstacle_layer: vec![FREE_SPACE; n],
+            master: vec![FREE_SPACE; n],
+            edt: DistanceTransform::new(),
+            lethal: vec![false; n],
+            sqdist: Vec::new(),
+            lut: Vec::new(),
+            cos_o,
+            sin_o,
+            cfg,
+        };
+        cm.build_lut();
+        cm.inflate();
+        Ok(cm)
+    }
+
+    pub fn config(&self) -> &CostmapConfig {
+        &self.cfg
+    }
+
+    fn build_lut(&mut self) {
+        let res = self.resolution;
+        let r_cells = (self.cfg.inflation_radius / res).ceil() as usize;
+        self.lut.clear();
+        for k in 0..=(r_cells * r_cells) {
+            let d = (k as f64).sqrt() * res;
+            let c = if k == 0 {
+                LETHAL_OBSTACLE
+            } else if d <= self.cfg.robot_radius + 1e-9 {
+                INSCRIBED_INFLATED_OBSTACLE
+            } else if d <= self.cfg.inflation_radius + 1e-9 {
+                let f = (-self.cfg.cost_scaling_factor * (d - self.cfg.robot_radius)).exp();
+                ((MAX_NON_OBSTACLE as f64) * f) as u8
+            } else {
+                FREE_SPACE
+            };
+            self.lut.push(c);
+        }
+    }
+
+    /// Recomputes the master grid: lethal cells of both layers, inflation around them.
+    fn inflate(&mut self) {
+        for i in 0..self.lethal.len() {
+            self.lethal[i] = self.static_layer[i] == LETHAL_OBSTACLE
+                || self.obstacle_layer[i] == LETHAL_OBSTACLE;
+        }
+        self.edt
+            .squared(self.width, self.height, &self.lethal, &mut self.sqdist);
+        for i in 0..self.master.len() {
+            let k = self.sqdist[i];
+            let c = if (k as usize) < self.lut.len() {
+                self.lut[k as usize]
+            } else {
+                FREE_SPACE
+            };
+            // Inflation only overrides unknown space where the robot would touch an obstacle.
+            self.master[i] =
+                if self.static_layer[i] == NO_INFORMATION && c < INSCRIBED_INFLATED_OBSTACLE {
+                    NO_INFORMATION
+                } else {
+                    c
+                };
+        }
+    }
+
+    /// Cell of the map point (x, y), if inside.
+    #[inline]
+    pub fn world_to_cell(&self, x: f64, y: f64) -> Option<(usize, usize)> {
+        let (lx, ly) = self.world_to_grid(x, y);
+        if lx >= 0.0 && ly >= 0.0 && lx < self.width as f64 && ly < self.height as f64 {
+            Some((lx as usize, ly as usize))
+        } else {
+            None
+        }
+    }
+
+    /// Continuous grid coordinates (cells) of a map point.
+    #[inline]
+    fn world_to_grid(&self, x: f64, y: f64) -> (f64, f64) {
+        let dx = x - self.origin.x;
+        let dy = y - self.origin.y;
+        (
+            (self.cos_o * dx + self.sin_o * dy) / self.resolution,
+            (-self.sin_o * dx + self.cos_o * dy) / self.resolution,
+        )
+    }
+
+    /// Map point at the centre of cell (col, row).
+    #[inline]
+    pub fn cell_to_world(&self, col: usize, row: usize) -> (f64, f64) {
+        self.origin.transform_point(
+            (col as f64 + 0.5) * self.resolution,
+            (row as f64 + 0.5) * self.resolution,
+        )
+    }
+
+    #[inline]
+    pub fn cost(&self, col: usize, row: usize) -> u8 {
+        self.master[row * self.width + col]
+    }
+
+    /// Cost at a map point; `None` outside the map.
+    #[inline]
+    pub fn cost_at(&self, x: f64, y: f64) -> Option<u8> {
+        self.world_to_cell(x, y).map(|(c, r)| self.cost(c, r))
+    }
+
+    /// The combined, inflated grid, row-major.
+    pub fn costs(&self) -> &[u8] {
+        &self.master
+    }
+
+    /// Forgets every obstacle seen by scans (the "clear costmap" recovery).
+    pub fn clear_obstacles(&mut self) {
+        self.obstacle_layer.iter_mut().for_each(|c| *c = FREE_SPACE);
+        self.inflate();
+    }
+
+    /// Marks map points as obstacles in the obstacle layer (e.g. a detected person) and re-inflates.
+    pub fn mark_points(&mut self, points: &[(f64, f64)]) {
+        for &(x, y) in points {
+            if let Some((c, r)) = self.world_to_cell(x, y) {
+                self.obstacle_layer[r * self.width + c] = LETHAL_OBSTACLE;
+            }
+        }
+        self.inflate();
+    }
+
+    /// Obstacle layer update from one scan: every ray first clears the cells it crosses
+    /// (up to `raytrace_range`, endpoint excluded), then every endpoint within
+    /// `obstacle_range` is marked; then the inflation is recomputed.
+    /// `robot` is `base_link` in `map`, `sensor` the scan frame in `base_link`.
+    pub fn update_obstacles(
+        &mut self,
+        scan: &LaserScan,
+        robot: &Pose2,
+        sensor: &Pose2,
+    ) -> Result<()> {
+        scan.validate()?;
+        if !robot.is_finite() {
+            return Err(EgmError::invalid(
+                "robot pose",
+                format!("{robot:?}"),
+                "must be finite",
+            ));
+        }
+        if !sensor.is_finite() {
+            return Err(EgmError::invalid(
+                "sensor pose",
+                format!("{sensor:?}"),
+                "must be finite",
+            ));
+        }
+        let s = robot.compose(sensor);
+        let (gx0, gy0) = self.world_to_grid(s.x, s.y);
+        for i in 0..scan.ranges.len() {
+            let r = scan.ranges[i] as f64;
+            let hit = scan.is_hit(scan.ranges[i]);
+            let len = if hit {
+                r.min(self.cfg.raytrace_range)
+            } else if r == f64::INFINITY && self.cfg.clear_on_no_return {
+                self.cfg.raytrace_range.min(scan.range_max as f64)
+            } else {
+                continue; // NaN, -inf, or a dropped max-range reading
+            };
+            let a = s.theta + scan.angle(i) as f64;
+            let (gx1, gy1) = self.world_to_grid(s.x + len * a.cos(), s.y + len * a.sin());
+            // A hit's own cell is left for marking.
+            self.clear_ray(gx0, gy0, gx1, gy1, hit && r <= self.cfg.raytrace_range);
+        }
+        for i in 0..scan.ranges.len() {
+            let r = scan.ranges[i] as f64;
+            if scan.is_hit(scan.ranges[i]) && r < self.cfg.obstacle_range {
+                let a = s.theta + scan.angle(i) as f64;
+                if let Some((c, rr)) = self.world_to_cell(s.x + r * a.cos(), s.y + r * a.sin()) {
+                    self.obstacle_layer[rr * self.width + c] = LETHAL_OBSTACLE;
+                }
+            }
+        }
+        self.inflate();
+        Ok(())
+    }
+
+    /// Bresenham from grid point 0 to 1, clearing the obstacle layer; stops at the map edge.
+    fn clear_ray(&mut self, gx0: f64, gy0: f64, gx1: f64, gy1: f64, skip_last: bool) {
+        let (mut x, mut y) = (gx0.floor() as i64, gy0.floor() as i64);
+        let (x1, y1) = (gx1.floor() as i64, gy1.floor() as i64);
+        let dx = (x1 - x).abs();
+        let dy = -(y1 - y).abs();
+        let sx = if x < x1 { 1 } else { -1 };
+        let sy = if y < y1 { 1 } else { -1 };
+        let mut err = dx + dy;
+        let (w, h) = (self.width as i64, self.height as i64);
+        loop {
+            let last = x == x1 && y == y1;
+            if last && skip_last {
+                break;
+            }
+            if x >= 0 && y >= 0 && x < w && y < h {
+                self.obstacle_layer[(y * w + x) as usize] = FREE_SPACE;
+            } else if (sx > 0 && x >= w)
+                || (sx < 0 && x < 0)
+                || (sy > 0 && y >= h)
+                || (sy < 0 && y < 0)
+            {
+                break; // left the map moving away from it
+            }
+            if last {
+                break;
+            }
+            let e2 = 2 * err;
+            if e2 >= dy {
+                err += dy;
+                x += sx;
+            }
+            if e2 <= dx {
+                err += dx;
+                y += sy;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn room() -> OccupancyMap {
+        let mut m = OccupancyMap::new(60, 40, 0.05, Pose2::IDENTITY).expect("map");
+        m.data.iter_mut().for_each(|v| *v = 0.0);
+        m.data[20 * 60 + 30] = 1.0; // one obstacle cell at (1.525, 1.025)
+        m
+    }
+
+    #[test]
+    fn inflation_follows_costmap_2d_values() {
+        let cm = Costmap::from_map(&room(), CostmapConfig::default()).expect("costmap");
+        assert_eq!(cm.cost(30, 20), LETHAL_OBSTACLE);
+        assert_eq!(
+            cm.cost(33, 20),
+            INSCRIBED_INFLATED_OBSTACLE,
+            "0.15 m < robot_radius"
+        );
+        assert_eq!(
+            cm.cost(36, 20),
+            INSCRIBED_INFLATED_OBSTACLE,
+            "0.30 m = robot_radius"
+        );
+        let c40 = cm.cost(40, 20); // 0.5 m: 252·exp(−10·0.2) = 34
+        assert_eq!(c40, 34);
+        assert!(cm.cost(37, 20) > c40 && cm.cost(37, 20) < INSCRIBED_INFLATED_OBSTACLE);
+        assert_eq!(cm.cost(42, 20), FREE_SPACE, "0.6 m > inflation_radius");
+    }
+
+    #[test]
+    fn scan_marks_and_clears() {
+        let mut cm = Costmap::from_map(&room(), CostmapConfig::default()).expect("costmap");
+        let scan = LaserScan {
+            stamp: 0.0,
+            angle_min: 0.0,
+            angle_increment: 0.1,
+            range_min: 0.05,
+            range_max: 10.0,
+            ranges: vec![1.0],
+        };
+        let robot = Pose2::new(0.5, 0.3, 0.0);
+        cm.update_obstacles(&scan, &robot, &Pose2::IDENTITY)
+            .expect("update");
+        assert_eq!(cm.cost_at(1.5, 0.3), Some(LETHAL_OBSTACLE));
+        assert_eq!(cm.cost_at(1.4, 0.3), Some(INSCRIBED_INFLATED_OBSTACLE));
+        // The obstacle moves away: the next, longer ray passes through its cell and clears it.
+        let far = LaserScan {
+            ranges: vec![2.0],
+            ..scan.clone()
+        };
+        cm.update_obstacles(&far, &robot, &Pose2::IDENTITY)
+            .expect("update");
+        assert_eq!(cm.cost_at(1.5, 0.3), Some(FREE_SPACE));
+        assert_eq!(cm.cost_at(2.5, 0.3), Some(LETHAL_OBSTACLE));
+        // Static obstacles survive clearing rays.
+        let through = LaserScan {
+            ranges: vec![f32::INFINITY],
+            ..scan
+        };
+        cm.update_obstacles(&through, &Pose2::new(0.5, 1.025, 0.0), &Pose2::IDENTITY)
+            .expect("update");
+        assert_eq!(cm.cost(30, 20), LETHAL_OBSTACLE);
+        cm.mark_points(&[(0.5, 1.8)]);
+        assert_eq!(cm.cost_at(0.5, 1.8), Some(LETHAL_OBSTACLE));
+        cm.clear_obstacles();
+        assert_eq!(cm.cost(30, 20), LETHAL_OBSTACLE);
+        assert_eq!(cm.cost_at(2.5, 0.3), Some(FREE_SPACE));
+        assert_eq!(cm.cost_at(0.5, 1.8), Some(FREE_SPACE));
+    }
+}

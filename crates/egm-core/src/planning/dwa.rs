@@ -1,0 +1,547 @@
+//! Dynamic Window Approach local planner (Fox, Burgard & Thrun 1997), after ROS
+//! dwa_local_planner: sample (v, ω) inside the window reachable within one control period
+//! under the acceleration limits, simulate each sample forward for `sim_time`, drop the ones
+//! that hit an obstacle (costmap or raw scan points), score the rest with the path, goal,
+//! obstacle and oscillation critics, command the cheapest.
+
+use super::costmap::{Costmap, INSCRIBED_INFLATED_OBSTACLE};
+use crate::error::{EgmError, Result};
+use crate::geometry::{normalize_angle, Pose2};
+use serde::{Deserialize, Serialize};
+
+/// DWA parameters (dwa_local_planner names; defaults from it unless noted).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DwaConfig {
+    /// Forward speed limit, m/s (0.55).
+    pub max_vel_x: f64,
+    /// Lowest (most negative) linear speed, m/s; 0 forbids driving backwards (0.0).
+    pub min_vel_x: f64,
+    /// Rotation speed limit, rad/s (1.0).
+    pub max_vel_theta: f64,
+    /// Linear acceleration limit, m/s² (2.5).
+    pub acc_lim_x: f64,
+    /// Angular acceleration limit, rad/s² (3.2).
+    pub acc_lim_theta: f64,
+    /// Forward simulation horizon, s (1.7).
+    pub sim_time: f64,
+    /// Distance between simulated points, m (0.025).
+    pub sim_granularity: f64,
+    /// Angle between simulated points, rad (0.1).
+    pub angular_sim_granularity: f64,
+    /// Control period the dynamic window spans, s (1 / controller_frequency 20 Hz).
+    pub sim_period: f64,
+    /// Linear speed samples (dwa_local_planner 3; 8 here for finer braking).
+    pub vx_samples: usize,
+    /// Angular speed samples (20; 21 here so that ω = 0 is sampled).
+    pub vth_samples: usize,
+    /// Weight of the distance of the trajectory's end to the path (32; cost = ½·bias·m).
+    pub path_distance_bias: f64,
+    /// Weight of the distance of the trajectory's forward point to the local goal (24).
+    pub goal_distance_bias: f64,
+    /// Weight of the highest costmap cost along the trajectory (0.01).
+    pub occdist_scale: f64,
+    /// Look-ahead of the heading point scored against the local goal, m (0.325).
+    pub forward_point_distance: f64,
+    /// Distance the robot must travel before an in-place turn may reverse, m (0.05).
+    pub oscillation_reset_dist: f64,
+    /// Rotation after which an in-place turn may reverse, rad (0.2).
+    pub oscillation_reset_angle: f64,
+    /// Score added to a sample that reverses an in-place turn or the driving direction
+    /// too early (ROS rejects those; a high price keeps them as a last resort).
+    pub oscillation_penalty: f64,
+    /// Goal position tolerance, m (0.1); once inside, the robot only turns (latched).
+    pub xy_goal_tolerance: f64,
+    /// Goal heading tolerance, rad (0.1).
+    pub yaw_goal_tolerance: f64,
+    /// Robot radius for the raw scan-point check, m (the costmap's inscribed radius).
+    pub robot_radius: f64,
+    /// The local goal is the path point this far (m) ahead of the robot along the path.
+    pub local_goal_distance: f64,
+}
+
+impl Default for DwaConfig {
+    fn default() -> Self {
+        DwaConfig {
+            max_vel_x: 0.55,
+            min_vel_x: 0.0,
+            max_vel_theta: 1.0,
+            acc_lim_x: 2.5,
+            acc_lim_theta: 3.2,
+            sim_time: 1.7,
+            sim_granularity: 0.025,
+            angular_sim_granularity: 0.1,
+            sim_period: 0.05,
+            vx_samples: 8,
+            vth_samples: 21,
+            path_distance_bias: 32.0,
+            goal_distance_bias: 24.0,
+            occdist_scale: 0.01,
+            forward_point_distance: 0.325,
+            oscillation_reset_dist: 0.05,
+            oscillation_reset_angle: 0.2,
+            oscillation_penalty: 1000.0,
+            xy_goal_tolerance: 0.1,
+            yaw_goal_tolerance: 0.1,
+            robot_radius: 0.3,
+            local_goal_distance: 2.0,
+        }
+    }
+}
+
+impl DwaConfig {
+    pub fn validate(&self) -> Result<()> {
+        let pos = |name: &str, v: f64| -> Result<()> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(EgmError::invalid(name, v, "must be finite and > 0"))
+            }
+        };
+        let nonneg = |name: &str, v: f64| -> Result<()> {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(EgmError::invalid(name, v, "must be finite and >= 0"))
+            }
+        };
+        pos("max_vel_x", self.max_vel_x)?;
+        if !(self.min_vel_x.is_finite() && self.min_vel_x <= self.max_vel_x) {
+            return Err(EgmError::invalid(
+                "min_vel_x",
+                self.min_vel_x,
+                "must be finite and <= max_vel_x",
+            ));
+        }
+        pos("max_vel_theta", self.max_vel_theta)?;
+        pos("acc_lim_x", self.acc_lim_x)?;
+        pos("acc_lim_theta", self.acc_lim_theta)?;
+        pos("sim_time", self.sim_time)?;
+        pos("sim_granularity", self.sim_granularity)?;
+        pos("angular_sim_granularity", self.angular_sim_granularity)?;
+        pos("sim_period", self.sim_period)?;
+        if self.vx_samples == 0 {
+            return Err(EgmError::invalid("vx_samples", 0, "must be >= 1"));
+        }
+        if self.vth_samples == 0 {
+            return Err(EgmError::invalid("vth_samples", 0, "must be >= 1"));
+        }
+        nonneg("path_distance_bias", self.path_distance_bias)?;
+        nonneg("goal_distance_bias", self.goal_distance_bias)?;
+        nonneg("occdist_scale", self.occdist_scale)?;
+        nonneg("forward_point_distance", self.forward_point_distance)?;
+        nonneg("oscillation_reset_dist", self.oscillation_reset_dist)?;
+        nonneg("oscillation_reset_angle", self.oscillation_reset_angle)?;
+        nonneg("oscillation_penalty", self.oscillation_penalty)?;
+        pos("xy_goal_tolerance", self.xy_goal_tolerance)?;
+        pos("yaw_goal_tolerance", self.yaw_goal_tolerance)?;
+        pos("robot_radius", self.robot_radius)?;
+        pos("local_goal_distance", self.local_goal_distance)?;
+        Ok(())
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum DwaStatus {
+    /// A valid trajectory was found and is being followed.
+    Moving,
+    /// Inside both goal tolerances: the command is zero.
+    GoalReached,
+    /// Every sample collides: the command is zero (brake), recovery should follow.
+    NoValidTrajectory,
+}
+
+/// The controller's answer for one period.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DwaCommand {
+    /// Linear velocity, m/s.
+    pub v: f64,
+    /// Angular velocity, rad/s.
+    pub w: f64,
+    pub status: DwaStatus,
+    /// Score of the chosen sample (lower is better; NaN when none).
+    pub score: f64,
+    /// Samples simulated / found valid.
+    pub samples: usize,
+    pub valid: usize,
+}
+
+/// Raw scan points stamped with the robot radius on a small grid around the robot,
+/// so checking a simulated pose is one lookup.
+#[derive(Debug, Clone, Default)]
+struct ScanMask {
+    x0: f64,
+    y0: f64,
+    res: f64,
+    n: usize,
+    cells: Vec<bool>,
+    any: bool,
+}
+
+impl ScanMask {
+    fn build(&mut self, center: &Pose2, reach: f64, res: f64, radius: f64, points: &[(f64, f64)]) {
+        self.res = res;
+        self.n = ((2.0 * reach) / res).ceil() as usize + 1;
+        self.x0 = center.x - reach;
+        self.y0 = center.y - reach;
+        self.cells.clear();
+        self.cells.resize(self.n * self.n, false);
+        self.any = false;
+        let rc = (radius / res).ceil() as i64;
+        let r2 = radius * radius;
+        let n = self.n as i64;
+        for &(px, py) in points {
+            if !(px.is_finite() && py.is_finite()) {
+                continue;
+            }
+            if (px - center.x).abs() > reach + radius || (py - center.y).abs() > reach + radius {
+                continue;
+            }
+            let ci = ((px - self.x0) / res).floor() as i64;
+            let cj = ((py - self.y0) / res).floor() as i64;
+            for dj in -rc..=rc {
+                let j = cj + dj;
+                if j < 0 || j >= n {
+                    continue;
+                }
+                for di in -rc..=rc {
+                    let i = ci + di;
+                    if i < 0 || i >= n {
+                        continue;
+                    }
+                    // The cell centre within the radius of the point.
+                    let cx = self.x0 + (i as f64 + 0.5) * res - px;
+                    let cy = self.y0 + (j as f64 + 0.5) * res - py;
+                    if cx * cx + cy * cy <= r2 {
+                        self.cells[(j * n + i) as usize] = true;
+                        self.any = true;
+                    }
+                }
+            }
+        }
+    }
+
+    #[inline]
+    fn blocked(&self, x: f64, y: f64) -> bool {
+        if !self.any {
+            return false;
+        }
+        let i = ((x - self.x0) / self.res).floor();
+        let j = ((y - self.y0) / self.res).floor();
+        if i < 0.0 || j < 0.0 || i >= self.n as f64 || j >= self.n as f64 {
+            return false;
+        }
+        self.cells[j as usize * self.n + i as usize]
+    }
+}
+
+/// The local planner with its state (goal latch, oscillation flags) and buffers.
+#[derive(Debug, Clone)]
+pub struct Dwa {
+    pub config: DwaConfig,
+    mask: ScanMask,
+    traj: Vec<Pose2>,
+    best: Vec<Pose2>,
+    latched_goal: Option<Pose2>,
+    // Oscillation: sign of the last in-place turn / of the last linear velocity, and
+    // where those were set.
+    turn_sign: f64,
+    drive_sign: f64,
+    osc_anchor: Pose2,
+}
+
+impl Dwa {
+    pub fn new(config: DwaConfig) -> Result<Self> {
+        config.validate()?;
+        Ok(Dwa {
+            config,
+            mask: ScanMask::default(),
+            traj: Vec::new(),
+            best: Vec::new(),
+            latched_goal: None,
+            turn_sign: 0.0,
+            drive_sign: 0.0,
+            osc_anchor: Pose2::IDENTITY,
+        })
+    }
+
+    /// The simulated trajectory of the last chosen command (map frame).
+    pub fn last_trajectory(&self) -> &[Pose2] {
+        &self.best
+    }
+
+    /// Forgets the goal latch and the oscillation flags (e.g. for a new goal).
+    pub fn reset(&mut self) {
+        self.latched_goal = None;
+        self.turn_sign = 0.0;
+        self.drive_sign = 0.0;
+    }
+
+    /// One control step. `pose` is `base_link` in `map`, `(v, w)` the current velocity,
+    /// `path` the global plan (its last pose is the goal), `scan_points` obstacle points in
+    /// `map` seen now (may be empty; the costmap alone is then used).
+    pub fn step(
+        &mut self,
+        cm: &Costmap,
+        pose: &Pose2,
+        velocity: (f64, f64),
+        path: &[Pose2],
+        scan_points: &[(f64, f64)],
+    ) -> Result<DwaCommand> {
+        if !pose.is_finite() {
+            return Err(EgmError::invalid(
+                "pose",
+                format!("{pose:?}"),
+                "must be finite",
+            ));
+        }
+        let (v0, w0) = velocity;
+        if !(v0.is_finite() && w0.is_finite()) {
+            return Err(EgmError::invalid(
+                "velocity",
+                format!("({v0}, {w0})"),
+                "must be finite",
+            ));
+        }
+        let Some(goal) = path.last().copied() else {
+            return Err(EgmError::invalid(
+                "path",
+                "[]",
+                "needs at least one pose (the goal)",
+            ));
+        };
+        if let Some(bad) = path.iter().find(|p| !p.is_finite()) {
+            return Err(EgmError::invalid(
+                "path",
+                format!("{bad:?}"),
+                "poses must be finite",
+            ));
+        }
+        let c = self.config.clone();
+        self.update_oscillation_flags(pose);
+
+        // Goal handling: latch on the position, then turn in place to the goal heading.
+        if self.latched_goal.is_some_and(|g| g != goal) {
+            self.latched_goal = None;
+        }
+        let d_goal = (goal.x - pose.x).hypot(goal.y - pose.y);
+        if d_goal <= c.xy_goal_tolerance {
+            self.latched_goal = Some(goal);
+        }
+        if self.latched_goal.is_some() {
+            let err = normalize_angle(goal.theta - pose.theta);
+            let v = brake(v0, c.acc_lim_x * c.sim_period);
+            if err.abs() <= c.yaw_goal_tolerance && v == 0.0 {
+                self.best.clear();
+                return Ok(DwaCommand {
+                    v: 0.0,
+                    w: 0.0,
+                    status: DwaStatus::GoalReached,
+                    score: 0.0,
+                    samples: 0,
+                    valid: 0,
+                });
+            }
+            // Turn at the speed from which the robot can still stop on the heading.
+            let w_stop = (2.0 * c.acc_lim_theta * err.abs())
+                .sqrt()
+                .min(c.max_vel_theta);
+            let target = if err.abs() <= c.yaw_goal_tolerance {
+                0.0
+            } else {
+                w_stop * err.signum()
+            };
+            let dw = c.acc_lim_theta * c.sim_period;
+            let w = target.clamp(w0 - dw, w0 + dw);
+            self.best.clear();
+            return Ok(DwaCommand {
+                v,
+                w,
+                status: DwaStatus::Moving,
+                score: 0.0,
+                samples: 1,
+                valid: 1,
+            });
+        }
+
+        // The local part of the path: from the closest pose to `local_goal_distance` ahead.
+        let closest = path
+            .iter()
+            .enumerate()
+            .min_by(|a, b| {
+                let da = (a.1.x - pose.x).powi(2) + (a.1.y - pose.y).powi(2);
+                let db = (b.1.x - pose.x).powi(2) + (b.1.y - pose.y).powi(2);
+                da.total_cmp(&db)
+            })
+            .map(|(i, _)| i)
+            .unwrap_or(0);
+        let mut lg = closest;
+        let mut along = 0.0;
+        while lg + 1 < path.len() && along < c.local_goal_distance {
+            along += (path[lg + 1].x - path[lg].x).hypot(path[lg + 1].y - path[lg].y);
+            lg += 1;
+        }
+        let local = &path[closest..=lg];
+        let local_goal = path[lg];
+
+        // The dynamic window.
+        let dv = c.acc_lim_x * c.sim_period;
+        let dw = c.acc_lim_theta * c.sim_period;
+        let v_hi = (v0 + dv).min(c.max_vel_x).max(c.min_vel_x);
+        let v_lo = (v0 - dv).max(c.min_vel_x).min(v_hi);
+        let w_hi = (w0 + dw).min(c.max_vel_theta).max(-c.max_vel_theta);
+        let w_lo = (w0 - dw).max(-c.max_vel_theta).min(w_hi);
+
+        let reach = c.max_vel_x.max(-c.min_vel_x) * c.sim_time + c.robot_radius + cm.resolution;
+        self.mask
+            .build(pose, reach, cm.resolution, c.robot_radius, scan_points);
+
+        let fpd = c
+            .forward_point_distance
+            .min((local_goal.x - pose.x).hypot(local_goal.y - pose.y));
+        let mut best: Option<(f64, f64, f64)> = None;
+        let (mut samples, mut valid) = (0, 0);
+        let lerp = |lo: f64, hi: f64, i: usize, n: usize| {
+            if n == 1 {
+                hi
+            } else {
+                lo + (hi - lo) * i as f64 / (n - 1) as f64
+            }
+        };
+        let extra_zero_w = w_lo < 0.0 && w_hi > 0.0;
+        for i in 0..c.vx_samples {
+            let v = lerp(v_lo, v_hi, i, c.vx_samples);
+            for j in 0..c.vth_samples + extra_zero_w as usize {
+                let w = if j == c.vth_samples {
+                    0.0
+                } else {
+                    lerp(w_lo, w_hi, j, c.vth_samples)
+                };
+                if v.abs() < 1e-6 && w.abs() < 1e-6 {
+                    continue; // standing still is the fallback, not a trajectory
+                }
+                samples += 1;
+                let Some(max_cost) = self.simulate(cm, pose, v, w) else {
+                    continue;
+                };
+                valid += 1;
+                let end = *self.traj.last().unwrap_or(pose);
+                let path_dist = local
+                    .iter()
+                    .map(|p| (p.x - end.x).powi(2) + (p.y - end.y).powi(2))
+                    .fold(f64::INFINITY, f64::min)
+                    .sqrt();
+                let fx = end.x + fpd * end.theta.cos();
+                let fy = end.y + fpd * end.theta.sin();
+                let goal_dist = (local_goal.x - fx).hypot(local_goal.y - fy);
+                let mut score = 0.5 * c.path_distance_bias * path_dist
+                    + 0.5 * c.goal_distance_bias * goal_dist
+                    + c.occdist_scale * max_cost as f64;
+                if self.oscillates(v, w) {
+                    score += c.oscillation_penalty;
+                }
+                if best.is_none_or(|b| score < b.2) {
+                    best = Some((v, w, score));
+                    std::mem::swap(&mut self.best, &mut self.traj);
+                }
+            }
+        }
+        match best {
+            None => {
+                self.best.clear();
+                Ok(DwaCommand {
+                    v: 0.0,
+                    w: 0.0,
+                    status: DwaStatus::NoValidTrajectory,
+                    score: f64::NAN,
+                    samples,
+                    valid,
+                })
+            }
+            Some((v, w, score)) => {
+                self.note_command(pose, v, w);
+                Ok(DwaCommand {
+                    v,
+                    w,
+                    status: DwaStatus::Moving,
+                    score,
+                    samples,
+                    valid,
+                })
+            }
+        }
+    }
+
+    /// Simulates (v, w) from `pose` into `self.traj`; `None` on collision or leaving the
+    /// map, else the highest costmap cost met.
+    fn simulate(&mut self, cm: &Costmap, pose: &Pose2, v: f64, w: f64) -> Option<u8> {
+        let c = &self.config;
+        let steps = ((v.abs() * c.sim_time / c.sim_granularity)
+            .max(w.abs() * c.sim_time / c.angular_sim_granularity))
+        .ceil()
+        .max(1.0) as usize;
+        let dt = c.sim_time / steps as f64;
+        self.traj.clear();
+        let mut p = *pose;
+        let mut max_cost = 0u8;
+        for _ in 0..steps {
+            // Exact unicycle arc over dt.
+            if w.abs() > 1e-9 {
+                let th1 = p.theta + w * dt;
+                p.x += v / w * (th1.sin() - p.theta.sin());
+                p.y -= v / w * (th1.cos() - p.theta.cos());
+                p.theta = normalize_angle(th1);
+            } else {
+                p.x += v * dt * p.theta.cos();
+                p.y += v * dt * p.theta.sin();
+            }
+            let cost = cm.cost_at(p.x, p.y)?;
+            if cost >= INSCRIBED_INFLATED_OBSTACLE || self.mask.blocked(p.x, p.y) {
+                return None;
+            }
+            max_cost = max_cost.max(cost);
+            self.traj.push(p);
+        }
+        Some(max_cost)
+    }
+
+    fn oscillates(&self, v: f64, w: f64) -> bool {
+        let turning_in_place = v.abs() < 0.05 && w.abs() > 1e-6;
+        (turning_in_place && self.turn_sign != 0.0 && w.signum() != self.turn_sign)
+            || (v.abs() > 1e-6 && self.drive_sign != 0.0 && v.signum() != self.drive_sign)
+    }
+
+    fn note_command(&mut self, pose: &Pose2, v: f64, w: f64) {
+        let was = (self.turn_sign, self.drive_sign);
+        if v.abs() < 0.05 && w.abs() > 1e-6 {
+            self.turn_sign = w.signum();
+        }
+        if v.abs() > 1e-6 {
+            self.drive_sign = v.signum();
+        }
+        if was != (self.turn_sign, self.drive_sign) {
+            self.osc_anchor = *pose;
+        }
+    }
+
+    fn update_oscillation_flags(&mut self, pose: &Pose2) {
+        let moved = (pose.x - self.osc_anchor.x).hypot(pose.y - self.osc_anchor.y);
+        let turned = normalize_angle(pose.theta - self.osc_anchor.theta).abs();
+        if moved > self.config.oscillation_reset_dist
+            || turned > self.config.oscillation_reset_angle
+        {
+            self.turn_sign = 0.0;
+            self.drive_sign = 0.0;
+            self.osc_anchor = *pose;
+        }
+    }
+}
+
+/// A speed after braking at most `dv` toward zero.
+fn brake(v: f64, dv: f64) -> f64 {
+    if v.abs() <= dv {
+        0.0
+    } else {
+        v - dv * v.signum()
+    }
+}

@@ -1,0 +1,411 @@
+//! Global planners on the costmap: Dijkstra and A* over the 8-connected grid, cost-aware
+//! like ROS navfn/global_planner (a step into a cell costs its length times
+//! `neutral_cost + cost_factor · cost`), and the "is my path still free" check used to replan.
+
+use super::costmap::{Costmap, INSCRIBED_INFLATED_OBSTACLE, NO_INFORMATION};
+use crate::error::{EgmError, Result};
+use crate::geometry::Pose2;
+use serde::{Deserialize, Serialize};
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+use std::f64::consts::SQRT_2;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum PlannerAlgorithm {
+    Dijkstra,
+    #[default]
+    Astar,
+}
+
+impl std::str::FromStr for PlannerAlgorithm {
+    type Err = EgmError;
+    fn from_str(s: &str) -> Result<Self> {
+        match s.to_ascii_lowercase().as_str() {
+            "dijkstra" => Ok(PlannerAlgorithm::Dijkstra),
+            "astar" | "a*" => Ok(PlannerAlgorithm::Astar),
+            _ => Err(EgmError::invalid(
+                "algorithm",
+                s,
+                "expected \"astar\" or \"dijkstra\"",
+            )),
+        }
+    }
+}
+
+/// Global planner parameters (ROS global_planner names).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GlobalPlannerConfig {
+    pub algorithm: PlannerAlgorithm,
+    /// Cost of one cell length of free space (global_planner 50).
+    pub neutral_cost: f64,
+    /// Weight of the costmap cost per cell length (global_planner 3).
+    pub cost_factor: f64,
+    /// Plan through `NO_INFORMATION` cells, at neutral cost (global_planner true).
+    pub allow_unknown: bool,
+}
+
+impl Default for GlobalPlannerConfig {
+    fn default() -> Self {
+        GlobalPlannerConfig {
+            algorithm: PlannerAlgorithm::Astar,
+            neutral_cost: 50.0,
+            cost_factor: 3.0,
+            allow_unknown: true,
+        }
+    }
+}
+
+/// A planned path in `map`: poses at cell centres (θ along the path), the exact start
+/// position first and the goal pose last.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    pub poses: Vec<Pose2>,
+    /// Total cost of the cell path (same units as `neutral_cost` per cell).
+    pub cost: f64,
+    /// Cells taken off the open list (search effort).
+    pub expanded: usize,
+}
+
+impl Plan {
+    /// Path length (m) along the poses.
+    pub fn length(&self) -> f64 {
+        self.poses
+            .windows(2)
+            .map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y))
+            .sum()
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Open {
+    f: f64,
+    g: f64,
+    cell: u32,
+}
+impl PartialEq for Open {
+    fn eq(&self, o: &Self) -> bool {
+        self.f.total_cmp(&o.f) == Ordering::Equal
+    }
+}
+impl Eq for Open {}
+impl PartialOrd for Open {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Open {
+    // Min-heap on f; among equal f, deeper (larger g) first, which shortens A* ties.
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.f.total_cmp(&self.f).then(self.g.total_cmp(&o.g))
+    }
+}
+
+/// The planner with its search buffers, reused across plans.
+#[derive(Debug, Clone, Default)]
+pub struct GlobalPlanner {
+    pub config: GlobalPlannerConfig,
+    g: Vec<f64>,
+    parent: Vec<u32>,
+    closed: Vec<bool>,
+    heap: BinaryHeap<Open>,
+}
+
+const NONE: u32 = u32::MAX;
+
+impl GlobalPlanner {
+    pub fn new(config: GlobalPlannerConfig) -> Result<Self> {
+        if !(config.neutral_cost.is_finite() && config.neutral_cost > 0.0) {
+            return Err(EgmError::invalid(
+                "neutral_cost",
+                config.neutral_cost,
+                "must be finite and > 0",
+            ));
+        }
+        if !(config.cost_factor.is_finite() && config.cost_factor >= 0.0) {
+            return Err(EgmError::invalid(
+                "cost_factor",
+                config.cost_factor,
+                "must be finite and >= 0",
+            ));
+        }
+        Ok(GlobalPlanner {
+            config,
+            ..Default::default()
+        })
+    }
+
+    /// Cost multiplier of entering a cell, or `None` if the robot may not be there.
+    #[inline]
+    fn cell_weight(&self, c: u8) -> Option<f64> {
+        if c == NO_INFORMATION {
+            return self
+                .config
+                .allow_unknown
+                .then_some(self.config.neutral_cost);
+        }
+        if c >= INSCRIBED_INFLATED_OBSTACLE {
+            return None;
+        }
+        Some(self.config.neutral_cost + self.config.cost_factor * c as f64)
+    }
+
+    fn endpoint(&self, cm: &Costmap, what: &str, p: &Pose2) -> Result<usize> {
+        if !p.is_finite() {
+            return Err(EgmError::invalid(what, format!("{p:?}"), "must be finite"));
+        }
+        let (c, r) = cm.world_to_cell(p.x, p.y).ok_or_else(|| {
+            EgmError::invalid(
+                what,
+                format!("({:.3}, {:.3})", p.x, p.y),
+                "is outside the costmap",
+            )
+        })?;
+        let cost = cm.cost(c, r);
+        if self.cell_weight(cost).is_none() {
+            return Err(EgmError::invalid(
+                what,
+                format!("({:.3}, {:.3})", p.x, p.y),
+                format!("is in lethal or inscribed space (cost {cost})"),
+            ));
+        }
+        Ok(r * cm.width + c)
+    }
+
+    /// Plans from `start` to `goal` (poses in `map`) with the configured algorithm.
+    pub fn plan(&mut self, cm: &Costmap, start: &Pose2, goal: &Pose2) -> Result<Plan> {
+        let s = self.endpoint(cm, "start", start)?;
+        let t = self.endpoint(cm, "goal", goal)?;
+        let (w, h) = (cm.width, cm.height);
+        let n = w * h;
+        if n >= NONE as usize {
+            return Err(EgmError::invalid(
+                "costmap size",
+                n,
+                "too many cells for the planner",
+            ));
+        }
+        self.g.clear();
+        self.g.resize(n, f64::INFINITY);
+        self.parent.clear();
+        self.parent.resize(n, NONE);
+        self.closed.clear();
+        self.closed.resize(n, false);
+        self.heap.clear();
+        let astar = self.config.algorithm == PlannerAlgorithm::Astar;
+        let (tc, tr) = ((t % w) as i64, (t / w) as i64);
+        let neutral = self.config.neutral_cost;
+        // Octile distance × the cheapest cell weight: admissible and consistent.
+        let heur = |i: usize| -> f64 {
+            if !astar {
+                return 0.0;
+            }
+            let dx = ((i % w) as i64 - tc).abs() as f64;
+            let dy = ((i / w) as i64 - tr).abs() as f64;
+            neutral * (dx.max(dy) + (SQRT_2 - 1.0) * dx.min(dy))
+        };
+        self.g[s] = 0.0;
+        self.heap.push(Open {
+            f: heur(s),
+            g: 0.0,
+            cell: s as u32,
+        });
+        let mut expanded = 0;
+        const NB: [(i64, i64, f64); 8] = [
+            (1, 0, 1.0),
+            (-1, 0, 1.0),
+            (0, 1, 1.0),
+            (0, -1, 1.0),
+            (1, 1, SQRT_2),
+            (1, -1, SQRT_2),
+            (-1, 1, SQRT_2),
+            (-1, -1, SQRT_2),
+        ];
+        let costs = cm.costs();
+        let mut found = false;
+        while let Some(Open { g, cell, .. }) = self.heap.pop() {
+            let u = cell as usize;
+            if self.closed[u] || g > self.g[u] {
+                continue;
+            }
+            self.closed[u] = true;
+            expanded += 1;
+            if u == t {
+                found = true;
+                break;
+            }
+            let (uc, ur) = ((u % w) as i64, (u / w) as i64);
+            for &(dc, dr, len) in &NB {
+                let (vc, vr) = (uc + dc, ur + dr);
+                if vc < 0 || vr < 0 || vc >= w as i64 || vr >= h as i64 {
+                    continue;
+                }
+                let v = vr as usize * w + vc as usize;
+                if self.closed[v] {
+                    continue;
+                }
+                let Some(wv) = self.cell_weight(costs[v]) else {
+                    continue;
+                };
+                if dc != 0 && dr != 0 {
+                    // No corner cutting past a forbidden cell.
+                    let a = ur as usize * w + vc as usize;
+                    let b = vr as usize * w + uc as usize;
+                    if self.cell_weight(costs[a]).is_none() || self.cell_weight(costs[b]).is_none()
+                    {
+                        continue;
+                    }
+                }
+                let ng = g + len * wv;
+                if ng < self.g[v] {
+                    self.g[v] = ng;
+                    self.parent[v] = u as u32;
+                    self.heap.push(Open {
+                        f: ng + heur(v),
+                        g: ng,
+                        cell: v as u32,
+                    });
+                }
+            }
+        }
+        if !found {
+            return Err(EgmError::invalid(
+                "goal",
+                format!("({:.3}, {:.3})", goal.x, goal.y),
+                format!("is unreachable from start ({:.3}, {:.3})", start.x, start.y),
+            ));
+        }
+        let mut cells = Vec::new();
+        let mut c = t;
+        while c != s {
+            cells.push(c);
+            c = self.parent[c] as usize;
+        }
+        cells.push(s);
+        cells.reverse();
+        let mut poses: Vec<Pose2> = cells
+            .iter()
+            .map(|&i| {
+                let (x, y) = cm.cell_to_world(i % w, i / w);
+                Pose2::new(x, y, 0.0)
+            })
+            .collect();
+        if let Some(first) = poses.first_mut() {
+            *first = Pose2::new(start.x, start.y, start.theta);
+        }
+        if poses.len() == 1 {
+            poses.push(*goal);
+        } else if let Some(last) = poses.last_mut() {
+            *last = *goal;
+        }
+        // Headings along the path; the goal keeps its own.
+        let k = poses.len();
+        for i in 0..k - 1 {
+            let (a, b) = (poses[i], poses[i + 1]);
+            if (b.x - a.x).abs() + (b.y - a.y).abs() > 0.0 {
+                poses[i].theta = (b.y - a.y).atan2(b.x - a.x);
+            }
+        }
+        Ok(Plan {
+            poses,
+            cost: self.g[t],
+            expanded,
+        })
+    }
+}
+
+/// Index of the first pose of `path[from..]` whose cell is lethal, inscribed, or off the
+/// map — the point where the robot would touch an obstacle.
+pub fn first_blocked(cm: &Costmap, path: &[Pose2], from: usize) -> Option<usize> {
+    path.iter()
+        .enumerate()
+        .skip(from)
+        .find_map(|(i, p)| match cm.cost_at(p.x, p.y) {
+            Some(c) if c < INSCRIBED_INFLATED_OBSTACLE || c == NO_INFORMATION => None,
+            _ => Some(i),
+        })
+}
+
+/// True when the path crosses an obstacle (or its inscribed ring) of the current costmap:
+/// time to replan.
+pub fn path_blocked(cm: &Costmap, path: &[Pose2]) -> bool {
+    first_blocked(cm, path, 0).is_some()
+}
+
+/// Plan with a fresh planner (convenience for one-off calls).
+pub fn plan(
+    cm: &Costmap,
+    start: &Pose2,
+    goal: &Pose2,
+    algorithm: PlannerAlgorithm,
+) -> Result<Plan> {
+    GlobalPlanner::new(GlobalPlannerConfig {
+        algorithm,
+        ..Default::default()
+    })?
+    .plan(cm, start, goal)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::OccupancyMap;
+    use crate::planning::costmap::CostmapConfig;
+
+    fn wall_map() -> Costmap {
+        // 4 × 3 m; a wall at x = 2 from y = 0 to 2.2 leaves a gap at the top.
+        let mut m = OccupancyMap::new(80, 60, 0.05, Pose2::IDENTITY).expect("map");
+        m.data.iter_mut().for_each(|v| *v = 0.0);
+        for r in 0..44 {
+            m.data[r * 80 + 40] = 1.0;
+        }
+        Costmap::from_map(&m, CostmapConfig::default()).expect("cm")
+    }
+
+    #[test]
+    fn goes_around_the_wall() {
+        let cm = wall_map();
+        let p = plan(
+            &cm,
+            &Pose2::new(1.0, 0.5, 0.0),
+            &Pose2::new(3.0, 0.5, 1.0),
+            PlannerAlgorithm::Astar,
+        )
+        .expect("plan");
+        assert!(
+            p.poses.iter().any(|q| q.y > 2.2),
+            "detours over the wall's end"
+        );
+        assert_eq!(p.poses.last().map(|q| q.theta), Some(1.0));
+        assert!(!path_blocked(&cm, &p.poses));
+    }
+
+    #[test]
+    fn clear_errors() {
+        let cm = wall_map();
+        let e = plan(
+            &cm,
+            &Pose2::new(1.0, 0.5, 0.0),
+            &Pose2::new(9.0, 0.5, 0.0),
+            PlannerAlgorithm::Astar,
+        )
+        .expect_err("outside");
+        assert!(
+            e.to_string().contains("goal") && e.to_string().contains("outside"),
+            "{e}"
+        );
+        let e = plan(
+            &cm,
+            &Pose2::new(2.02, 0.5, 0.0),
+            &Pose2::new(3.0, 0.5, 0.0),
+            PlannerAlgorithm::Dijkstra,
+        )
+        .expect_err("lethal");
+        assert!(
+            e.to_string().contains("start") && e.to_string().contains("lethal"),
+            "{e}"
+        );
+        assert!("bfs".parse::<PlannerAlgorithm>().is_err());
+    }
+}

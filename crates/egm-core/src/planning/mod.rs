@@ -1,0 +1,21 @@
+//! Navigation planning: the costmap (static + obstacle + inflation layers), the global
+//! planners (Dijkstra, A*), the DWA local planner and the recovery behaviours.
+//!
+//! A control period: `Costmap::update_obstacles` with the live scan → `path_blocked`? then
+//! `GlobalPlanner::plan` again → `Dwa::step` → `Recovery::update` (which may override the
+//! command) → cmd_vel.
+
+pub mod costmap;
+pub mod dwa;
+pub mod global;
+pub mod recovery;
+
+pub use costmap::{
+    Costmap, CostmapConfig, FREE_SPACE, INSCRIBED_INFLATED_OBSTACLE, LETHAL_OBSTACLE,
+    MAX_NON_OBSTACLE, NO_INFORMATION,
+};
+pub use dwa::{Dwa, DwaCommand, DwaConfig, DwaStatus};
+pub use global::{
+    first_blocked, path_blocked, plan, GlobalPlanner, GlobalPlannerConfig, Plan, PlannerAlgorithm,
+};
+pub use recovery::{Recovery, RecoveryBehavior, RecoveryConfig, RecoveryOutput};
