@@ -1,0 +1,181 @@
+//! Synthetic worlds for the navigation tests: occupancy maps of rooms with boxes, scans by
+//! ray casting on them (plus round obstacles such as people), noisy odometry.
+#![allow(dead_code)]
+
+use egm_core::geometry::normalize_angle;
+use egm_core::grid::OccupancyMap;
+use egm_core::{LaserScan, Pose2};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+pub const RES: f64 = 0.05;
+
+/// A free `w × h` m room with 0.1 m walls, plus axis-aligned boxes (x0, y0, x1, y1) in m.
+pub fn room(w: f64, h: f64, boxes: &[(f64, f64, f64, f64)]) -> OccupancyMap {
+    let (nc, nr) = ((w / RES).round() as usize, (h / RES).round() as usize);
+    let mut m = OccupancyMap::new(nc, nr, RES, Pose2::IDENTITY).expect("map");
+    for r in 0..nr {
+        for c in 0..nc {
+            let (x, y) = m.cell_to_world(c, r);
+            let wall = x < 0.1 || y < 0.1 || x > w - 0.1 || y > h - 0.1;
+            let inbox = boxes
+                .iter()
+                .any(|&(x0, y0, x1, y1)| x >= x0 && x <= x1 && y >= y0 && y <= y1);
+            m.data[r * nc + c] = if wall || inbox { 1.0 } else { 0.0 };
+        }
+    }
+    m
+}
+
+/// A 10 × 8 m room with boxes placed without symmetry, so every place looks different.
+pub fn distinctive_room() -> OccupancyMap {
+    room(
+        10.0,
+        8.0,
+        &[
+            (2.0, 5.0, 3.0, 6.5),
+            (6.0, 1.0, 6.6, 2.2),
+            (7.5, 5.5, 9.0, 6.0),
+            (4.5, 3.5, 5.0, 4.0),
+            (0.1, 3.0, 1.0, 3.4),
+        ],
+    )
+}
+
+/// A round obstacle (a person's legs seen as one disc) for the scans.
+#[derive(Clone, Copy, Debug)]
+pub struct Disc {
+    pub x: f64,
+    pub y: f64,
+    pub r: f64,
+}
+
+fn ray_disc(ox: f64, oy: f64, dx: f64, dy: f64, d: &Disc) -> Option<f64> {
+    let (fx, fy) = (ox - d.x, oy - d.y);
+    let b = fx * dx + fy * dy;
+    let c = fx * fx + fy * fy - d.r * d.r;
+    let disc = b * b - c;
+    if disc < 0.0 {
+        return None;
+    }
+    let t = -b - disc.sqrt();
+    (t > 0.0).then_some(t)
+}
+
+/// A 360° scan (`beams` beams from −π) from `sensor` (in map), by marching each ray in
+/// quarter-cell steps until an occupied cell, or a disc; +inf beyond `range_max`.
+pub fn cast_scan(
+    map: &OccupancyMap,
+    sensor: &Pose2,
+    beams: usize,
+    range_max: f64,
+    discs: &[Disc],
+    noise: f64,
+    rng: &mut ChaCha8Rng,
+) -> LaserScan {
+    let inc = 2.0 * std::f64::consts::PI / beams as f64;
+    let n = Normal::new(0.0, noise.max(1e-12)).expect("normal");
+    let mut ranges = Vec::with_capacity(beams);
+    for i in 0..beams {
+        let a = sensor.theta - std::f64::consts::PI + inc * i as f64;
+        let (dx, dy) = (a.cos(), a.sin());
+        let mut hit = f64::INFINITY;
+        let step = RES / 4.0;
+        let mut t = 0.0;
+        while t < range_max {
+            let (x, y) = (sensor.x + t * dx, sensor.y + t * dy);
+            match map.world_to_cell(x, y) {
+                Some((c, r)) if map.get(c, r) >= 0.65 => {
+                    hit = t;
+                    break;
+                }
+                None => break,
+                _ => {}
+            }
+            t += step;
+        }
+        for d in discs {
+            if let Some(td) = ray_disc(sensor.x, sensor.y, dx, dy, d) {
+                hit = hit.min(td);
+            }
+        }
+        let r = if hit < range_max {
+            (hit + n.sample(rng)).max(0.05)
+        } else {
+            f64::INFINITY
+        };
+        ranges.push(r as f32);
+    }
+    LaserScan {
+        stamp: 0.0,
+        angle_min: -std::f32::consts::PI,
+        angle_increment: inc as f32,
+        range_min: 0.05,
+        range_max: range_max as f32,
+        ranges,
+    }
+}
+
+/// Scan endpoints in `map` (for the DWA's raw obstacle points).
+pub fn scan_points(scan: &LaserScan, sensor: &Pose2) -> Vec<(f64, f64)> {
+    (0..scan.len())
+        .filter(|&i| scan.is_hit(scan.ranges[i]))
+        .map(|i| {
+            let a = sensor.theta + scan.angle(i) as f64;
+            let r = scan.ranges[i] as f64;
+            (sensor.x + r * a.cos(), sensor.y + r * a.sin())
+        })
+        .collect()
+}
+
+/// Wheel odometry that drifts: every true increment is scaled and rotated by noise.
+pub struct Odometry {
+    pub pose: Pose2,
+    pub trans_noise: f64,
+    pub rot_noise: f64,
+}
+
+impl Odometry {
+    pub fn new(start: Pose2) -> Self {
+        Odometry {
+            pose: start,
+            trans_noise: 0.05,
+            rot_noise: 0.05,
+        }
+    }
+
+    /// Feeds the true motion `from → to`; returns the odometry pose.
+    pub fn step(&mut self, from: &Pose2, to: &Pose2, rng: &mut ChaCha8Rng) -> Pose2 {
+        let d = to.relative_to(from);
+        let trans = d.translation_norm();
+        let noisy = Pose2::new(
+            d.x * (1.0 + self.trans_noise * rng.gen_range(-1.0..1.0)),
+            d.y * (1.0 + self.trans_noise * rng.gen_range(-1.0..1.0)),
+            d.theta * (1.0 + self.rot_noise * rng.gen_range(-1.0..1.0))
+                + 0.02 * trans * rng.gen_range(-1.0..1.0),
+        );
+        self.pose = self.pose.compose(&noisy);
+        self.pose
+    }
+}
+
+/// Moves `pose` toward `target` by at most `step` m (turning first when the heading is off).
+pub fn drive_toward(pose: &Pose2, target: (f64, f64), step: f64) -> Pose2 {
+    let want = (target.1 - pose.y).atan2(target.0 - pose.x);
+    let err = normalize_angle(want - pose.theta);
+    if err.abs() > 0.2 {
+        return Pose2::new(
+            pose.x,
+            pose.y,
+            normalize_angle(pose.theta + err.signum() * 0.15),
+        );
+    }
+    let d = (target.0 - pose.x).hypot(target.1 - pose.y).min(step);
+    let th = normalize_angle(pose.theta + err);
+    Pose2::new(pose.x + d * th.cos(), pose.y + d * th.sin(), th)
+}
+
+pub fn dist(a: &Pose2, b: &Pose2) -> f64 {
+    (a.x - b.x).hypot(a.y - b.y)
+}
