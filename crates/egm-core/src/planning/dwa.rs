@@ -19,6 +19,12 @@ pub struct DwaConfig {
     pub min_vel_x: f64,
     /// Rotation speed limit, rad/s (1.0).
     pub max_vel_theta: f64,
+    /// A sample slower than this (m/s) *and* turning slower than `min_vel_theta` is no
+    /// motion and is dropped; this stops DWA creeping toward an obstacle ahead (0.1).
+    pub min_vel_trans: f64,
+    /// See `min_vel_trans`, rad/s. ROS' `min_rot_vel` is 0.4, which the window cannot reach
+    /// from rest at 20 Hz (3.2 rad/s² · 0.05 s = 0.16); 0.1 lets the robot start turning.
+    pub min_vel_theta: f64,
     /// Linear acceleration limit, m/s² (2.5).
     pub acc_lim_x: f64,
     /// Angular acceleration limit, rad/s² (3.2).
@@ -35,13 +41,15 @@ pub struct DwaConfig {
     pub vx_samples: usize,
     /// Angular speed samples (20; 21 here so that ω = 0 is sampled).
     pub vth_samples: usize,
-    /// Weight of the distance of the trajectory's end to the path (32; cost = ½·bias·m).
+    /// Weight of the distances of the trajectory's end and of its heading point to the
+    /// path (32; cost = ½·bias·m each, as ROS' path and alignment critics).
     pub path_distance_bias: f64,
-    /// Weight of the distance of the trajectory's forward point to the local goal (24).
+    /// Weight of the distances of the trajectory's end and of its heading point to the
+    /// local goal (24; ROS' goal and goal-front critics).
     pub goal_distance_bias: f64,
     /// Weight of the highest costmap cost along the trajectory (0.01).
     pub occdist_scale: f64,
-    /// Look-ahead of the heading point scored against the local goal, m (0.325).
+    /// Look-ahead of the heading point, m (0.325); unused within twice this of the goal.
     pub forward_point_distance: f64,
     /// Distance the robot must travel before an in-place turn may reverse, m (0.05).
     pub oscillation_reset_dist: f64,
@@ -66,6 +74,8 @@ impl Default for DwaConfig {
             max_vel_x: 0.55,
             min_vel_x: 0.0,
             max_vel_theta: 1.0,
+            min_vel_trans: 0.1,
+            min_vel_theta: 0.1,
             acc_lim_x: 2.5,
             acc_lim_theta: 3.2,
             sim_time: 1.7,
@@ -114,6 +124,8 @@ impl DwaConfig {
             ));
         }
         pos("max_vel_theta", self.max_vel_theta)?;
+        nonneg("min_vel_trans", self.min_vel_trans)?;
+        nonneg("min_vel_theta", self.min_vel_theta)?;
         pos("acc_lim_x", self.acc_lim_x)?;
         pos("acc_lim_theta", self.acc_lim_theta)?;
         pos("sim_time", self.sim_time)?;
@@ -396,9 +408,13 @@ impl Dwa {
         self.mask
             .build(pose, reach, cm.resolution, c.robot_radius, scan_points);
 
-        let fpd = c
-            .forward_point_distance
-            .min((local_goal.x - pose.x).hypot(local_goal.y - pose.y));
+        // The heading point only makes sense while the goal is farther than it; close to
+        // the goal it would reward standing still facing it (ROS turns it off there too).
+        let fpd = if d_goal > 2.0 * c.forward_point_distance {
+            c.forward_point_distance
+        } else {
+            0.0
+        };
         let mut best: Option<(f64, f64, f64)> = None;
         let (mut samples, mut valid) = (0, 0);
         let lerp = |lo: f64, hi: f64, i: usize, n: usize| {
@@ -417,8 +433,10 @@ impl Dwa {
                 } else {
                     lerp(w_lo, w_hi, j, c.vth_samples)
                 };
-                if v.abs() < 1e-6 && w.abs() < 1e-6 {
-                    continue; // standing still is the fallback, not a trajectory
+                if (v.abs() < 1e-6 && w.abs() < 1e-6)
+                    || (v.abs() < c.min_vel_trans && w.abs() < c.min_vel_theta)
+                {
+                    continue; // standing still (or creeping) is the fallback, not a trajectory
                 }
                 samples += 1;
                 let Some(max_cost) = self.simulate(cm, pose, v, w) else {
@@ -426,14 +444,19 @@ impl Dwa {
                 };
                 valid += 1;
                 let end = *self.traj.last().unwrap_or(pose);
-                let path_dist = local
-                    .iter()
-                    .map(|p| (p.x - end.x).powi(2) + (p.y - end.y).powi(2))
-                    .fold(f64::INFINITY, f64::min)
-                    .sqrt();
-                let fx = end.x + fpd * end.theta.cos();
-                let fy = end.y + fpd * end.theta.sin();
-                let goal_dist = (local_goal.x - fx).hypot(local_goal.y - fy);
+                let (fx, fy) = (end.x + fpd * end.theta.cos(), end.y + fpd * end.theta.sin());
+                let to_path = |x: f64, y: f64| {
+                    local
+                        .iter()
+                        .map(|p| (p.x - x).powi(2) + (p.y - y).powi(2))
+                        .fold(f64::INFINITY, f64::min)
+                        .sqrt()
+                };
+                // Path: the end and the heading point near the path (ROS path + alignment
+                // critics); goal: both near the local goal (ROS goal + goal-front critics).
+                let path_dist = to_path(end.x, end.y) + to_path(fx, fy);
+                let goal_dist = (local_goal.x - end.x).hypot(local_goal.y - end.y)
+                    + (local_goal.x - fx).hypot(local_goal.y - fy);
                 let mut score = 0.5 * c.path_distance_bias * path_dist
                     + 0.5 * c.goal_distance_bias * goal_dist
                     + c.occdist_scale * max_cost as f64;

@@ -179,3 +179,44 @@ pub fn drive_toward(pose: &Pose2, target: (f64, f64), step: f64) -> Pose2 {
 pub fn dist(a: &Pose2, b: &Pose2) -> f64 {
     (a.x - b.x).hypot(a.y - b.y)
 }
+
+/// A unicycle that follows velocity commands within acceleration limits.
+#[derive(Clone, Copy, Debug)]
+pub struct Robot {
+    pub pose: Pose2,
+    pub v: f64,
+    pub w: f64,
+}
+
+impl Robot {
+    pub fn new(pose: Pose2) -> Self {
+        Robot {
+            pose,
+            v: 0.0,
+            w: 0.0,
+        }
+    }
+
+    pub fn apply(&mut self, cmd_v: f64, cmd_w: f64, dt: f64, acc_v: f64, acc_w: f64) {
+        self.v += (cmd_v - self.v).clamp(-acc_v * dt, acc_v * dt);
+        self.w += (cmd_w - self.w).clamp(-acc_w * dt, acc_w * dt);
+        let th = self.pose.theta + 0.5 * self.w * dt;
+        self.pose.x += self.v * dt * th.cos();
+        self.pose.y += self.v * dt * th.sin();
+        self.pose.theta = normalize_angle(self.pose.theta + self.w * dt);
+    }
+}
+
+/// Distance from `p` to the nearest occupied cell centre of `map` (brute force, for checks).
+pub fn clearance(map: &OccupancyMap, p: &Pose2) -> f64 {
+    let mut best = f64::INFINITY;
+    for r in 0..map.height {
+        for c in 0..map.width {
+            if map.get(c, r) >= 0.65 {
+                let (x, y) = map.cell_to_world(c, r);
+                best = best.min((x - p.x).hypot(y - p.y));
+            }
+        }
+    }
+    best
+}
