@@ -5,6 +5,7 @@ use pyo3::prelude::*;
 
 mod errors;
 mod fusion;
+mod nav;
 mod sim;
 mod slam;
 
@@ -15,5 +16,6 @@ fn _egm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     slam::register(m)?;
     fusion::register(m)?;
     sim::register(m)?;
+    nav::register(m)?;
     Ok(())
 }

@@ -1,0 +1,500 @@
+//! Python bindings of navigation: `Amcl` (localization), `Costmap`, `plan` / `path_blocked`
+//! (global planning), `Dwa` (local planner). Maps cross as (grid (H, W) float with −1 =
+//! unknown and row 0 at the bottom, resolution, origin (x, y, θ)), like `Slam.map()` returns.
+
+use crate::errors::to_py;
+use egm_core::grid::OccupancyMap;
+use egm_core::localization::{Amcl, AmclConfig};
+use egm_core::planning::{
+    path_blocked as core_path_blocked, Costmap, CostmapConfig, Dwa, DwaConfig, DwaStatus,
+    GlobalPlanner, GlobalPlannerConfig, PlannerAlgorithm,
+};
+use egm_core::{EgmError, LaserScan, Pose2};
+use numpy::{
+    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
+use pyo3::prelude::*;
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+fn pose_of(t: (f64, f64, f64), what: &str) -> PyResult<Pose2> {
+    let p = Pose2::new(t.0, t.1, t.2);
+    if !p.is_finite() {
+        return Err(to_py(EgmError::invalid(
+            what,
+            format!("{t:?}"),
+            "must be finite",
+        )));
+    }
+    Ok(p)
+}
+
+fn tuple(p: &Pose2) -> (f64, f64, f64) {
+    (p.x, p.y, p.theta)
+}
+
+/// Lays a JSON object over a config's defaults (unknown keys are errors), then validates.
+fn overlay<T: Serialize + DeserializeOwned + Default>(json: Option<&str>) -> egm_core::Result<T> {
+    let base = T::default();
+    let Some(json) = json else { return Ok(base) };
+    let bad = |e: serde_json::Error| EgmError::invalid("config", json, e.to_string());
+    let mut v = serde_json::to_value(&base).map_err(bad)?;
+    let over: serde_json::Value = serde_json::from_str(json).map_err(bad)?;
+    match (&mut v, over) {
+        (serde_json::Value::Object(a), serde_json::Value::Object(b)) => {
+            for (k, val) in b {
+                a.insert(k, val);
+            }
+        }
+        (_, other) => return Err(EgmError::invalid("config", other, "must be a JSON object")),
+    }
+    serde_json::from_value(v).map_err(bad)
+}
+
+fn to_json<T: Serialize>(t: &T) -> PyResult<String> {
+    serde_json::to_string_pretty(t)
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
+}
+
+/// An [`OccupancyMap`] from a (H, W) float32 or float64 array.
+fn map_of(
+    grid: &Bound<'_, PyAny>,
+    resolution: f64,
+    origin: (f64, f64, f64),
+) -> PyResult<OccupancyMap> {
+    let origin = pose_of(origin, "origin")?;
+    let (data, h, w): (Vec<f32>, usize, usize) =
+        if let Ok(a) = grid.extract::<PyReadonlyArray2<'_, f32>>() {
+            let s = a.shape();
+            (a.as_array().iter().copied().collect(), s[0], s[1])
+        } else {
+            let a: PyReadonlyArray2<'_, f64> = grid.extract()?;
+            let s = a.shape();
+            (a.as_array().iter().map(|&v| v as f32).collect(), s[0], s[1])
+        };
+    let mut m = OccupancyMap::new(w, h, resolution, origin).map_err(to_py)?;
+    if let Some(bad) = data.iter().find(|v| v.is_nan()) {
+        return Err(to_py(EgmError::invalid(
+            "grid",
+            bad,
+            "cells must be probabilities in [0, 1] or -1 (unknown)",
+        )));
+    }
+    m.data = data;
+    Ok(m)
+}
+
+fn scan_of(
+    ranges: PyReadonlyArray1<'_, f32>,
+    angle_min: f32,
+    angle_increment: f32,
+    range_min: f32,
+    range_max: f32,
+    stamp: f64,
+) -> PyResult<LaserScan> {
+    let scan = LaserScan {
+        stamp,
+        angle_min,
+        angle_increment,
+        range_min,
+        range_max,
+        ranges: ranges.as_array().to_vec(),
+    };
+    scan.validate().map_err(to_py)?;
+    Ok(scan)
+}
+
+fn count(v: Option<i64>, what: &str) -> PyResult<Option<usize>> {
+    match v {
+        None => Ok(None),
+        Some(n) if n >= 1 => Ok(Some(n as usize)),
+        Some(n) => Err(to_py(EgmError::invalid(what, n, "must be >= 1"))),
+    }
+}
+
+fn cov3(a: PyReadonlyArray2<'_, f64>) -> PyResult<[[f64; 3]; 3]> {
+    if a.shape() != [3, 3] {
+        return Err(to_py(EgmError::invalid(
+            "cov",
+            format!("shape {:?}", a.shape()),
+            "must be 3 x 3",
+        )));
+    }
+    let v = a.as_array();
+    Ok([
+        [v[[0, 0]], v[[0, 1]], v[[0, 2]]],
+        [v[[1, 0]], v[[1, 1]], v[[1, 2]]],
+        [v[[2, 0]], v[[2, 1]], v[[2, 2]]],
+    ])
+}
+
+fn mat<'py>(py: Python<'py>, c: &[[f64; 3]; 3]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    PyArray1::from_vec(py, c.iter().flatten().copied().collect()).reshape([3, 3])
+}
+
+/// AMCL on a map. `config`: a JSON object of `AmclConfig` fields (ROS amcl names) laid
+/// over the defaults; `min_particles`, `max_particles`, `seed` override it.
+#[pyclass(module = "egm_py._egm", name = "Amcl")]
+pub struct PyAmcl {
+    amcl: Amcl,
+}
+
+#[pymethods]
+impl PyAmcl {
+    #[new]
+    #[pyo3(signature = (grid, resolution, origin=(0.0, 0.0, 0.0), config=None, min_particles=None, max_particles=None, seed=None))]
+    fn new(
+        py: Python<'_>,
+        grid: &Bound<'_, PyAny>,
+        resolution: f64,
+        origin: (f64, f64, f64),
+        config: Option<&str>,
+        min_particles: Option<i64>,
+        max_particles: Option<i64>,
+        seed: Option<u64>,
+    ) -> PyResult<Self> {
+        let map = map_of(grid, resolution, origin)?;
+        let mut cfg: AmclConfig = overlay(config).map_err(to_py)?;
+        if let Some(n) = count(min_particles, "min_particles")? {
+            cfg.min_particles = n;
+        }
+        if let Some(n) = count(max_particles, "max_particles")? {
+            cfg.max_particles = n;
+        }
+        if let Some(s) = seed {
+            cfg.seed = s;
+        }
+        let amcl = py.detach(|| Amcl::new(&map, cfg)).map_err(to_py)?;
+        Ok(PyAmcl { amcl })
+    }
+
+    fn config_json(&self) -> PyResult<String> {
+        to_json(self.amcl.config())
+    }
+
+    /// Resets the cloud to `max_particles` samples of N(pose, cov); `cov` is 3×3 over
+    /// (x, y, θ), default ROS amcl's diag(0.25, 0.25, (π/12)²).
+    #[pyo3(signature = (pose, cov=None))]
+    fn set_initial_pose(
+        &mut self,
+        pose: (f64, f64, f64),
+        cov: Option<PyReadonlyArray2<'_, f64>>,
+    ) -> PyResult<()> {
+        let p = pose_of(pose, "pose")?;
+        let c = match cov {
+            Some(a) => cov3(a)?,
+            None => [
+                [0.25, 0.0, 0.0],
+                [0.0, 0.25, 0.0],
+                [0.0, 0.0, (std::f64::consts::PI / 12.0).powi(2)],
+            ],
+        };
+        self.amcl.set_initial_pose(p, c).map_err(to_py)
+    }
+
+    /// Spreads `max_particles` uniformly over the map's free cells.
+    fn global_localization(&mut self) -> PyResult<()> {
+        self.amcl.global_localization().map_err(to_py)
+    }
+
+    /// One odometry + scan step (scan in the laser frame; `laser_pose` in the config).
+    /// Returns True when the filter ran (moved past update_min_d / update_min_a).
+    #[pyo3(signature = (odom, ranges, angle_min, angle_increment, range_max, range_min=0.0, stamp=0.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn update(
+        &mut self,
+        py: Python<'_>,
+        odom: (f64, f64, f64),
+        ranges: PyReadonlyArray1<'_, f32>,
+        angle_min: f32,
+        angle_increment: f32,
+        range_max: f32,
+        range_min: f32,
+        stamp: f64,
+    ) -> PyResult<bool> {
+        let o = pose_of(odom, "odom")?;
+        let scan = scan_of(
+            ranges,
+            angle_min,
+            angle_increment,
+            range_min,
+            range_max,
+            stamp,
+        )?;
+        let amcl = &mut self.amcl;
+        py.detach(|| amcl.update(o, &scan))
+            .map(|u| u.updated)
+            .map_err(to_py)
+    }
+
+    /// Particle poses, shape (N, 3): x, y, θ.
+    fn particles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let ps = self.amcl.particles();
+        let flat: Vec<f64> = ps
+            .iter()
+            .flat_map(|p| [p.pose.x, p.pose.y, p.pose.theta])
+            .collect();
+        PyArray1::from_vec(py, flat).reshape([ps.len(), 3])
+    }
+
+    /// Normalised particle weights, shape (N,).
+    fn weights<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.amcl.particles().iter().map(|p| p.weight).collect())
+    }
+
+    fn __len__(&self) -> usize {
+        self.amcl.len()
+    }
+
+    /// Weighted mean pose (x, y, θ) of the whole cloud.
+    fn mean_pose(&self) -> (f64, f64, f64) {
+        tuple(&self.amcl.mean_estimate().pose)
+    }
+
+    /// ROS amcl's estimate: the heaviest cluster's mean pose and 3×3 covariance.
+    fn estimate<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<((f64, f64, f64), Bound<'py, PyArray2<f64>>)> {
+        let e = self.amcl.estimate();
+        Ok((tuple(&e.pose), mat(py, &e.covariance)?))
+    }
+
+    /// Covariance (3×3) of the whole cloud.
+    fn covariance<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        mat(py, &self.amcl.mean_estimate().covariance)
+    }
+
+    /// Fraction of particles within `radius` m of `true_pose` (the paper's eqs. 11–12).
+    #[pyo3(signature = (true_pose, radius=0.5))]
+    fn overlap_ratio(&self, true_pose: (f64, f64, f64), radius: f64) -> PyResult<f64> {
+        let p = pose_of(true_pose, "true_pose")?;
+        if !(radius.is_finite() && radius > 0.0) {
+            return Err(to_py(EgmError::invalid(
+                "radius",
+                radius,
+                "must be finite and > 0",
+            )));
+        }
+        Ok(self.amcl.overlap_ratio_within(&p, radius))
+    }
+}
+
+/// The costmap: static layer from the map, obstacle layer from scans, inflation.
+/// `config`: a JSON object of `CostmapConfig` fields.
+#[pyclass(module = "egm_py._egm", name = "Costmap")]
+pub struct PyCostmap {
+    cm: Costmap,
+}
+
+#[pymethods]
+impl PyCostmap {
+    #[new]
+    #[pyo3(signature = (grid, resolution, origin=(0.0, 0.0, 0.0), config=None))]
+    fn new(
+        py: Python<'_>,
+        grid: &Bound<'_, PyAny>,
+        resolution: f64,
+        origin: (f64, f64, f64),
+        config: Option<&str>,
+    ) -> PyResult<Self> {
+        let map = map_of(grid, resolution, origin)?;
+        let cfg: CostmapConfig = overlay(config).map_err(to_py)?;
+        let cm = py.detach(|| Costmap::from_map(&map, cfg)).map_err(to_py)?;
+        Ok(PyCostmap { cm })
+    }
+
+    fn config_json(&self) -> PyResult<String> {
+        to_json(self.cm.config())
+    }
+
+    /// Marks and clears the obstacle layer with a scan taken at `robot_pose` (map) by a
+    /// sensor at `sensor_pose` (base_link), then re-inflates.
+    #[pyo3(signature = (ranges, angle_min, angle_increment, range_max, robot_pose, sensor_pose=(0.0, 0.0, 0.0), range_min=0.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn update_scan(
+        &mut self,
+        py: Python<'_>,
+        ranges: PyReadonlyArray1<'_, f32>,
+        angle_min: f32,
+        angle_increment: f32,
+        range_max: f32,
+        robot_pose: (f64, f64, f64),
+        sensor_pose: (f64, f64, f64),
+        range_min: f32,
+    ) -> PyResult<()> {
+        let scan = scan_of(
+            ranges,
+            angle_min,
+            angle_increment,
+            range_min,
+            range_max,
+            0.0,
+        )?;
+        let r = pose_of(robot_pose, "robot_pose")?;
+        let s = pose_of(sensor_pose, "sensor_pose")?;
+        let cm = &mut self.cm;
+        py.detach(|| cm.update_obstacles(&scan, &r, &s))
+            .map_err(to_py)
+    }
+
+    /// Marks map points (N, 2) as obstacles.
+    fn mark_points(&mut self, points: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
+        let pts = points2(points)?;
+        self.cm.mark_points(&pts);
+        Ok(())
+    }
+
+    /// Forgets every scan obstacle.
+    fn clear_obstacles(&mut self) {
+        self.cm.clear_obstacles();
+    }
+
+    /// Costs, shape (H, W) uint8 (0 free … 253 inscribed, 254 lethal, 255 unknown), row 0 at the bottom.
+    fn costs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<u8>>> {
+        PyArray1::from_vec(py, self.cm.costs().to_vec()).reshape([self.cm.height, self.cm.width])
+    }
+
+    /// Cost at a map point, None outside.
+    fn cost_at(&self, x: f64, y: f64) -> Option<u8> {
+        self.cm.cost_at(x, y)
+    }
+
+    #[getter]
+    fn shape(&self) -> (usize, usize) {
+        (self.cm.height, self.cm.width)
+    }
+}
+
+fn points2(points: PyReadonlyArray2<'_, f64>) -> PyResult<Vec<(f64, f64)>> {
+    if points.shape()[1] != 2 {
+        return Err(to_py(EgmError::ShapeMismatch {
+            what: "points columns (x, y)".into(),
+            expected: 2,
+            got: points.shape()[1],
+        }));
+    }
+    let a = points.as_array();
+    Ok((0..a.nrows()).map(|i| (a[[i, 0]], a[[i, 1]])).collect())
+}
+
+fn path_of(path: PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Pose2>> {
+    if path.shape()[1] != 3 {
+        return Err(to_py(EgmError::ShapeMismatch {
+            what: "path columns (x, y, θ)".into(),
+            expected: 3,
+            got: path.shape()[1],
+        }));
+    }
+    let a = path.as_array();
+    (0..a.nrows())
+        .map(|i| pose_of((a[[i, 0]], a[[i, 1]], a[[i, 2]]), "path pose"))
+        .collect()
+}
+
+/// Plans on a costmap from `start` to `goal` (x, y, θ) with "astar" or "dijkstra".
+/// Returns the path, shape (N, 3); ValueError when an end is outside, in lethal or
+/// inscribed space, or unreachable.
+#[pyfunction]
+#[pyo3(signature = (costmap, start, goal, algorithm="astar"))]
+fn plan<'py>(
+    py: Python<'py>,
+    costmap: PyRef<'_, PyCostmap>,
+    start: (f64, f64, f64),
+    goal: (f64, f64, f64),
+    algorithm: &str,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let s = pose_of(start, "start")?;
+    let g = pose_of(goal, "goal")?;
+    let algorithm: PlannerAlgorithm = algorithm.parse().map_err(to_py)?;
+    let cm = &costmap.cm;
+    let plan = py
+        .detach(|| {
+            GlobalPlanner::new(GlobalPlannerConfig {
+                algorithm,
+                ..Default::default()
+            })?
+            .plan(cm, &s, &g)
+        })
+        .map_err(to_py)?;
+    let flat: Vec<f64> = plan
+        .poses
+        .iter()
+        .flat_map(|p| [p.x, p.y, p.theta])
+        .collect();
+    PyArray1::from_vec(py, flat).reshape([plan.poses.len(), 3])
+}
+
+/// True when some pose of `path` (N, 3) lies in lethal/inscribed space or off the costmap.
+#[pyfunction]
+fn path_blocked(costmap: PyRef<'_, PyCostmap>, path: PyReadonlyArray2<'_, f64>) -> PyResult<bool> {
+    Ok(core_path_blocked(&costmap.cm, &path_of(path)?))
+}
+
+/// The DWA local planner. `config`: a JSON object of `DwaConfig` fields.
+#[pyclass(module = "egm_py._egm", name = "Dwa")]
+pub struct PyDwa {
+    dwa: Dwa,
+}
+
+#[pymethods]
+impl PyDwa {
+    #[new]
+    #[pyo3(signature = (config=None))]
+    fn new(config: Option<&str>) -> PyResult<Self> {
+        let cfg: DwaConfig = overlay(config).map_err(to_py)?;
+        Ok(PyDwa {
+            dwa: Dwa::new(cfg).map_err(to_py)?,
+        })
+    }
+
+    fn config_json(&self) -> PyResult<String> {
+        to_json(&self.dwa.config)
+    }
+
+    /// One control step: returns (v, w, status) with status "moving", "goal_reached" or
+    /// "no_valid_trajectory". `pose` in map, `velocity` = current (v, w), `path` (N, 3) whose
+    /// last row is the goal, `scan_points` (M, 2) obstacle points in map.
+    #[pyo3(signature = (costmap, pose, velocity, path, scan_points=None))]
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        costmap: PyRef<'_, PyCostmap>,
+        pose: (f64, f64, f64),
+        velocity: (f64, f64),
+        path: PyReadonlyArray2<'_, f64>,
+        scan_points: Option<PyReadonlyArray2<'_, f64>>,
+    ) -> PyResult<(f64, f64, &'static str)> {
+        let p = pose_of(pose, "pose")?;
+        let path = path_of(path)?;
+        let pts = match scan_points {
+            Some(a) => points2(a)?,
+            None => Vec::new(),
+        };
+        let cm = &costmap.cm;
+        let dwa = &mut self.dwa;
+        let cmd = py
+            .detach(|| dwa.step(cm, &p, velocity, &path, &pts))
+            .map_err(to_py)?;
+        let status = match cmd.status {
+            DwaStatus::Moving => "moving",
+            DwaStatus::GoalReached => "goal_reached",
+            DwaStatus::NoValidTrajectory => "no_valid_trajectory",
+        };
+        Ok((cmd.v, cmd.w, status))
+    }
+
+    /// Forgets the goal latch and oscillation memory.
+    fn reset(&mut self) {
+        self.dwa.reset();
+    }
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyAmcl>()?;
+    m.add_class::<PyCostmap>()?;
+    m.add_class::<PyDwa>()?;
+    m.add_function(wrap_pyfunction!(plan, m)?)?;
+    m.add_function(wrap_pyfunction!(path_blocked, m)?)?;
+    Ok(())
+}

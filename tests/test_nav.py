@@ -1,0 +1,147 @@
+"""The navigation face: AMCL, costmap, global planning and DWA from Python, with bad input."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+from egm_py import _egm
+
+RES = 0.05
+
+
+def room(w=8.0, h=6.0, boxes=((3.5, 2.0, 4.5, 3.0),)):
+    """A free room with 0.1 m walls and boxes (x0, y0, x1, y1); row 0 at the bottom."""
+    nc, nr = round(w / RES), round(h / RES)
+    xs = (np.arange(nc) + 0.5) * RES
+    ys = (np.arange(nr) + 0.5) * RES
+    x, y = np.meshgrid(xs, ys)
+    occ = (x < 0.1) | (y < 0.1) | (x > w - 0.1) | (y > h - 0.1)
+    for x0, y0, x1, y1 in boxes:
+        occ |= (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1)
+    return occ.astype(np.float32)
+
+
+def cast(grid, pose, beams=180, range_max=8.0):
+    """A 360° scan from `pose` by marching rays through the grid."""
+    x0, y0, th = pose
+    angles = th - math.pi + np.arange(beams) * 2 * math.pi / beams
+    ranges = np.full(beams, np.inf, dtype=np.float32)
+    ts = np.arange(0.0, range_max, RES / 4)
+    for i, a in enumerate(angles):
+        cols = ((x0 + ts * math.cos(a)) / RES).astype(int)
+        rows = ((y0 + ts * math.sin(a)) / RES).astype(int)
+        inside = (cols >= 0) & (rows >= 0) & (cols < grid.shape[1]) & (rows < grid.shape[0])
+        hits = np.nonzero(
+            ~inside
+            | (grid[rows.clip(0, grid.shape[0] - 1), cols.clip(0, grid.shape[1] - 1)] >= 0.65)
+        )[0]
+        if hits.size and inside[hits[0]]:
+            ranges[i] = ts[hits[0]]
+    return ranges, -math.pi, 2 * math.pi / beams
+
+
+def test_amcl_tracks_a_short_drive():
+    grid = room()
+    amcl = _egm.Amcl(grid, RES, max_particles=800, seed=1, config=json.dumps({"odom_alpha1": 0.05}))
+    start = (1.5, 1.5, 0.0)
+    amcl.set_initial_pose((1.8, 1.3, 0.15), np.diag([0.1, 0.1, 0.05]))
+    assert len(amcl) == 800
+    assert amcl.particles().shape == (800, 3)
+    assert abs(amcl.weights().sum() - 1.0) < 1e-9
+    updates = 0
+    for k in range(40):
+        truth = (start[0] + 0.05 * k, start[1], 0.0)
+        ranges, amin, ainc = cast(grid, truth)
+        updates += amcl.update((0.05 * k, 0.0, 0.0), ranges, amin, ainc, 8.0)
+    assert 5 <= updates <= 12, "updates every update_min_d (0.2 m)"
+    pose, cov = amcl.estimate()
+    assert math.hypot(pose[0] - truth[0], pose[1] - truth[1]) < 0.15
+    assert cov.shape == (3, 3)
+    assert amcl.overlap_ratio(truth) > 0.8
+    assert amcl.overlap_ratio((6.0, 5.0, 0.0)) == 0.0
+    assert len(amcl.mean_pose()) == 3
+    assert json.loads(amcl.config_json())["odom_alpha1"] == 0.05
+
+
+def test_global_localization_spreads_particles():
+    amcl = _egm.Amcl(room(), RES, max_particles=2000, seed=2)
+    amcl.global_localization()
+    p = amcl.particles()
+    assert p[:, 0].min() < 2.0 and p[:, 0].max() > 6.0
+    assert p[:, 1].min() < 1.5 and p[:, 1].max() > 4.5
+
+
+def test_plan_and_dwa_step():
+    cm = _egm.Costmap(room(), RES)
+    assert cm.shape == (120, 160)
+    costs = cm.costs()
+    assert costs.dtype == np.uint8 and costs.max() == 254
+    a = _egm.plan(cm, (1.0, 1.0, 0.0), (6.5, 4.5, 1.57))
+    d = _egm.plan(cm, (1.0, 1.0, 0.0), (6.5, 4.5, 1.57), algorithm="dijkstra")
+    assert a.shape[1] == 3 and tuple(a[-1]) == (6.5, 4.5, 1.57)
+    for x, y, _ in a:
+        assert cm.cost_at(x, y) < 253
+    assert not _egm.path_blocked(cm, a)
+    assert (
+        abs(
+            np.linalg.norm(np.diff(a[:, :2], axis=0), axis=1).sum()
+            - np.linalg.norm(np.diff(d[:, :2], axis=0), axis=1).sum()
+        )
+        < 0.2
+    )
+    cm.mark_points(a[len(a) // 2 : len(a) // 2 + 1, :2].copy())
+    assert _egm.path_blocked(cm, a)
+    cm.clear_obstacles()
+    dwa = _egm.Dwa()
+    v, w, status = dwa.step(cm, (1.0, 1.0, 0.0), (0.0, 0.0), a)
+    assert status == "moving" and 0.0 <= v <= 0.13 and abs(w) <= 0.17
+    ranges, amin, ainc = cast(room(), (1.0, 1.0, 0.0))
+    cm.update_scan(ranges, amin, ainc, 8.0, (1.0, 1.0, 0.0))
+    v, w, status = dwa.step(cm, (6.5, 4.5, 1.57), (0.0, 0.0), a, np.zeros((0, 2)))
+    assert status == "goal_reached" and v == 0.0 and w == 0.0
+
+
+def test_bad_inputs_raise_value_error():
+    grid = room()
+    with pytest.raises(ValueError, match="max_particles"):
+        _egm.Amcl(grid, RES, max_particles=-5)
+    with pytest.raises(ValueError, match="min_particles"):
+        _egm.Amcl(grid, RES, min_particles=0)
+    with pytest.raises(ValueError, match="max_particles"):
+        _egm.Amcl(grid, RES, config=json.dumps({"min_particles": 500, "max_particles": 100}))
+    with pytest.raises(ValueError, match="no_such_field"):
+        _egm.Amcl(grid, RES, config=json.dumps({"no_such_field": 1}))
+    with pytest.raises(ValueError, match="resolution"):
+        _egm.Amcl(grid, -0.05)
+    amcl = _egm.Amcl(grid, RES, max_particles=100)
+    with pytest.raises(ValueError, match="pose"):
+        amcl.set_initial_pose((math.nan, 1.0, 0.0))
+    with pytest.raises(ValueError, match="cov"):
+        amcl.set_initial_pose((1.0, 1.0, 0.0), np.eye(2))
+    ranges, amin, ainc = cast(grid, (1.0, 1.0, 0.0), beams=36)
+    with pytest.raises(ValueError, match="odom"):
+        amcl.update((math.nan, 0.0, 0.0), ranges, amin, ainc, 8.0)
+    with pytest.raises(ValueError, match="angle_increment"):
+        amcl.update((0.0, 0.0, 0.0), ranges, amin, -0.1, 8.0)
+    with pytest.raises(ValueError, match="true_pose"):
+        amcl.overlap_ratio((math.inf, 0.0, 0.0))
+    cm = _egm.Costmap(grid, RES)
+    with pytest.raises(ValueError, match="goal.*outside"):
+        _egm.plan(cm, (1.0, 1.0, 0.0), (50.0, 1.0, 0.0))
+    with pytest.raises(ValueError, match="start.*lethal"):
+        _egm.plan(cm, (4.0, 2.5, 0.0), (1.0, 1.0, 0.0))
+    with pytest.raises(ValueError, match="start"):
+        _egm.plan(cm, (math.nan, 1.0, 0.0), (1.0, 1.0, 0.0))
+    with pytest.raises(ValueError, match="algorithm"):
+        _egm.plan(cm, (1.0, 1.0, 0.0), (2.0, 1.0, 0.0), algorithm="bfs")
+    with pytest.raises(ValueError, match="inflation_radius"):
+        _egm.Costmap(grid, RES, config=json.dumps({"inflation_radius": 0.1}))
+    dwa = _egm.Dwa()
+    path = np.array([[2.0, 1.0, 0.0]])
+    with pytest.raises(ValueError, match="pose"):
+        dwa.step(cm, (math.nan, 1.0, 0.0), (0.0, 0.0), path)
+    with pytest.raises(ValueError, match="path"):
+        dwa.step(cm, (1.0, 1.0, 0.0), (0.0, 0.0), np.zeros((0, 3)))
+    with pytest.raises(ValueError, match="vx_samples"):
+        _egm.Dwa(config=json.dumps({"vx_samples": -1}))
