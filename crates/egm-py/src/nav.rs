@@ -128,6 +128,9 @@ fn cov3(a: PyReadonlyArray2<'_, f64>) -> PyResult<[[f64; 3]; 3]> {
     ])
 }
 
+/// A pose and its 3×3 covariance.
+type PoseCov<'py> = ((f64, f64, f64), Bound<'py, PyArray2<f64>>);
+
 fn mat<'py>(py: Python<'py>, c: &[[f64; 3]; 3]) -> PyResult<Bound<'py, PyArray2<f64>>> {
     PyArray1::from_vec(py, c.iter().flatten().copied().collect()).reshape([3, 3])
 }
@@ -143,6 +146,7 @@ pub struct PyAmcl {
 impl PyAmcl {
     #[new]
     #[pyo3(signature = (grid, resolution, origin=(0.0, 0.0, 0.0), config=None, min_particles=None, max_particles=None, seed=None))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         grid: &Bound<'_, PyAny>,
@@ -252,10 +256,7 @@ impl PyAmcl {
     }
 
     /// ROS amcl's estimate: the heaviest cluster's mean pose and 3×3 covariance.
-    fn estimate<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<((f64, f64, f64), Bound<'py, PyArray2<f64>>)> {
+    fn estimate<'py>(&self, py: Python<'py>) -> PyResult<PoseCov<'py>> {
         let e = self.amcl.estimate();
         Ok((tuple(&e.pose), mat(py, &e.covariance)?))
     }
