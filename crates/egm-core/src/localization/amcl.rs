@@ -477,7 +477,10 @@ impl Amcl {
         out.updated = true;
         self.sensor_update(scan);
         self.resample_count += 1;
-        if self.resample_count % self.cfg.resample_interval == 0 {
+        if self
+            .resample_count
+            .is_multiple_of(self.cfg.resample_interval)
+        {
             out.random_particles = self.resample();
             out.resampled = true;
         }
@@ -744,7 +747,7 @@ fn stats<'a>(ps: impl Iterator<Item = &'a Particle> + Clone) -> PoseEstimate {
         c += p.weight * p.pose.theta.cos();
         n += 1;
     }
-    if !(w > 0.0) {
+    if w.is_nan() || w <= 0.0 {
         return PoseEstimate {
             pose: Pose2::IDENTITY,
             covariance: [[0.0; 3]; 3],
