@@ -130,12 +130,20 @@ fn bench(c: &mut Criterion) {
         });
     }
 
+    // The same scan placed at two poses 0.3 m apart in turn, so every update clears and
+    // marks cells and re-inflates around them.
+    let shifted = Pose2::new(truth.x + 0.3, truth.y, truth.theta);
+    let mut flip = false;
     c.bench_function("costmap_scan_update_400x400", |b| {
         b.iter(|| {
-            cm.update_obstacles(black_box(&scan), &truth, &Pose2::IDENTITY)
+            flip = !flip;
+            let at = if flip { &shifted } else { &truth };
+            cm.update_obstacles(black_box(&scan), at, &Pose2::IDENTITY)
                 .expect("update")
         })
     });
+    cm.update_obstacles(&scan, &truth, &Pose2::IDENTITY)
+        .expect("update");
 
     let path = GlobalPlanner::new(GlobalPlannerConfig::default())
         .expect("planner")

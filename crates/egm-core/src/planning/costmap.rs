@@ -114,6 +114,13 @@ pub struct Costmap {
     sqdist: Vec<f32>,
     /// Cost by squared distance in cells.
     lut: Vec<u8>,
+    /// Bounding box (col0, row0, col1, row1) of obstacle-layer cells changed since the last
+    /// inflation: only the neighbourhood of this box is re-inflated.
+    dirty: Option<(usize, usize, usize, usize)>,
+    win_seed: Vec<bool>,
+    win_sq: Vec<f32>,
+    #[cfg(test)]
+    windowed_runs: usize,
     cos_o: f64,
     sin_o: f64,
 }
@@ -160,6 +167,11 @@ impl Costmap {
             lethal: vec![false; n],
             sqdist: Vec::new(),
             lut: Vec::new(),
+            dirty: None,
+            win_seed: Vec::new(),
+            win_sq: Vec::new(),
+            #[cfg(test)]
+            windowed_runs: 0,
             cos_o,
             sin_o,
             cfg,
@@ -193,29 +205,94 @@ impl Costmap {
         }
     }
 
-    /// Recomputes the master grid: lethal cells of both layers, inflation around them.
+    #[inline]
+    fn cost_of_sqdist(&self, i: usize, k: f32) -> u8 {
+        let c = if (k as usize) < self.lut.len() {
+            self.lut[k as usize]
+        } else {
+            FREE_SPACE
+        };
+        // Inflation only overrides unknown space where the robot would touch an obstacle.
+        if self.static_layer[i] == NO_INFORMATION && c < INSCRIBED_INFLATED_OBSTACLE {
+            NO_INFORMATION
+        } else {
+            c
+        }
+    }
+
+    #[inline]
+    fn is_lethal(&self, i: usize) -> bool {
+        self.static_layer[i] == LETHAL_OBSTACLE || self.obstacle_layer[i] == LETHAL_OBSTACLE
+    }
+
+    /// Recomputes the whole master grid: lethal cells of both layers, inflation around them.
     fn inflate(&mut self) {
+        self.dirty = None;
         for i in 0..self.lethal.len() {
-            self.lethal[i] = self.static_layer[i] == LETHAL_OBSTACLE
-                || self.obstacle_layer[i] == LETHAL_OBSTACLE;
+            self.lethal[i] = self.is_lethal(i);
         }
         self.edt
             .squared(self.width, self.height, &self.lethal, &mut self.sqdist);
         for i in 0..self.master.len() {
-            let k = self.sqdist[i];
-            let c = if (k as usize) < self.lut.len() {
-                self.lut[k as usize]
-            } else {
-                FREE_SPACE
-            };
-            // Inflation only overrides unknown space where the robot would touch an obstacle.
-            self.master[i] =
-                if self.static_layer[i] == NO_INFORMATION && c < INSCRIBED_INFLATED_OBSTACLE {
-                    NO_INFORMATION
-                } else {
-                    c
-                };
+            self.master[i] = self.cost_of_sqdist(i, self.sqdist[i]);
         }
+    }
+
+    /// Sets an obstacle-layer cell, growing the dirty box if it changes.
+    #[inline]
+    fn set_obstacle(&mut self, col: usize, row: usize, v: u8) {
+        let i = row * self.width + col;
+        if self.obstacle_layer[i] != v {
+            self.obstacle_layer[i] = v;
+            self.dirty = Some(match self.dirty {
+                None => (col, row, col, row),
+                Some((c0, r0, c1, r1)) => (c0.min(col), r0.min(row), c1.max(col), r1.max(row)),
+            });
+        }
+    }
+
+    /// Re-inflates around the dirty box only. A cell's cost depends on the lethal cells within
+    /// `inflation_radius`, so the cells within that radius of the box are rewritten from a
+    /// distance transform over the box grown by twice the radius — exact, not approximate.
+    fn inflate_dirty(&mut self) {
+        let Some((c0, r0, c1, r1)) = self.dirty.take() else {
+            return;
+        };
+        let m = (self.cfg.inflation_radius / self.resolution).ceil() as usize + 1;
+        // Written window W (box ⊕ m) and seed region R (box ⊕ 2m), clipped to the map.
+        let (wc0, wr0) = (c0.saturating_sub(m), r0.saturating_sub(m));
+        let (wc1, wr1) = ((c1 + m).min(self.width - 1), (r1 + m).min(self.height - 1));
+        let (sc0, sr0) = (c0.saturating_sub(2 * m), r0.saturating_sub(2 * m));
+        let (sc1, sr1) = (
+            (c1 + 2 * m).min(self.width - 1),
+            (r1 + 2 * m).min(self.height - 1),
+        );
+        let (sw, sh) = (sc1 - sc0 + 1, sr1 - sr0 + 1);
+        if sw * sh * 2 >= self.width * self.height {
+            self.inflate(); // the window is most of the map anyway
+            return;
+        }
+        #[cfg(test)]
+        {
+            self.windowed_runs += 1;
+        }
+        self.win_seed.clear();
+        self.win_seed.resize(sw * sh, false);
+        for r in 0..sh {
+            for c in 0..sw {
+                self.win_seed[r * sw + c] = self.is_lethal((sr0 + r) * self.width + sc0 + c);
+            }
+        }
+        let mut sq = std::mem::take(&mut self.win_sq);
+        self.edt.squared(sw, sh, &self.win_seed, &mut sq);
+        for row in wr0..=wr1 {
+            for col in wc0..=wc1 {
+                let i = row * self.width + col;
+                let k = sq[(row - sr0) * sw + (col - sc0)];
+                self.master[i] = self.cost_of_sqdist(i, k);
+            }
+        }
+        self.win_sq = sq;
     }
 
     /// Cell of the map point (x, y), if inside.
@@ -275,15 +352,15 @@ impl Costmap {
     pub fn mark_points(&mut self, points: &[(f64, f64)]) {
         for &(x, y) in points {
             if let Some((c, r)) = self.world_to_cell(x, y) {
-                self.obstacle_layer[r * self.width + c] = LETHAL_OBSTACLE;
+                self.set_obstacle(c, r, LETHAL_OBSTACLE);
             }
         }
-        self.inflate();
+        self.inflate_dirty();
     }
 
     /// Obstacle layer update from one scan: every ray first clears the cells it crosses
     /// (up to `raytrace_range`, endpoint excluded), then every endpoint within
-    /// `obstacle_range` is marked; then the inflation is recomputed.
+    /// `obstacle_range` is marked; then the inflation is recomputed around the changed cells.
     /// `robot` is `base_link` in `map`, `sensor` the scan frame in `base_link`.
     pub fn update_obstacles(
         &mut self,
@@ -328,11 +405,11 @@ impl Costmap {
             if scan.is_hit(scan.ranges[i]) && r < self.cfg.obstacle_range {
                 let a = s.theta + scan.angle(i) as f64;
                 if let Some((c, rr)) = self.world_to_cell(s.x + r * a.cos(), s.y + r * a.sin()) {
-                    self.obstacle_layer[rr * self.width + c] = LETHAL_OBSTACLE;
+                    self.set_obstacle(c, rr, LETHAL_OBSTACLE);
                 }
             }
         }
-        self.inflate();
+        self.inflate_dirty();
         Ok(())
     }
 
@@ -352,7 +429,7 @@ impl Costmap {
                 break;
             }
             if x >= 0 && y >= 0 && x < w && y < h {
-                self.obstacle_layer[(y * w + x) as usize] = FREE_SPACE;
+                self.set_obstacle(x as usize, y as usize, FREE_SPACE);
             } else if (sx > 0 && x >= w)
                 || (sx < 0 && x < 0)
                 || (sy > 0 && y >= h)
@@ -405,6 +482,36 @@ mod tests {
         assert_eq!(c40, 34);
         assert!(cm.cost(37, 20) > c40 && cm.cost(37, 20) < INSCRIBED_INFLATED_OBSTACLE);
         assert_eq!(cm.cost(42, 20), FREE_SPACE, "0.6 m > inflation_radius");
+    }
+
+    #[test]
+    fn windowed_inflation_equals_full_inflation() {
+        let mut m = OccupancyMap::new(400, 300, 0.05, Pose2::new(-1.0, 0.5, 0.0)).expect("map");
+        m.data
+            .iter_mut()
+            .enumerate()
+            .for_each(|(i, v)| *v = if i % 997 == 0 { 1.0 } else { 0.0 });
+        let mut cm = Costmap::from_map(&m, CostmapConfig::default()).expect("costmap");
+        let ranges: Vec<f32> = (0..90)
+            .map(|i| 0.4 + ((i * 37) % 23) as f32 * 0.1)
+            .collect();
+        let scan = LaserScan {
+            stamp: 0.0,
+            angle_min: -3.1,
+            angle_increment: 0.069,
+            range_min: 0.05,
+            range_max: 5.0,
+            ranges,
+        };
+        for k in 0..6 {
+            let robot = Pose2::new(0.5 + 0.6 * k as f64, 1.5 + 0.3 * k as f64, 0.4 * k as f64);
+            cm.update_obstacles(&scan, &robot, &Pose2::IDENTITY)
+                .expect("update");
+            let windowed = cm.master.clone();
+            cm.inflate();
+            assert_eq!(windowed, cm.master, "update {k}");
+        }
+        assert_eq!(cm.windowed_runs, 6, "the windowed path ran");
     }
 
     #[test]
