@@ -185,3 +185,148 @@ fn bad_inputs_are_errors() {
     })
     .is_err());
 }
+
+/// The control loop of a mission: scan → costmap → replan if the path is blocked → DWA.
+struct Loop {
+    map: egm_core::grid::OccupancyMap,
+    cm: Costmap,
+    dwa: Dwa,
+    planner: GlobalPlanner,
+    path: Vec<Pose2>,
+    goal: Pose2,
+    robot: Robot,
+    rng: ChaCha8Rng,
+    replans: usize,
+}
+
+impl Loop {
+    fn new(map: egm_core::grid::OccupancyMap, start: Pose2, goal: Pose2) -> Self {
+        let cm = Costmap::from_map(&map, CostmapConfig::default()).expect("costmap");
+        let mut planner = GlobalPlanner::new(GlobalPlannerConfig::default()).expect("planner");
+        let path = planner.plan(&cm, &start, &goal).expect("plan").poses;
+        Loop {
+            map,
+            cm,
+            dwa: Dwa::new(DwaConfig::default()).expect("dwa"),
+            planner,
+            path,
+            goal,
+            robot: Robot::new(start),
+            rng: ChaCha8Rng::seed_from_u64(3),
+            replans: 0,
+        }
+    }
+
+    fn step(&mut self, discs: &[Disc]) -> DwaStatus {
+        let scan = cast_scan(
+            &self.map,
+            &self.robot.pose,
+            360,
+            8.0,
+            discs,
+            0.005,
+            &mut self.rng,
+        );
+        self.cm
+            .update_obstacles(&scan, &self.robot.pose, &Pose2::IDENTITY)
+            .expect("costmap");
+        let closest = self
+            .path
+            .iter()
+            .enumerate()
+            .min_by(|a, b| dist(a.1, &self.robot.pose).total_cmp(&dist(b.1, &self.robot.pose)))
+            .map(|(i, _)| i)
+            .unwrap_or(0);
+        if first_blocked(&self.cm, &self.path, closest).is_some() {
+            if let Ok(p) = self.planner.plan(&self.cm, &self.robot.pose, &self.goal) {
+                self.path = p.poses;
+                self.replans += 1;
+            }
+        }
+        let pts = scan_points(&scan, &self.robot.pose);
+        let cmd = self
+            .dwa
+            .step(
+                &self.cm,
+                &self.robot.pose,
+                (self.robot.v, self.robot.w),
+                &self.path,
+                &pts,
+            )
+            .expect("dwa");
+        let c = &self.dwa.config;
+        self.robot
+            .apply(cmd.v, cmd.w, DT, c.acc_lim_x, c.acc_lim_theta);
+        cmd.status
+    }
+}
+
+#[test]
+fn resumes_when_the_person_walks_away() {
+    let start = Pose2::new(1.0, 0.8, 0.0);
+    let mut l = Loop::new(room(12.0, 1.6, &[]), start, Pose2::new(9.0, 0.8, 0.0));
+    let person = Disc {
+        x: 4.5,
+        y: 0.8,
+        r: 0.2,
+    };
+    let mut min_gap = f64::INFINITY;
+    let mut waited = 0;
+    let mut reached = false;
+    for k in 0..1200 {
+        // The person stands in the corridor for the first 12 s, then is gone.
+        let present = k < 240;
+        let discs: Vec<Disc> = if present { vec![person] } else { vec![] };
+        let status = l.step(&discs);
+        if present {
+            min_gap =
+                min_gap.min(dist(&l.robot.pose, &Pose2::new(person.x, person.y, 0.0)) - person.r);
+            if l.robot.v.abs() < 1e-3 && l.robot.pose.x > 3.0 {
+                waited += 1;
+            }
+        }
+        if status == DwaStatus::GoalReached {
+            reached = true;
+            break;
+        }
+    }
+    assert!(min_gap > 0.27, "no contact: {min_gap:.3} m");
+    assert!(
+        waited > 20,
+        "the robot waited in front of the person ({waited} periods)"
+    );
+    assert!(
+        reached,
+        "drove on once the rays cleared the person's cells; at {:?}",
+        l.robot.pose
+    );
+}
+
+#[test]
+fn replans_around_a_person_standing_on_the_path() {
+    let start = Pose2::new(1.0, 3.0, 0.0);
+    let goal = Pose2::new(7.0, 3.0, 0.0);
+    let mut l = Loop::new(room(8.0, 6.0, &[]), start, goal);
+    let person = Disc {
+        x: 4.0,
+        y: 3.0,
+        r: 0.25,
+    };
+    let mut min_gap = f64::INFINITY;
+    let mut reached = false;
+    for _ in 0..1200 {
+        let status = l.step(&[person]);
+        min_gap = min_gap.min(dist(&l.robot.pose, &Pose2::new(person.x, person.y, 0.0)) - person.r);
+        if status == DwaStatus::GoalReached {
+            reached = true;
+            break;
+        }
+    }
+    assert!(l.replans >= 1, "the blocked path was replanned");
+    assert!(
+        reached,
+        "reached the goal around the person; at {:?}",
+        l.robot.pose
+    );
+    assert!(min_gap > 0.27, "no contact: {min_gap:.3} m");
+}
