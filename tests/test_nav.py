@@ -145,3 +145,51 @@ def test_bad_inputs_raise_value_error():
         dwa.step(cm, (1.0, 1.0, 0.0), (0.0, 0.0), np.zeros((0, 3)))
     with pytest.raises(ValueError, match="vx_samples"):
         _egm.Dwa(config=json.dumps({"vx_samples": -1}))
+
+
+def test_same_seed_same_particles():
+    grid = room()
+    ranges, amin, ainc = cast(grid, (2.0, 2.0, 0.0))
+
+    def run(seed):
+        a = _egm.Amcl(grid, RES, max_particles=300, seed=seed)
+        a.set_initial_pose((2.0, 2.0, 0.0))
+        a.update((0.0, 0.0, 0.0), ranges, amin, ainc, 8.0)
+        a.update((0.3, 0.0, 0.0), ranges, amin, ainc, 8.0)
+        return a.particles()
+
+    assert np.array_equal(run(7), run(7))
+    assert not np.array_equal(run(7), run(8))
+
+
+def test_recovery_runs_its_behaviours_in_order():
+    cm = _egm.Costmap(room(), RES)
+    rec = _egm.Recovery(config=json.dumps({"no_trajectory_patience": 0.5}))
+    pose = (1.0, 1.0, 0.0)
+    kinds = []
+    t = 0.0
+    while len(kinds) < 40:
+        kind, v, w, behavior = rec.update(t, pose, "no_valid_trajectory", cm)
+        kinds.append((kind, behavior))
+        if kind == "command" and behavior == "rotate":
+            pose = (pose[0], pose[1], pose[2] + w * 0.5)
+        if kind == "command" and behavior == "back_up":
+            assert v < 0.0
+            pose = (pose[0] + v * 0.5, pose[1], pose[2])
+        if kind == "exhausted":
+            break
+        t += 0.5
+    assert kinds[-1] == ("exhausted", None)
+    assert rec.history == ["clear_costmap", "rotate", "back_up"]
+    with pytest.raises(ValueError, match="status"):
+        rec.update(t, pose, "lost", cm)
+
+
+def test_dwa_exposes_its_trajectory():
+    cm = _egm.Costmap(room(), RES)
+    path = _egm.plan(cm, (1.0, 1.0, 0.0), (3.0, 1.0, 0.0))
+    dwa = _egm.Dwa(config=json.dumps({"sim_time": 1.0}))
+    v, w, status = dwa.step(cm, (1.0, 1.0, 0.0), (0.3, 0.0), path)
+    traj = dwa.last_trajectory()
+    assert status == "moving" and traj.shape[1] == 3 and len(traj) > 3
+    assert traj[-1, 0] > 1.2, "the chosen trajectory heads along the path"

@@ -1,13 +1,15 @@
 //! Python bindings of navigation: `Amcl` (localization), `Costmap`, `plan` / `path_blocked`
-//! (global planning), `Dwa` (local planner). Maps cross as (grid (H, W) float with −1 =
-//! unknown and row 0 at the bottom, resolution, origin (x, y, θ)), like `Slam.map()` returns.
+//! (global planning), `Dwa` (local planner), `Recovery` (recovery behaviours). Maps cross
+//! as (grid (H, W) float with −1 = unknown and row 0 at the bottom, resolution,
+//! origin (x, y, θ)), like `Slam.map()` returns.
 
 use crate::errors::to_py;
 use egm_core::grid::OccupancyMap;
 use egm_core::localization::{Amcl, AmclConfig};
 use egm_core::planning::{
     path_blocked as core_path_blocked, Costmap, CostmapConfig, Dwa, DwaConfig, DwaStatus,
-    GlobalPlanner, GlobalPlannerConfig, PlannerAlgorithm,
+    GlobalPlanner, GlobalPlannerConfig, PlannerAlgorithm, Recovery, RecoveryBehavior,
+    RecoveryConfig, RecoveryOutput,
 };
 use egm_core::{EgmError, LaserScan, Pose2};
 use numpy::{
@@ -489,12 +491,92 @@ impl PyDwa {
     fn reset(&mut self) {
         self.dwa.reset();
     }
+
+    /// The simulated trajectory of the last chosen command, shape (N, 3), in map.
+    fn last_trajectory<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let t = self.dwa.last_trajectory();
+        let flat: Vec<f64> = t.iter().flat_map(|p| [p.x, p.y, p.theta]).collect();
+        PyArray1::from_vec(py, flat).reshape([t.len(), 3])
+    }
+}
+
+fn behavior_name(b: RecoveryBehavior) -> &'static str {
+    match b {
+        RecoveryBehavior::ClearCostmap => "clear_costmap",
+        RecoveryBehavior::Rotate => "rotate",
+        RecoveryBehavior::BackUp => "back_up",
+    }
+}
+
+/// The recovery state machine (clear costmap, rotate, back up). `config`: a JSON object of
+/// `RecoveryConfig` fields.
+#[pyclass(module = "egm_py._egm", name = "Recovery")]
+pub struct PyRecovery {
+    rec: Recovery,
+}
+
+#[pymethods]
+impl PyRecovery {
+    #[new]
+    #[pyo3(signature = (config=None))]
+    fn new(config: Option<&str>) -> PyResult<Self> {
+        let cfg: RecoveryConfig = overlay(config).map_err(to_py)?;
+        Ok(PyRecovery {
+            rec: Recovery::new(cfg).map_err(to_py)?,
+        })
+    }
+
+    /// One period: `status` is the DWA's ("moving", "goal_reached", "no_valid_trajectory").
+    /// Returns (kind, v, w, behavior) with kind "idle" (use the DWA command), "command"
+    /// (drive (v, w)), "finished" (replan) or "exhausted" (give the goal up).
+    fn update(
+        &mut self,
+        t: f64,
+        pose: (f64, f64, f64),
+        status: &str,
+        mut costmap: PyRefMut<'_, PyCostmap>,
+    ) -> PyResult<(&'static str, f64, f64, Option<&'static str>)> {
+        let p = pose_of(pose, "pose")?;
+        let st = match status {
+            "moving" => DwaStatus::Moving,
+            "goal_reached" => DwaStatus::GoalReached,
+            "no_valid_trajectory" => DwaStatus::NoValidTrajectory,
+            other => {
+                return Err(to_py(EgmError::invalid(
+                    "status",
+                    other,
+                    "expected \"moving\", \"goal_reached\" or \"no_valid_trajectory\"",
+                )))
+            }
+        };
+        let out = self.rec.update(t, &p, st, &mut costmap.cm).map_err(to_py)?;
+        Ok(match out {
+            RecoveryOutput::Idle => ("idle", 0.0, 0.0, None),
+            RecoveryOutput::Command { v, w, behavior } => {
+                ("command", v, w, Some(behavior_name(behavior)))
+            }
+            RecoveryOutput::Finished(b) => ("finished", 0.0, 0.0, Some(behavior_name(b))),
+            RecoveryOutput::Exhausted => ("exhausted", 0.0, 0.0, None),
+        })
+    }
+
+    /// Behaviours started so far, in order.
+    #[getter]
+    fn history(&self) -> Vec<&'static str> {
+        self.rec.history.iter().map(|&b| behavior_name(b)).collect()
+    }
+
+    /// Starts over for a new goal.
+    fn reset(&mut self) {
+        self.rec.reset();
+    }
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyAmcl>()?;
     m.add_class::<PyCostmap>()?;
     m.add_class::<PyDwa>()?;
+    m.add_class::<PyRecovery>()?;
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(path_blocked, m)?)?;
     Ok(())
