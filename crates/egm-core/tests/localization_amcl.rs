@@ -54,7 +54,9 @@ fn drive(
                         kidnap = None;
                     }
                 }
-                let scan = cast_scan(&map, &truth, 180, 8.0, &[], 0.01, &mut rng);
+                // The scan is taken in the laser frame, mounted at `laser_pose` in base_link.
+                let laser = truth.compose(&amcl.config().laser_pose);
+                let scan = cast_scan(&map, &laser, 180, 8.0, &[], 0.01, &mut rng);
                 let out = amcl.update(o, &scan).expect("update");
                 if out.updated {
                     let e = amcl.estimate();
@@ -246,6 +248,32 @@ fn recovers_from_a_kidnapping_with_random_particles() {
     // ... within 10 m of driving after the kidnapping, and stays so.
     let late: Vec<_> = run.log.iter().filter(|l| l.0 >= 16.0).collect();
     assert!(late.iter().all(|l| l.1 < 0.2), "tracked again from 16 m on");
+}
+
+#[test]
+fn tracks_base_link_with_an_offset_laser() {
+    let map = distinctive_room();
+    let laser_pose = Pose2::new(0.25, 0.05, 0.3);
+    let cfg = tuned(AmclConfig {
+        max_particles: 2000,
+        seed: 6,
+        laser_pose,
+        ..Default::default()
+    });
+    let mut amcl = Amcl::new(&map, cfg).expect("amcl");
+    amcl.set_initial_pose(
+        Pose2::new(2.3, 1.8, 0.1),
+        [[0.1, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, 0.0, 0.03]],
+    )
+    .expect("pose");
+    let run = drive(amcl, Pose2::new(2.0, 2.0, 0.0), 1, 13, None);
+    let after: Vec<_> = run.log.iter().filter(|l| l.0 >= 3.0).collect();
+    let mean_err = after.iter().map(|l| l.1).sum::<f64>() / after.len() as f64;
+    assert!(
+        mean_err < 0.07,
+        "base_link tracked, mean error {mean_err:.3} m"
+    );
+    assert!(after.iter().all(|l| l.2 < 0.1), "heading tracked");
 }
 
 #[test]
