@@ -330,3 +330,57 @@ fn replans_around_a_person_standing_on_the_path() {
     );
     assert!(min_gap > 0.27, "no contact: {min_gap:.3} m");
 }
+
+#[test]
+fn drives_out_when_the_estimate_lies_in_inscribed_space() {
+    // The estimated pose is 0.25 m from the wall's cells (inside the 0.3 m inscribed ring),
+    // as after a small localization error along a wall.
+    let map = room(6.0, 4.0, &[]);
+    let cm = Costmap::from_map(&map, CostmapConfig::default()).expect("costmap");
+    let start = Pose2::new(1.0, 0.32, 0.3);
+    assert_eq!(
+        cm.cost_at(start.x, start.y),
+        Some(INSCRIBED_INFLATED_OBSTACLE)
+    );
+    let goal = Pose2::new(4.5, 2.0, 0.0);
+    // Plan from the nearest free point; the DWA follows from the real pose.
+    let path = plan(
+        &cm,
+        &Pose2::new(1.0, 0.45, 0.0),
+        &goal,
+        PlannerAlgorithm::Astar,
+    )
+    .expect("plan")
+    .poses;
+    let cfg = DwaConfig::default();
+    let mut dwa = Dwa::new(cfg.clone()).expect("dwa");
+    let mut robot = Robot::new(start);
+    let first = dwa
+        .step(&cm, &robot.pose, (0.0, 0.0), &path, &[])
+        .expect("step");
+    assert_eq!(
+        first.status,
+        DwaStatus::Moving,
+        "an escape trajectory exists"
+    );
+    let mut reached = false;
+    let mut min_clear = f64::INFINITY;
+    for k in 0..800 {
+        let cmd = dwa
+            .step(&cm, &robot.pose, (robot.v, robot.w), &path, &[])
+            .expect("step");
+        if cmd.status == DwaStatus::GoalReached {
+            reached = true;
+            break;
+        }
+        robot.apply(cmd.v, cmd.w, DT, cfg.acc_lim_x, cfg.acc_lim_theta);
+        if k % 5 == 0 {
+            min_clear = min_clear.min(clearance(&map, &robot.pose));
+        }
+    }
+    assert!(reached, "reached the goal; at {:?}", robot.pose);
+    assert!(
+        min_clear > 0.2,
+        "never went closer to the wall: {min_clear:.3} m"
+    );
+}

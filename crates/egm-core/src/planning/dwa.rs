@@ -47,7 +47,8 @@ pub struct DwaConfig {
     /// Weight of the distances of the trajectory's end and of its heading point to the
     /// local goal (24; ROS' goal and goal-front critics).
     pub goal_distance_bias: f64,
-    /// Weight of the highest costmap cost along the trajectory (0.01).
+    /// Weight of the highest costmap cost along the trajectory (0.01); a robot escaping
+    /// inscribed space also pays 253 per simulated point spent there.
     pub occdist_scale: f64,
     /// Look-ahead of the heading point, m (0.325); unused within twice this of the goal.
     pub forward_point_distance: f64,
@@ -459,7 +460,7 @@ impl Dwa {
                     + (local_goal.x - fx).hypot(local_goal.y - fy);
                 let mut score = 0.5 * c.path_distance_bias * path_dist
                     + 0.5 * c.goal_distance_bias * goal_dist
-                    + c.occdist_scale * max_cost as f64;
+                    + c.occdist_scale * max_cost;
                 if self.oscillates(v, w) {
                     score += c.oscillation_penalty;
                 }
@@ -496,8 +497,14 @@ impl Dwa {
     }
 
     /// Simulates (v, w) from `pose` into `self.traj`; `None` on collision or leaving the
-    /// map, else the highest costmap cost met.
-    fn simulate(&mut self, cm: &Costmap, pose: &Pose2, v: f64, w: f64) -> Option<u8> {
+    /// map, else the score of the obstacle critic (highest cost met, plus the price of the
+    /// points spent escaping inscribed space).
+    ///
+    /// A robot whose (estimated) centre already lies in inscribed space may drive out of it:
+    /// points stay allowed while the trajectory has not yet left that space, as long as they
+    /// are not lethal and clear of the raw scan points; the trajectory must end outside.
+    /// Without this a small localization error next to a wall freezes the robot.
+    fn simulate(&mut self, cm: &Costmap, pose: &Pose2, v: f64, w: f64) -> Option<f64> {
         let c = &self.config;
         let steps = ((v.abs() * c.sim_time / c.sim_granularity)
             .max(w.abs() * c.sim_time / c.angular_sim_granularity))
@@ -507,6 +514,8 @@ impl Dwa {
         self.traj.clear();
         let mut p = *pose;
         let mut max_cost = 0u8;
+        let mut escaping = cm.cost_at(pose.x, pose.y) == Some(INSCRIBED_INFLATED_OBSTACLE);
+        let mut escape_points = 0usize;
         for _ in 0..steps {
             // Exact unicycle arc over dt.
             if w.abs() > 1e-9 {
@@ -519,13 +528,24 @@ impl Dwa {
                 p.y += v * dt * p.theta.sin();
             }
             let cost = cm.cost_at(p.x, p.y)?;
-            if cost >= INSCRIBED_INFLATED_OBSTACLE || self.mask.blocked(p.x, p.y) {
-                return None;
+            if self.mask.blocked(p.x, p.y) || cost > INSCRIBED_INFLATED_OBSTACLE {
+                return None; // lethal or unknown, or a scan point within the robot radius
             }
-            max_cost = max_cost.max(cost);
+            if cost == INSCRIBED_INFLATED_OBSTACLE {
+                if !escaping {
+                    return None;
+                }
+                escape_points += 1;
+            } else {
+                escaping = false;
+                max_cost = max_cost.max(cost);
+            }
             self.traj.push(p);
         }
-        Some(max_cost)
+        if escaping {
+            return None; // never got out
+        }
+        Some(max_cost as f64 + INSCRIBED_INFLATED_OBSTACLE as f64 * escape_points as f64)
     }
 
     fn oscillates(&self, v: f64, w: f64) -> bool {

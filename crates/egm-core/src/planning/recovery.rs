@@ -3,7 +3,7 @@
 //! `progress_timeout`, run the next behaviour (clear the obstacle layer, rotate in place,
 //! back up); progress resets the list; when it runs out the goal is given up.
 
-use super::costmap::{Costmap, INSCRIBED_INFLATED_OBSTACLE};
+use super::costmap::{Costmap, INSCRIBED_INFLATED_OBSTACLE, LETHAL_OBSTACLE};
 use super::dwa::DwaStatus;
 use crate::error::{EgmError, Result};
 use crate::geometry::{normalize_angle, Pose2};
@@ -265,9 +265,13 @@ impl Recovery {
             RecoveryBehavior::BackUp => {
                 let moved = (pose.x - start.x).hypot(pose.y - start.y);
                 let (bx, by) = pose.transform_point(-cfg.backup_check_distance, 0.0);
-                let free_behind = cm
-                    .cost_at(bx, by)
-                    .is_some_and(|c| c < INSCRIBED_INFLATED_OBSTACLE);
+                // Backing out of inscribed space is allowed as long as it does not reach an
+                // obstacle cell.
+                let here = cm.cost_at(pose.x, pose.y).unwrap_or(LETHAL_OBSTACLE);
+                let free_behind = cm.cost_at(bx, by).is_some_and(|c| {
+                    c < INSCRIBED_INFLATED_OBSTACLE
+                        || (here >= INSCRIBED_INFLATED_OBSTACLE && c == INSCRIBED_INFLATED_OBSTACLE)
+                });
                 if moved >= cfg.backup_distance || !free_behind {
                     return Ok(self.finish(t, pose, behavior));
                 }
