@@ -173,7 +173,11 @@ impl SlamConfig {
         pos("usable_range", self.usable_range)?;
         pos("obs_gain", self.obs_gain)?;
         if !(self.no_return_range.is_finite() && self.no_return_range >= 0.0) {
-            return Err(EgmError::invalid("no_return_range", self.no_return_range, "must be finite and >= 0"));
+            return Err(EgmError::invalid(
+                "no_return_range",
+                self.no_return_range,
+                "must be finite and >= 0",
+            ));
         }
         for (n, v) in [
             ("linear_update", self.linear_update),

@@ -1,0 +1,386 @@
+//! The DWA local planner in closed loop with a simulated unicycle: reaching a goal in free
+//! space, and stopping before a person who steps in front of the robot.
+
+mod nav_world;
+
+use egm_core::planning::*;
+use egm_core::Pose2;
+use nav_world::*;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+const DT: f64 = 0.05;
+
+#[test]
+fn drives_to_a_goal_in_free_space() {
+    let map = room(8.0, 6.0, &[(3.5, 2.0, 4.5, 3.0)]);
+    let cm = Costmap::from_map(&map, CostmapConfig::default()).expect("costmap");
+    let goal = Pose2::new(6.5, 4.5, std::f64::consts::FRAC_PI_2);
+    let mut robot = Robot::new(Pose2::new(1.0, 1.0, 0.0));
+    let path = plan(&cm, &robot.pose, &goal, PlannerAlgorithm::Astar)
+        .expect("plan")
+        .poses;
+    let cfg = DwaConfig::default();
+    let mut dwa = Dwa::new(cfg.clone()).expect("dwa");
+    let mut reached = None;
+    let mut min_clear = f64::INFINITY;
+    let mut max_v: f64 = 0.0;
+    for k in 0..1200 {
+        let cmd = dwa
+            .step(&cm, &robot.pose, (robot.v, robot.w), &path, &[])
+            .expect("step");
+        assert_ne!(
+            cmd.status,
+            DwaStatus::NoValidTrajectory,
+            "at {:?}",
+            robot.pose
+        );
+        assert!(
+            cmd.v <= cfg.max_vel_x + 1e-9
+                && cmd.v >= cfg.min_vel_x - 1e-9
+                && cmd.w.abs() <= cfg.max_vel_theta + 1e-9
+        );
+        // The command lies inside the dynamic window.
+        assert!((cmd.v - robot.v).abs() <= cfg.acc_lim_x * cfg.sim_period + 1e-9);
+        if cmd.status == DwaStatus::GoalReached {
+            reached = Some(k as f64 * DT);
+            break;
+        }
+        if std::env::var("NAV_DEBUG").is_ok() && k % 10 == 0 {
+            eprintln!(
+                "{k} {:.2} {:.2} {:.2} v {:.2} w {:.2} cmd {:.2} {:.2} {:?} {:.2}",
+                robot.pose.x,
+                robot.pose.y,
+                robot.pose.theta,
+                robot.v,
+                robot.w,
+                cmd.v,
+                cmd.w,
+                cmd.status,
+                cmd.score
+            );
+        }
+        robot.apply(cmd.v, cmd.w, DT, cfg.acc_lim_x, cfg.acc_lim_theta);
+        max_v = max_v.max(robot.v);
+        if k % 10 == 0 {
+            min_clear = min_clear.min(clearance(&map, &robot.pose));
+        }
+    }
+    let t = reached.expect("goal reached within 60 s");
+    if std::env::var("NAV_DEBUG").is_ok() {
+        eprintln!("reached after {t:.2} s, min clearance {min_clear:.3}, max v {max_v:.2}");
+    }
+    let p = robot.pose;
+    assert!(
+        (p.x - goal.x).hypot(p.y - goal.y) <= cfg.xy_goal_tolerance + 0.02,
+        "ends at {p:?}"
+    );
+    assert!(
+        egm_core::geometry::normalize_angle(p.theta - goal.theta).abs()
+            <= cfg.yaw_goal_tolerance + 0.02
+    );
+    assert!(
+        min_clear > 0.3,
+        "kept clear of the box and walls: {min_clear:.2} m"
+    );
+    assert!(max_v > 0.45, "cruised near max_vel_x: {max_v:.2}");
+    // ~7.5 m of path at ≤ 0.55 m/s: no dawdling either.
+    assert!(t < 35.0, "took {t:.1} s");
+}
+
+#[test]
+fn stops_before_a_person_who_steps_in_front() {
+    // A corridor 1.4 m wide: the person in the middle leaves no way around.
+    let map = room(12.0, 1.6, &[]);
+    let mut cm = Costmap::from_map(&map, CostmapConfig::default()).expect("costmap");
+    let goal = Pose2::new(11.0, 0.8, 0.0);
+    let mut robot = Robot::new(Pose2::new(1.0, 0.8, 0.0));
+    let path = plan(&cm, &robot.pose, &goal, PlannerAlgorithm::Astar)
+        .expect("plan")
+        .poses;
+    let cfg = DwaConfig::default();
+    let mut dwa = Dwa::new(cfg.clone()).expect("dwa");
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let mut person: Option<Disc> = None;
+    let mut v_at_step_in = 0.0;
+    let mut min_gap = f64::INFINITY;
+    let mut stopped_at = None;
+    for k in 0..300 {
+        if person.is_none() && robot.pose.x >= 4.0 {
+            // Steps in 1.2 m ahead of the robot's centre (0.7 m from its front) at cruise speed.
+            person = Some(Disc {
+                x: robot.pose.x + 1.2,
+                y: 0.8,
+                r: 0.2,
+            });
+            v_at_step_in = robot.v;
+        }
+        let discs: Vec<Disc> = person.into_iter().collect();
+        let scan = cast_scan(&map, &robot.pose, 360, 8.0, &discs, 0.005, &mut rng);
+        cm.update_obstacles(&scan, &robot.pose, &Pose2::IDENTITY)
+            .expect("costmap update");
+        let pts = scan_points(&scan, &robot.pose);
+        let cmd = dwa
+            .step(&cm, &robot.pose, (robot.v, robot.w), &path, &pts)
+            .expect("step");
+        robot.apply(cmd.v, cmd.w, DT, cfg.acc_lim_x, cfg.acc_lim_theta);
+        if let Some(d) = person {
+            let gap = (d.x - robot.pose.x).hypot(d.y - robot.pose.y) - d.r;
+            min_gap = min_gap.min(gap);
+            if stopped_at.is_none() && robot.v.abs() < 1e-3 {
+                stopped_at = Some((k, gap));
+            }
+        }
+    }
+    if std::env::var("NAV_DEBUG").is_ok() {
+        eprintln!("v at step-in {v_at_step_in:.2}, stopped {stopped_at:?}, min gap {min_gap:.3}, end {:?}", robot.pose);
+    }
+    assert!(
+        v_at_step_in > 0.45,
+        "was cruising when the person stepped in: {v_at_step_in:.2} m/s"
+    );
+    let (_, gap) = stopped_at.expect("the robot stops");
+    // The Tiago-like base has a 0.27 m radius: no contact, and DWA keeps its 0.3 m margin.
+    assert!(
+        min_gap > 0.27,
+        "closest approach {min_gap:.3} m from the person's surface"
+    );
+    assert!(gap > 0.27, "stopped {gap:.3} m from the person");
+    assert!(
+        robot.v.abs() < 1e-3,
+        "still standing at the end ({:.3} m/s)",
+        robot.v
+    );
+}
+
+#[test]
+fn bad_inputs_are_errors() {
+    let map = room(4.0, 4.0, &[]);
+    let cm = Costmap::from_map(&map, CostmapConfig::default()).expect("costmap");
+    let mut dwa = Dwa::new(DwaConfig::default()).expect("dwa");
+    let path = [Pose2::new(3.0, 3.0, 0.0)];
+    assert!(dwa
+        .step(&cm, &Pose2::new(f64::NAN, 1.0, 0.0), (0.0, 0.0), &path, &[])
+        .is_err());
+    assert!(dwa
+        .step(
+            &cm,
+            &Pose2::new(1.0, 1.0, 0.0),
+            (f64::INFINITY, 0.0),
+            &path,
+            &[]
+        )
+        .is_err());
+    assert!(dwa
+        .step(&cm, &Pose2::new(1.0, 1.0, 0.0), (0.0, 0.0), &[], &[])
+        .is_err());
+    assert!(Dwa::new(DwaConfig {
+        vx_samples: 0,
+        ..Default::default()
+    })
+    .is_err());
+    assert!(Dwa::new(DwaConfig {
+        sim_time: -1.0,
+        ..Default::default()
+    })
+    .is_err());
+}
+
+/// The control loop of a mission: scan → costmap → replan if the path is blocked → DWA.
+struct Loop {
+    map: egm_core::grid::OccupancyMap,
+    cm: Costmap,
+    dwa: Dwa,
+    planner: GlobalPlanner,
+    path: Vec<Pose2>,
+    goal: Pose2,
+    robot: Robot,
+    rng: ChaCha8Rng,
+    replans: usize,
+}
+
+impl Loop {
+    fn new(map: egm_core::grid::OccupancyMap, start: Pose2, goal: Pose2) -> Self {
+        let cm = Costmap::from_map(&map, CostmapConfig::default()).expect("costmap");
+        let mut planner = GlobalPlanner::new(GlobalPlannerConfig::default()).expect("planner");
+        let path = planner.plan(&cm, &start, &goal).expect("plan").poses;
+        Loop {
+            map,
+            cm,
+            dwa: Dwa::new(DwaConfig::default()).expect("dwa"),
+            planner,
+            path,
+            goal,
+            robot: Robot::new(start),
+            rng: ChaCha8Rng::seed_from_u64(3),
+            replans: 0,
+        }
+    }
+
+    fn step(&mut self, discs: &[Disc]) -> DwaStatus {
+        let scan = cast_scan(
+            &self.map,
+            &self.robot.pose,
+            360,
+            8.0,
+            discs,
+            0.005,
+            &mut self.rng,
+        );
+        self.cm
+            .update_obstacles(&scan, &self.robot.pose, &Pose2::IDENTITY)
+            .expect("costmap");
+        let closest = self
+            .path
+            .iter()
+            .enumerate()
+            .min_by(|a, b| dist(a.1, &self.robot.pose).total_cmp(&dist(b.1, &self.robot.pose)))
+            .map(|(i, _)| i)
+            .unwrap_or(0);
+        if first_blocked(&self.cm, &self.path, closest).is_some() {
+            if let Ok(p) = self.planner.plan(&self.cm, &self.robot.pose, &self.goal) {
+                self.path = p.poses;
+                self.replans += 1;
+            }
+        }
+        let pts = scan_points(&scan, &self.robot.pose);
+        let cmd = self
+            .dwa
+            .step(
+                &self.cm,
+                &self.robot.pose,
+                (self.robot.v, self.robot.w),
+                &self.path,
+                &pts,
+            )
+            .expect("dwa");
+        let c = &self.dwa.config;
+        self.robot
+            .apply(cmd.v, cmd.w, DT, c.acc_lim_x, c.acc_lim_theta);
+        cmd.status
+    }
+}
+
+#[test]
+fn resumes_when_the_person_walks_away() {
+    let start = Pose2::new(1.0, 0.8, 0.0);
+    let mut l = Loop::new(room(12.0, 1.6, &[]), start, Pose2::new(9.0, 0.8, 0.0));
+    let person = Disc {
+        x: 4.5,
+        y: 0.8,
+        r: 0.2,
+    };
+    let mut min_gap = f64::INFINITY;
+    let mut waited = 0;
+    let mut reached = false;
+    for k in 0..1200 {
+        // The person stands in the corridor for the first 12 s, then is gone.
+        let present = k < 240;
+        let discs: Vec<Disc> = if present { vec![person] } else { vec![] };
+        let status = l.step(&discs);
+        if present {
+            min_gap =
+                min_gap.min(dist(&l.robot.pose, &Pose2::new(person.x, person.y, 0.0)) - person.r);
+            if l.robot.v.abs() < 1e-3 && l.robot.pose.x > 3.0 {
+                waited += 1;
+            }
+        }
+        if status == DwaStatus::GoalReached {
+            reached = true;
+            break;
+        }
+    }
+    assert!(min_gap > 0.27, "no contact: {min_gap:.3} m");
+    assert!(
+        waited > 20,
+        "the robot waited in front of the person ({waited} periods)"
+    );
+    assert!(
+        reached,
+        "drove on once the rays cleared the person's cells; at {:?}",
+        l.robot.pose
+    );
+}
+
+#[test]
+fn replans_around_a_person_standing_on_the_path() {
+    let start = Pose2::new(1.0, 3.0, 0.0);
+    let goal = Pose2::new(7.0, 3.0, 0.0);
+    let mut l = Loop::new(room(8.0, 6.0, &[]), start, goal);
+    let person = Disc {
+        x: 4.0,
+        y: 3.0,
+        r: 0.25,
+    };
+    let mut min_gap = f64::INFINITY;
+    let mut reached = false;
+    for _ in 0..1200 {
+        let status = l.step(&[person]);
+        min_gap = min_gap.min(dist(&l.robot.pose, &Pose2::new(person.x, person.y, 0.0)) - person.r);
+        if status == DwaStatus::GoalReached {
+            reached = true;
+            break;
+        }
+    }
+    assert!(l.replans >= 1, "the blocked path was replanned");
+    assert!(
+        reached,
+        "reached the goal around the person; at {:?}",
+        l.robot.pose
+    );
+    assert!(min_gap > 0.27, "no contact: {min_gap:.3} m");
+}
+
+#[test]
+fn drives_out_when_the_estimate_lies_in_inscribed_space() {
+    // The estimated pose is 0.25 m from the wall's cells (inside the 0.3 m inscribed ring),
+    // as after a small localization error along a wall.
+    let map = room(6.0, 4.0, &[]);
+    let cm = Costmap::from_map(&map, CostmapConfig::default()).expect("costmap");
+    let start = Pose2::new(1.0, 0.32, 0.3);
+    assert_eq!(
+        cm.cost_at(start.x, start.y),
+        Some(INSCRIBED_INFLATED_OBSTACLE)
+    );
+    let goal = Pose2::new(4.5, 2.0, 0.0);
+    // Plan from the nearest free point; the DWA follows from the real pose.
+    let path = plan(
+        &cm,
+        &Pose2::new(1.0, 0.45, 0.0),
+        &goal,
+        PlannerAlgorithm::Astar,
+    )
+    .expect("plan")
+    .poses;
+    let cfg = DwaConfig::default();
+    let mut dwa = Dwa::new(cfg.clone()).expect("dwa");
+    let mut robot = Robot::new(start);
+    let first = dwa
+        .step(&cm, &robot.pose, (0.0, 0.0), &path, &[])
+        .expect("step");
+    assert_eq!(
+        first.status,
+        DwaStatus::Moving,
+        "an escape trajectory exists"
+    );
+    let mut reached = false;
+    let mut min_clear = f64::INFINITY;
+    for k in 0..800 {
+        let cmd = dwa
+            .step(&cm, &robot.pose, (robot.v, robot.w), &path, &[])
+            .expect("step");
+        if cmd.status == DwaStatus::GoalReached {
+            reached = true;
+            break;
+        }
+        robot.apply(cmd.v, cmd.w, DT, cfg.acc_lim_x, cfg.acc_lim_theta);
+        if k % 5 == 0 {
+            min_clear = min_clear.min(clearance(&map, &robot.pose));
+        }
+    }
+    assert!(reached, "reached the goal; at {:?}", robot.pose);
+    assert!(
+        min_clear > 0.2,
+        "never went closer to the wall: {min_clear:.3} m"
+    );
+}
