@@ -3,7 +3,7 @@
 //! `iterations` halvings. Sub-cell accurate because the score uses the cells' hit means.
 
 use super::{evaluate, MatchResult, PreparedScan, ScanMatcher, ScoreConfig};
-use crate::geometry::Pose2;
+use crate::geometry::{normalize_angle, Pose2};
 use crate::grid::SlamGrid;
 use serde::{Deserialize, Serialize};
 
@@ -39,6 +39,9 @@ impl ScanMatcher for HillClimbMatcher {
         let (mut ls, mut las) = (self.linear_step, self.angular_step);
         let mut halvings = 0;
         // The cap only guards against a pathological ridge; normal climbs use far fewer.
+        // The move that undoes the last accepted one leads back to a pose whose score is
+        // known to be lower: skipping it saves a sixth of the evaluations, same result.
+        let mut undo: Option<usize> = None;
         while halvings < self.iterations && evaluations < 600 {
             let moves = [
                 (ls, 0.0, 0.0),
@@ -48,28 +51,32 @@ impl ScanMatcher for HillClimbMatcher {
                 (0.0, 0.0, las),
                 (0.0, 0.0, -las),
             ];
-            let mut step_best = best;
+            let mut step_best = None;
             let mut step_score = best_score;
-            for (dx, dy, dt) in moves {
-                let cand = Pose2::new(
-                    best.x + dx,
-                    best.y + dy,
-                    crate::geometry::normalize_angle(best.theta + dt),
-                );
+            for (i, (dx, dy, dt)) in moves.into_iter().enumerate() {
+                if undo == Some(i) {
+                    continue;
+                }
+                let cand = Pose2::new(best.x + dx, best.y + dy, normalize_angle(best.theta + dt));
                 let s = eval(&cand);
                 evaluations += 1;
                 if s > step_score {
                     step_score = s;
-                    step_best = cand;
+                    step_best = Some((i, cand));
                 }
             }
-            if step_score > best_score {
-                best = step_best;
-                best_score = step_score;
-            } else {
-                ls *= 0.5;
-                las *= 0.5;
-                halvings += 1;
+            match step_best {
+                Some((i, cand)) => {
+                    best = cand;
+                    best_score = step_score;
+                    undo = Some(i ^ 1);
+                }
+                None => {
+                    ls *= 0.5;
+                    las *= 0.5;
+                    halvings += 1;
+                    undo = None;
+                }
             }
         }
         let final_eval = evaluate(grid, scan, &best, &self.score);

@@ -100,7 +100,7 @@ impl Default for SlamConfig {
             particles: 30,
             resolution: 0.05,
             usable_range: 30.0,
-            no_return_range: 30.0,
+            no_return_range: 8.0,
             beam_skip: 0,
             linear_update: 1.0,
             angular_update: 0.5,
