@@ -137,3 +137,28 @@ def test_aces_maps_with_small_local_error(datasets):
     assert r["matched"] > 200
     assert r["trans"]["mean"] < 0.08, r["trans"]
     assert r["rot_deg"]["mean"] < 2.0, r["rot_deg"]
+
+
+def test_gzipped_log_reads_like_the_plain_one(tmp_path):
+    import gzip
+
+    text = "".join(flaser(10, 0.1 * i, [2.0 + 0.1 * i] * 10, x=0.05 * i) for i in range(5))
+    plain = write(tmp_path, "a.clf", text)
+    gz = tmp_path / "a.clf.gz"
+    gz.write_bytes(gzip.compress(text.encode()))
+    a, b = LaserLog.read_carmen(str(plain)), LaserLog.read_carmen(str(gz))
+    assert len(a) == len(b) == 5
+    assert np.array_equal(a.odom, b.odom)
+    assert np.array_equal(a.scan(4)["ranges"], b.scan(4)["ranges"])
+
+
+def test_bag_gives_the_same_scans_as_the_log(datasets):
+    pytest.importorskip("rosbags", reason="reading bags needs the optional rosbags package")
+    bag = egm_py.open_log(datasets / "intel" / "intel.bag")
+    log = egm_py.open_log(datasets / "intel" / "intel.clf")
+    assert len(bag) == len(log)
+    # Acquisition order (the log's file order), not stamp order: stamps match one to one.
+    assert np.array_equal(bag.stamps, log.stamps)
+    assert np.array_equal(bag.scan(5000)["ranges"], log.scan(5000)["ranges"])
+    same_odom = np.hypot(*(bag.odom[:, :2] - log.odom[:, :2]).T) < 1e-6
+    assert same_odom.mean() > 0.95
