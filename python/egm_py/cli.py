@@ -12,6 +12,9 @@ def build_parser() -> argparse.ArgumentParser:
     from egm_py import cli_slam
 
     cli_slam.register(sub)
+    from egm_py import cli_sim
+
+    cli_sim.register(sub)
     return parser
 
 

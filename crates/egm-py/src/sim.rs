@@ -1,7 +1,237 @@
-//! Python bindings for the sim area.
+//! Python bindings for the sim area: `World` (egm_sim::World) with numpy readings.
 
+use crate::errors::to_py;
+use egm_core::geometry::Pose3;
+use egm_core::Pose2;
+use egm_sim::{RasterOptions, Reading};
+use numpy::{IntoPyArray, PyArrayMethods};
 use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
 
-pub fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+fn pose2(p: Pose2) -> (f64, f64, f64) {
+    (p.x, p.y, p.theta)
+}
+
+fn mount<'py>(py: Python<'py>, m: &Pose3) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("x", m.x)?;
+    d.set_item("y", m.y)?;
+    d.set_item("z", m.z)?;
+    d.set_item("roll", m.roll)?;
+    d.set_item("pitch", m.pitch)?;
+    d.set_item("yaw", m.yaw)?;
+    Ok(d)
+}
+
+/// The simulated world: a Tiago-like robot in a scenario, with a named sensor setup.
+#[pyclass(name = "World", module = "egm_py._egm")]
+pub struct PyWorld {
+    inner: egm_sim::World,
+}
+
+#[pymethods]
+impl PyWorld {
+    /// Loads a scenario TOML file; `setup` is one of AS, FB_CL, LRFB_C, FB_L (or "none").
+    #[staticmethod]
+    #[pyo3(signature = (path, setup = "AS", seed = 0))]
+    fn from_file(path: std::path::PathBuf, setup: &str, seed: u64) -> PyResult<Self> {
+        let sc = egm_sim::Scenario::from_file(&path).map_err(to_py)?;
+        let setup = if setup == "none" {
+            egm_sim::SensorSetup::none()
+        } else {
+            egm_sim::SensorSetup::by_name(setup).map_err(to_py)?
+        };
+        let inner = egm_sim::World::new(sc, setup, egm_sim::WorldConfig::default(), seed)
+            .map_err(to_py)?;
+        Ok(PyWorld { inner })
+    }
+
+    /// Advances by `dt` s commanding (v m/s, w rad/s); the GIL is released meanwhile.
+    fn step(&mut self, py: Python<'_>, v: f64, w: f64, dt: f64) -> PyResult<()> {
+        let inner = &mut self.inner;
+        py.detach(|| inner.step(v, w, dt)).map_err(to_py)
+    }
+
+    /// Readings produced since the last call: a list of dicts, in time order.
+    /// lidar: type, sensor, stamp, ranges (float32 array, REP 117: +inf no return, NaN
+    /// dropout, -inf too close), angle_min, angle_increment, range_min, range_max, mount.
+    /// camera: type, sensor, stamp, points ((n, 3) float32, camera frame with x forward,
+    /// y left, z up), width, height, organized, mount. Both carry true_pose and odom_pose.
+    fn read_sensors<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let out = PyList::empty(py);
+        for r in self.inner.read_sensors() {
+            let d = PyDict::new(py);
+            match r {
+                Reading::Lidar(l) => {
+                    d.set_item("type", "lidar")?;
+                    d.set_item("sensor", l.sensor)?;
+                    d.set_item("stamp", l.scan.stamp)?;
+                    d.set_item("angle_min", l.scan.angle_min)?;
+                    d.set_item("angle_increment", l.scan.angle_increment)?;
+                    d.set_item("range_min", l.scan.range_min)?;
+                    d.set_item("range_max", l.scan.range_max)?;
+                    d.set_item("ranges", l.scan.ranges.into_pyarray(py))?;
+                    d.set_item("mount", mount(py, &l.mount)?)?;
+                    d.set_item("true_pose", pose2(l.true_pose))?;
+                    d.set_item("odom_pose", pose2(l.odom_pose))?;
+                }
+                Reading::Camera(c) => {
+                    let n = c.points.len() / 3;
+                    d.set_item("type", "camera")?;
+                    d.set_item("sensor", c.sensor)?;
+                    d.set_item("stamp", c.stamp)?;
+                    d.set_item("width", c.width)?;
+                    d.set_item("height", c.height)?;
+                    d.set_item("organized", c.organized)?;
+                    d.set_item("points", c.points.into_pyarray(py).reshape([n, 3])?)?;
+                    d.set_item("mount", mount(py, &c.mount)?)?;
+                    d.set_item("true_pose", pose2(c.true_pose))?;
+                    d.set_item("odom_pose", pose2(c.odom_pose))?;
+                }
+            }
+            out.append(d)?;
+        }
+        Ok(out)
+    }
+
+    /// Ground-truth pose (x, y, theta) in `map`.
+    #[getter]
+    fn true_pose(&self) -> (f64, f64, f64) {
+        pose2(self.inner.true_pose())
+    }
+
+    /// Wheel-odometry pose (x, y, theta), drifting.
+    #[getter]
+    fn odom_pose(&self) -> (f64, f64, f64) {
+        pose2(self.inner.odom_pose())
+    }
+
+    /// Contacts the robot started: list of (time, object, type, part).
+    #[getter]
+    fn contacts(&self) -> Vec<(f64, String, String, String)> {
+        self.inner
+            .contacts()
+            .iter()
+            .map(|c| (c.time, c.object.clone(), c.kind.clone(), c.part.clone()))
+            .collect()
+    }
+
+    #[getter]
+    fn time(&self) -> f64 {
+        self.inner.time()
+    }
+
+    #[getter]
+    fn distance_driven(&self) -> f64 {
+        self.inner.distance_driven()
+    }
+
+    #[getter]
+    fn name(&self) -> String {
+        self.inner.scenario().name.clone()
+    }
+
+    /// Room size (m): [0, sx] × [0, sy].
+    #[getter]
+    fn size(&self) -> (f64, f64) {
+        let s = self.inner.scenario().size;
+        (s[0], s[1])
+    }
+
+    #[getter]
+    fn home(&self) -> (f64, f64, f64) {
+        pose2(self.inner.scenario().home)
+    }
+
+    /// Waypoints P0…P9 as a list of (x, y).
+    #[getter]
+    fn waypoints(&self) -> Vec<(f64, f64)> {
+        self.inner
+            .scenario()
+            .waypoints
+            .iter()
+            .map(|p| (p[0], p[1]))
+            .collect()
+    }
+
+    /// Robot radius and height (m).
+    #[getter]
+    fn robot_size(&self) -> (f64, f64) {
+        let r = &self.inner.config().robot;
+        (r.radius, r.height)
+    }
+
+    /// Every part as a dict: object, type, part, z_min, z_max, outline ((k, 2) array),
+    /// moving, appear_at, solid (collides with the robot). Lowest tops first.
+    fn parts<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let out = PyList::empty(py);
+        for f in self.inner.footprints() {
+            let d = PyDict::new(py);
+            d.set_item("object", f.object)?;
+            d.set_item("type", f.kind)?;
+            d.set_item("part", f.part)?;
+            d.set_item("z_min", f.z_min)?;
+            d.set_item("z_max", f.z_max)?;
+            let k = f.outline.len();
+            let flat: Vec<f64> = f.outline.into_iter().flatten().collect();
+            d.set_item("outline", flat.into_pyarray(py).reshape([k, 2])?)?;
+            d.set_item("moving", f.moving)?;
+            d.set_item("appear_at", f.appear_at)?;
+            d.set_item("solid", f.solid)?;
+            out.append(d)?;
+        }
+        Ok(out)
+    }
+
+    /// The true collision footprint at the robot's height as a grid:
+    /// (data (height, width) float32 with 1 occupied / 0 free, row 0 at the bottom,
+    /// origin (x, y, theta) of cell (0, 0)'s lower-left corner, resolution).
+    #[pyo3(signature = (resolution = 0.05, inflation = 0.0, include_pending = false, include_moving = false))]
+    fn occupancy<'py>(
+        &mut self,
+        py: Python<'py>,
+        resolution: f64,
+        inflation: f64,
+        include_pending: bool,
+        include_moving: bool,
+    ) -> PyResult<(Bound<'py, PyAny>, (f64, f64, f64), f64)> {
+        let m = self
+            .inner
+            .occupancy_map(&RasterOptions {
+                resolution,
+                inflation,
+                include_pending,
+                include_moving,
+                ..RasterOptions::default()
+            })
+            .map_err(to_py)?;
+        let (w, h) = (m.width, m.height);
+        let arr = m.data.into_pyarray(py).reshape([h, w])?;
+        Ok((arr.into_any(), pose2(m.origin), m.resolution))
+    }
+
+    /// Puts the robot at (x, y, theta), at rest (odometry restarts there).
+    fn teleport(&mut self, x: f64, y: f64, theta: f64) -> PyResult<()> {
+        self.inner
+            .teleport(Pose2::new(x, y, theta))
+            .map_err(to_py)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "World({:?}, setup={:?}, t={:.2})",
+            self.inner.scenario().name,
+            self.inner.setup().name,
+            self.inner.time()
+        )
+    }
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyWorld>()?;
+    m.add(
+        "SENSOR_SETUPS",
+        egm_sim::setups::SETUP_NAMES.to_vec(),
+    )?;
     Ok(())
 }
