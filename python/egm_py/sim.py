@@ -73,9 +73,7 @@ def render_top_view(world: World, out: str | Path, dpi: int = 110) -> Path:
     ax.add_patch(FancyArrow(hx, hy, r * np.cos(ht), r * np.sin(ht), width=0.03, color="blue"))
     ax.annotate("home", (hx, hy - r - 0.25), color="blue", fontsize=8, ha="center")
     wps = np.asarray(world.waypoints)
-    ax.plot(
-        np.r_[hx, wps[:, 0]], np.r_[hy, wps[:, 1]], "--", color="crimson", lw=0.8, alpha=0.6
-    )
+    ax.plot(np.r_[hx, wps[:, 0]], np.r_[hy, wps[:, 1]], "--", color="crimson", lw=0.8, alpha=0.6)
     for i, (x, y) in enumerate(wps):
         ax.add_patch(Circle((x, y), 0.12, color="crimson"))
         ax.annotate(f"P{i}", (x + 0.15, y + 0.12), color="crimson", fontsize=9, weight="bold")

@@ -23,6 +23,9 @@ fn mount<'py>(py: Python<'py>, m: &Pose3) -> PyResult<Bound<'py, PyDict>> {
     Ok(d)
 }
 
+/// (cells (height, width), origin pose, resolution).
+type Grid<'py> = (Bound<'py, PyAny>, (f64, f64, f64), f64);
+
 /// The simulated world: a Tiago-like robot in a scenario, with a named sensor setup.
 #[pyclass(name = "World", module = "egm_py._egm")]
 pub struct PyWorld {
@@ -41,8 +44,8 @@ impl PyWorld {
         } else {
             egm_sim::SensorSetup::by_name(setup).map_err(to_py)?
         };
-        let inner = egm_sim::World::new(sc, setup, egm_sim::WorldConfig::default(), seed)
-            .map_err(to_py)?;
+        let inner =
+            egm_sim::World::new(sc, setup, egm_sim::WorldConfig::default(), seed).map_err(to_py)?;
         Ok(PyWorld { inner })
     }
 
@@ -194,7 +197,7 @@ impl PyWorld {
         inflation: f64,
         include_pending: bool,
         include_moving: bool,
-    ) -> PyResult<(Bound<'py, PyAny>, (f64, f64, f64), f64)> {
+    ) -> PyResult<Grid<'py>> {
         let m = self
             .inner
             .occupancy_map(&RasterOptions {
@@ -212,9 +215,7 @@ impl PyWorld {
 
     /// Puts the robot at (x, y, theta), at rest (odometry restarts there).
     fn teleport(&mut self, x: f64, y: f64, theta: f64) -> PyResult<()> {
-        self.inner
-            .teleport(Pose2::new(x, y, theta))
-            .map_err(to_py)
+        self.inner.teleport(Pose2::new(x, y, theta)).map_err(to_py)
     }
 
     fn __repr__(&self) -> String {
@@ -229,9 +230,6 @@ impl PyWorld {
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyWorld>()?;
-    m.add(
-        "SENSOR_SETUPS",
-        egm_sim::setups::SETUP_NAMES.to_vec(),
-    )?;
+    m.add("SENSOR_SETUPS", egm_sim::setups::SETUP_NAMES.to_vec())?;
     Ok(())
 }

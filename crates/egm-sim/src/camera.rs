@@ -15,7 +15,7 @@ use crate::polar_index::PolarIndex;
 use egm_core::geometry::{normalize_angle, Pose3};
 use egm_core::{EgmError, Pose2, Result};
 use nalgebra::Vector3;
-use rand::Rng;
+use rand::{Rng, RngCore};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
@@ -77,10 +77,18 @@ impl CameraConfig {
     pub fn validate(&self) -> Result<()> {
         let f = |field: &str| format!("camera {:?}.{field}", self.name);
         if !self.mount.is_finite() {
-            return Err(EgmError::invalid(f("mount"), format!("{:?}", self.mount), "must be finite"));
+            return Err(EgmError::invalid(
+                f("mount"),
+                format!("{:?}", self.mount),
+                "must be finite",
+            ));
         }
         if self.width == 0 || self.height == 0 {
-            return Err(EgmError::invalid(f("width x height"), format!("{}x{}", self.width, self.height), "must be > 0"));
+            return Err(EgmError::invalid(
+                f("width x height"),
+                format!("{}x{}", self.width, self.height),
+                "must be > 0",
+            ));
         }
         for (n, v) in [("fx", self.fx), ("fy", self.fy)] {
             if !(v.is_finite() && v > 0.0) {
@@ -88,19 +96,36 @@ impl CameraConfig {
             }
         }
         if !(self.cx.is_finite() && self.cy.is_finite()) {
-            return Err(EgmError::invalid(f("cx/cy"), format!("{}/{}", self.cx, self.cy), "must be finite"));
+            return Err(EgmError::invalid(
+                f("cx/cy"),
+                format!("{}/{}", self.cx, self.cy),
+                "must be finite",
+            ));
         }
         if !(self.rate.is_finite() && self.rate > 0.0) {
             return Err(EgmError::invalid(f("rate"), self.rate, "must be > 0"));
         }
-        if !(self.min_depth >= 0.0 && self.max_depth > self.min_depth && self.max_depth.is_finite()) {
-            return Err(EgmError::invalid(f("max_depth"), self.max_depth, "need 0 <= min_depth < max_depth < inf"));
+        if !(self.min_depth >= 0.0 && self.max_depth > self.min_depth && self.max_depth.is_finite())
+        {
+            return Err(EgmError::invalid(
+                f("max_depth"),
+                self.max_depth,
+                "need 0 <= min_depth < max_depth < inf",
+            ));
         }
-        if !(self.depth_noise_k >= 0.0) {
-            return Err(EgmError::invalid(f("depth_noise_k"), self.depth_noise_k, "must be >= 0"));
+        if self.depth_noise_k.is_nan() || self.depth_noise_k < 0.0 {
+            return Err(EgmError::invalid(
+                f("depth_noise_k"),
+                self.depth_noise_k,
+                "must be >= 0",
+            ));
         }
         if !(0.0..=1.0).contains(&self.invalid_prob) {
-            return Err(EgmError::invalid(f("invalid_prob"), self.invalid_prob, "must be in [0, 1]"));
+            return Err(EgmError::invalid(
+                f("invalid_prob"),
+                self.invalid_prob,
+                "must be in [0, 1]",
+            ));
         }
         Ok(())
     }
@@ -177,7 +202,11 @@ impl Camera {
                 let d = iso.rotation * Vector3::new(1.0, a, b);
                 // A ray straight up or down has no bearing: nudge it so it still works.
                 let h = d.x.hypot(d.y).max(1e-9);
-                let (ux, uy) = if d.x.hypot(d.y) > 1e-9 { (d.x / h, d.y / h) } else { (heading.cos(), heading.sin()) };
+                let (ux, uy) = if d.x.hypot(d.y) > 1e-9 {
+                    (d.x / h, d.y / h)
+                } else {
+                    (heading.cos(), heading.sin())
+                };
                 let rel = normalize_angle(uy.atan2(ux) - heading);
                 lo = lo.min(rel);
                 hi = hi.max(rel);
@@ -216,7 +245,9 @@ impl Camera {
         let organized = self.cfg.organized;
         let (dmin, dmax) = (self.cfg.min_depth, self.cfg.max_depth);
         let k = self.cfg.depth_noise_k;
+        // Invalid-pixel draw as an integer compare: cheaper than a float per pixel.
         let p_inv = self.cfg.invalid_prob;
+        let inv_threshold = (p_inv * u32::MAX as f64) as u32;
         let mut out = Vec::with_capacity(self.pix.len() * 3);
         for p in &self.pix {
             let ux = ct * p.ux - st * p.uy;
@@ -263,7 +294,7 @@ impl Camera {
             }
             let mut depth = best * p.inv_h;
             let mut valid = hit && depth >= dmin;
-            if valid && p_inv > 0.0 && self.rng.gen::<f64>() < p_inv {
+            if valid && p_inv > 0.0 && self.rng.next_u32() < inv_threshold {
                 valid = false;
             }
             if valid && k > 0.0 {

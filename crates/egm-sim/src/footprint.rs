@@ -13,11 +13,18 @@ pub const MAX_VERTS: usize = 8;
 /// A footprint shape in its part's local frame.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Shape {
-    Circle { radius: f64 },
+    Circle {
+        radius: f64,
+    },
     /// An axis-aligned box in the part frame, given by half extents.
-    Box { half_x: f64, half_y: f64 },
+    Box {
+        half_x: f64,
+        half_y: f64,
+    },
     /// A convex polygon (3..=8 vertices, any winding).
-    Polygon { points: Vec<[f64; 2]> },
+    Polygon {
+        points: Vec<[f64; 2]>,
+    },
 }
 
 impl Shape {
@@ -79,9 +86,9 @@ impl Geom {
     fn set_polygon(&mut self, local: &[[f64; 2]], pose: &Pose2) {
         let n = local.len().min(MAX_VERTS);
         let mut area2 = 0.0;
-        for i in 0..n {
-            let (x, y) = pose.transform_point(local[i][0], local[i][1]);
-            self.verts[i] = [x, y];
+        for (v, l) in self.verts.iter_mut().zip(&local[..n]) {
+            let (x, y) = pose.transform_point(l[0], l[1]);
+            *v = [x, y];
         }
         for i in 0..n {
             let a = self.verts[i];
@@ -160,9 +167,7 @@ impl Geom {
             return ((x - self.cx).hypot(y - self.cy) - self.r).max(0.0);
         }
         let n = self.n as usize;
-        let inside = self.edges[..n]
-            .iter()
-            .all(|e| e[0] * x + e[1] * y <= e[2]);
+        let inside = self.edges[..n].iter().all(|e| e[0] * x + e[1] * y <= e[2]);
         if inside {
             return 0.0;
         }
@@ -202,7 +207,12 @@ impl Geom {
                 self.cy + self.r,
             ];
         }
-        let mut b = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+        let mut b = [
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+        ];
         for v in &self.verts[..self.n as usize] {
             b[0] = b[0].min(v[0]);
             b[1] = b[1].min(v[1]);
@@ -278,7 +288,12 @@ mod tests {
         );
         let (a, _) = g.ray_interval(-5.0, 0.0, 1.0, 0.0).expect("hit");
         assert!((a - (5.0 - 2f64.sqrt())).abs() < 1e-9);
-        let c = Geom::new(&Shape::Circle { radius: 0.5 }, &Pose2::new(2.0, 0.0, 0.0), 0.0, 1.0);
+        let c = Geom::new(
+            &Shape::Circle { radius: 0.5 },
+            &Pose2::new(2.0, 0.0, 0.0),
+            0.0,
+            1.0,
+        );
         let (a, b) = c.ray_interval(0.0, 0.0, 1.0, 0.0).expect("hit");
         assert!((a - 1.5).abs() < 1e-12 && (b - 2.5).abs() < 1e-12);
     }
@@ -286,6 +301,11 @@ mod tests {
     #[test]
     fn convexity() {
         assert!(is_convex(&[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]));
-        assert!(!is_convex(&[[0.0, 0.0], [2.0, 0.0], [0.5, 0.5], [0.0, 2.0]]));
+        assert!(!is_convex(&[
+            [0.0, 0.0],
+            [2.0, 0.0],
+            [0.5, 0.5],
+            [0.0, 2.0]
+        ]));
     }
 }

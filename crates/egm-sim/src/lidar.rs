@@ -54,25 +54,46 @@ impl LidarConfig {
     pub fn validate(&self) -> Result<()> {
         let f = |field: &str| format!("lidar {:?}.{field}", self.name);
         if !self.mount.is_finite() {
-            return Err(EgmError::invalid(f("mount"), format!("{:?}", self.mount), "must be finite"));
+            return Err(EgmError::invalid(
+                f("mount"),
+                format!("{:?}", self.mount),
+                "must be finite",
+            ));
         }
         if !(self.fov > 0.0 && self.fov <= 2.0 * std::f64::consts::PI) {
             return Err(EgmError::invalid(f("fov"), self.fov, "must be in (0, 2π]"));
         }
         if self.beams < 2 {
-            return Err(EgmError::invalid(f("beams"), self.beams, "needs at least 2 beams"));
+            return Err(EgmError::invalid(
+                f("beams"),
+                self.beams,
+                "needs at least 2 beams",
+            ));
         }
         if !(self.rate.is_finite() && self.rate > 0.0) {
             return Err(EgmError::invalid(f("rate"), self.rate, "must be > 0"));
         }
-        if !(self.range_min >= 0.0 && self.range_max > self.range_min && self.range_max.is_finite()) {
-            return Err(EgmError::invalid(f("range_max"), self.range_max, "need 0 <= range_min < range_max < inf"));
+        if !(self.range_min >= 0.0 && self.range_max > self.range_min && self.range_max.is_finite())
+        {
+            return Err(EgmError::invalid(
+                f("range_max"),
+                self.range_max,
+                "need 0 <= range_min < range_max < inf",
+            ));
         }
-        if !(self.noise_sigma >= 0.0) {
-            return Err(EgmError::invalid(f("noise_sigma"), self.noise_sigma, "must be >= 0"));
+        if self.noise_sigma.is_nan() || self.noise_sigma < 0.0 {
+            return Err(EgmError::invalid(
+                f("noise_sigma"),
+                self.noise_sigma,
+                "must be >= 0",
+            ));
         }
         if !(0.0..=1.0).contains(&self.dropout_prob) {
-            return Err(EgmError::invalid(f("dropout_prob"), self.dropout_prob, "must be in [0, 1]"));
+            return Err(EgmError::invalid(
+                f("dropout_prob"),
+                self.dropout_prob,
+                "must be in [0, 1]",
+            ));
         }
         Ok(())
     }

@@ -43,13 +43,21 @@ impl World {
     /// occupied (1.0), all others free (0.0). Cell (0,0) is at (-margin, -margin).
     pub fn occupancy_map(&mut self, opts: &RasterOptions) -> Result<OccupancyMap> {
         if !(opts.inflation.is_finite() && opts.inflation >= 0.0) {
-            return Err(EgmError::invalid("inflation", opts.inflation, "must be >= 0"));
+            return Err(EgmError::invalid(
+                "inflation",
+                opts.inflation,
+                "must be >= 0",
+            ));
         }
         if !(opts.margin.is_finite() && opts.margin >= 0.0) {
             return Err(EgmError::invalid("margin", opts.margin, "must be >= 0"));
         }
         if !(opts.resolution.is_finite() && opts.resolution >= 0.005) {
-            return Err(EgmError::invalid("resolution", opts.resolution, "must be >= 0.005 m"));
+            return Err(EgmError::invalid(
+                "resolution",
+                opts.resolution,
+                "must be >= 0.005 m",
+            ));
         }
         let res = opts.resolution;
         let size = self.scenario().size;
@@ -64,7 +72,7 @@ impl World {
         let geoms = self.geoms().to_vec();
         for (g, (moving, appear)) in geoms.iter().zip(flags) {
             let pending = !g.active && appear.is_some();
-            if (!g.active && !(pending && opts.include_pending)) || (moving && !opts.include_moving) {
+            if !(g.active || pending && opts.include_pending) || (moving && !opts.include_moving) {
                 continue;
             }
             if !g.band_overlaps(lo, hi) {

@@ -33,17 +33,19 @@ impl World {
             .iter()
             .zip(names)
             .zip(flags)
-            .map(|((g, (object, kind, part)), (moving, appear_at))| FootprintView {
-                object,
-                kind,
-                part,
-                z_min: g.z_min,
-                z_max: g.z_max,
-                outline: g.outline(),
-                moving,
-                appear_at,
-                solid: g.band_overlaps(0.0, h),
-            })
+            .map(
+                |((g, (object, kind, part)), (moving, appear_at))| FootprintView {
+                    object,
+                    kind,
+                    part,
+                    z_min: g.z_min,
+                    z_max: g.z_max,
+                    outline: g.outline(),
+                    moving,
+                    appear_at,
+                    solid: g.band_overlaps(0.0, h),
+                },
+            )
             .collect();
         out.sort_by(|a, b| a.z_max.total_cmp(&b.z_max));
         out

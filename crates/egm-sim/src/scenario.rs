@@ -430,7 +430,7 @@ fn chair_parts(r: &ChairRaw, path: &Path, key: &str) -> Result<Vec<PartSpec>> {
     let w = positive(path, &format!("{key}.size"), r.size[0])?;
     let d = positive(path, &format!("{key}.size"), r.size[1])?;
     let sh = positive(path, &format!("{key}.seat_height"), r.seat_height)?;
-    if !(r.back_height > sh + 0.05) {
+    if r.back_height.is_nan() || r.back_height <= sh + 0.05 {
         return Err(bad(
             path,
             &format!("{key}.back_height"),
@@ -444,10 +444,25 @@ fn chair_parts(r: &ChairRaw, path: &Path, key: &str) -> Result<Vec<PartSpec>> {
         .into_iter()
         .enumerate()
     {
-        parts.push(circ(&format!("leg{i}"), 0.02, sx * lx, sy * ly, 0.0, sh - seat_t));
+        parts.push(circ(
+            &format!("leg{i}"),
+            0.02,
+            sx * lx,
+            sy * ly,
+            0.0,
+            sh - seat_t,
+        ));
     }
     // The back stands along the chair's rear edge (−y side).
-    parts.push(bx("back", w / 2.0, 0.03, 0.0, -d / 2.0 + 0.03, sh, r.back_height));
+    parts.push(bx(
+        "back",
+        w / 2.0,
+        0.03,
+        0.0,
+        -d / 2.0 + 0.03,
+        sh,
+        r.back_height,
+    ));
     Ok(parts)
 }
 
@@ -459,10 +474,42 @@ fn sofa_parts(r: &SofaRaw, path: &Path, key: &str) -> Result<Vec<PartSpec>> {
     let arm = 0.15_f64.min(w / 6.0);
     let back = 0.2_f64.min(d / 3.0);
     Ok(vec![
-        bx("seat", w / 2.0 - arm, d / 2.0 - back / 2.0, 0.0, back / 2.0, 0.0, seat),
-        bx("back", w / 2.0, back / 2.0, 0.0, -d / 2.0 + back / 2.0, 0.0, h),
-        bx("arm_left", arm / 2.0, d / 2.0 - back / 2.0, -w / 2.0 + arm / 2.0, back / 2.0, 0.0, seat + 0.2),
-        bx("arm_right", arm / 2.0, d / 2.0 - back / 2.0, w / 2.0 - arm / 2.0, back / 2.0, 0.0, seat + 0.2),
+        bx(
+            "seat",
+            w / 2.0 - arm,
+            d / 2.0 - back / 2.0,
+            0.0,
+            back / 2.0,
+            0.0,
+            seat,
+        ),
+        bx(
+            "back",
+            w / 2.0,
+            back / 2.0,
+            0.0,
+            -d / 2.0 + back / 2.0,
+            0.0,
+            h,
+        ),
+        bx(
+            "arm_left",
+            arm / 2.0,
+            d / 2.0 - back / 2.0,
+            -w / 2.0 + arm / 2.0,
+            back / 2.0,
+            0.0,
+            seat + 0.2,
+        ),
+        bx(
+            "arm_right",
+            arm / 2.0,
+            d / 2.0 - back / 2.0,
+            w / 2.0 - arm / 2.0,
+            back / 2.0,
+            0.0,
+            seat + 0.2,
+        ),
     ])
 }
 
@@ -495,7 +542,11 @@ fn person_parts(h: f64) -> Vec<PartSpec> {
 
 fn custom_parts(r: &CustomRaw, path: &Path, key: &str) -> Result<Vec<PartSpec>> {
     if r.parts.is_empty() {
-        return Err(bad(path, &format!("{key}.parts"), "needs at least one part"));
+        return Err(bad(
+            path,
+            &format!("{key}.parts"),
+            "needs at least one part",
+        ));
     }
     let mut out = Vec::new();
     for (j, p) in r.parts.iter().enumerate() {
@@ -588,7 +639,11 @@ impl Scenario {
             clearance: raw.clearance,
         };
         if !(sc.clearance.is_finite() && sc.clearance >= 0.0) {
-            return Err(bad(path, "clearance", format!("must be >= 0, got {}", sc.clearance)));
+            return Err(bad(
+                path,
+                "clearance",
+                format!("must be >= 0, got {}", sc.clearance),
+            ));
         }
         // Outer walls, outside the room rectangle.
         let (sx, sy, t) = (sc.size[0], sc.size[1], sc.wall_thickness);
@@ -599,19 +654,33 @@ impl Scenario {
             ([-t / 2.0, sy + t / 2.0], [-t / 2.0, -t / 2.0]),
         ];
         for (i, (a, b)) in outer.into_iter().enumerate() {
-            sc.objects
-                .push(wall_object(&format!("outer_wall{i}"), a, b, t, sc.wall_height));
+            sc.objects.push(wall_object(
+                &format!("outer_wall{i}"),
+                a,
+                b,
+                t,
+                sc.wall_height,
+            ));
         }
         for (i, w) in raw.walls.iter().enumerate() {
             let key = format!("walls[{i}]");
             let w: RawWall = from_table(w, path, &key)?;
             let thickness = positive(path, &format!("{key}.thickness"), w.thickness.unwrap_or(t))?;
-            let height = positive(path, &format!("{key}.height"), w.height.unwrap_or(sc.wall_height))?;
+            let height = positive(
+                path,
+                &format!("{key}.height"),
+                w.height.unwrap_or(sc.wall_height),
+            )?;
             if (w.to[0] - w.from[0]).hypot(w.to[1] - w.from[1]) < 1e-6 {
                 return Err(bad(path, &key, "from and to are the same point"));
             }
-            sc.objects
-                .push(wall_object(&format!("wall{i}"), w.from, w.to, thickness, height));
+            sc.objects.push(wall_object(
+                &format!("wall{i}"),
+                w.from,
+                w.to,
+                thickness,
+                height,
+            ));
         }
         for (i, t) in raw.objects.iter().enumerate() {
             let obj = parse_object(t, i, path)?;
@@ -637,24 +706,43 @@ impl Scenario {
             }
             if let Some(t) = o.appear_at {
                 if !(t.is_finite() && t >= 0.0) {
-                    return Err(bad(path, &format!("{key}.appear_at"), format!("must be >= 0, got {t}")));
+                    return Err(bad(
+                        path,
+                        &format!("{key}.appear_at"),
+                        format!("must be >= 0, got {t}"),
+                    ));
                 }
             }
             if let Some(m) = &o.motion {
                 if m.points.len() < 2 {
-                    return Err(bad(path, &format!("{key}.path"), "needs at least two points"));
+                    return Err(bad(
+                        path,
+                        &format!("{key}.path"),
+                        "needs at least two points",
+                    ));
                 }
                 if !(m.speed.is_finite() && m.speed > 0.0) {
-                    return Err(bad(path, &format!("{key}.speed"), format!("must be > 0, got {}", m.speed)));
+                    return Err(bad(
+                        path,
+                        &format!("{key}.speed"),
+                        format!("must be > 0, got {}", m.speed),
+                    ));
                 }
             }
             for p in &o.parts {
                 let pk = format!("{key}.parts.{}", p.name);
-                if !(p.z_min.is_finite() && p.z_max.is_finite() && p.z_min >= 0.0 && p.z_max > p.z_min) {
+                if !(p.z_min.is_finite()
+                    && p.z_max.is_finite()
+                    && p.z_min >= 0.0
+                    && p.z_max > p.z_min)
+                {
                     return Err(bad(
                         path,
                         &format!("{pk}.z"),
-                        format!("band [{}, {}] must satisfy 0 <= z_min < z_max", p.z_min, p.z_max),
+                        format!(
+                            "band [{}, {}] must satisfy 0 <= z_min < z_max",
+                            p.z_min, p.z_max
+                        ),
                     ));
                 }
                 if !p.offset.is_finite() {
@@ -675,11 +763,18 @@ impl Scenario {
             if !(x.is_finite() && y.is_finite()) {
                 return Err(bad(path, key, "must be finite"));
             }
-            if x < robot_radius || y < robot_radius || x > self.size[0] - robot_radius || y > self.size[1] - robot_radius {
+            if x < robot_radius
+                || y < robot_radius
+                || x > self.size[0] - robot_radius
+                || y > self.size[1] - robot_radius
+            {
                 return Err(bad(
                     path,
                     key,
-                    format!("({x:.2}, {y:.2}) leaves the room [0, {}]×[0, {}] with the robot's radius", self.size[0], self.size[1]),
+                    format!(
+                        "({x:.2}, {y:.2}) leaves the room [0, {}]×[0, {}] with the robot's radius",
+                        self.size[0], self.size[1]
+                    ),
                 ));
             }
             for (g, obj, part) in &geoms {
@@ -700,7 +795,12 @@ impl Scenario {
         };
         check("home", self.home.x, self.home.y, 0.0)?;
         for (i, w) in self.waypoints.iter().enumerate() {
-            check(&format!("waypoints[{i}] (P{i})"), w[0], w[1], self.clearance)?;
+            check(
+                &format!("waypoints[{i}] (P{i})"),
+                w[0],
+                w[1],
+                self.clearance,
+            )?;
         }
         Ok(())
     }
@@ -715,7 +815,11 @@ impl Scenario {
             }
             for p in &o.parts {
                 let pose = o.pose.compose(&p.offset);
-                out.push((Geom::new(&p.shape, &pose, p.z_min, p.z_max), o.name.clone(), p.name.clone()));
+                out.push((
+                    Geom::new(&p.shape, &pose, p.z_min, p.z_max),
+                    o.name.clone(),
+                    p.name.clone(),
+                ));
             }
         }
         out
@@ -758,7 +862,11 @@ fn parse_object(t: &toml::Table, i: usize, path: &Path) -> Result<ObjectSpec> {
     let kind = match t.get("type") {
         Some(toml::Value::String(s)) => s.clone(),
         Some(v) => {
-            return Err(bad(path, &format!("objects[{i}].type"), format!("must be a string, got {v}")))
+            return Err(bad(
+                path,
+                &format!("objects[{i}].type"),
+                format!("must be a string, got {v}"),
+            ))
         }
         None => return Err(bad(path, &format!("objects[{i}]"), "missing field `type`")),
     };
@@ -789,7 +897,15 @@ fn parse_object(t: &toml::Table, i: usize, path: &Path) -> Result<ObjectSpec> {
             let w = positive(path, &format!("{key}.size"), r.size[0])?;
             let d = positive(path, &format!("{key}.size"), r.size[1])?;
             let th = positive(path, &format!("{key}.thickness"), r.thickness)?;
-            let parts = vec![bx("body", w / 2.0, d / 2.0, 0.0, 0.0, r.base_height, r.base_height + th)];
+            let parts = vec![bx(
+                "body",
+                w / 2.0,
+                d / 2.0,
+                0.0,
+                0.0,
+                r.base_height,
+                r.base_height + th,
+            )];
             (r.name, pose3(r.pose), parts, None, r.appear_at)
         }
         "floor_lamp" => {
@@ -797,7 +913,11 @@ fn parse_object(t: &toml::Table, i: usize, path: &Path) -> Result<ObjectSpec> {
             let h = positive(path, &format!("{key}.height"), r.height)?;
             let hr = positive(path, &format!("{key}.head_radius"), r.head_radius)?;
             if h < 0.5 {
-                return Err(bad(path, &format!("{key}.height"), "a floor lamp is at least 0.5 m tall"));
+                return Err(bad(
+                    path,
+                    &format!("{key}.height"),
+                    "a floor lamp is at least 0.5 m tall",
+                ));
             }
             let parts = vec![
                 circ("base", 0.15, 0.0, 0.0, 0.0, 0.03),
@@ -818,7 +938,11 @@ fn parse_object(t: &toml::Table, i: usize, path: &Path) -> Result<ObjectSpec> {
                 (Some(p), _) => pose3(*p),
                 (None, Some(m)) if !m.points.is_empty() => m.pose_at(0.0),
                 _ => {
-                    return Err(bad(path, &format!("{key}.pose"), "missing field `pose` (or give a `path`)"))
+                    return Err(bad(
+                        path,
+                        &format!("{key}.pose"),
+                        "missing field `pose` (or give a `path`)",
+                    ))
                 }
             };
             (r.name, pose, person_parts(h), motion, r.appear_at)
@@ -839,7 +963,10 @@ fn parse_object(t: &toml::Table, i: usize, path: &Path) -> Result<ObjectSpec> {
             return Err(bad(
                 path,
                 &format!("objects[{i}].type"),
-                format!("unknown object type {other:?} (expected one of {})", OBJECT_TYPES.join(", ")),
+                format!(
+                    "unknown object type {other:?} (expected one of {})",
+                    OBJECT_TYPES.join(", ")
+                ),
             ))
         }
     };

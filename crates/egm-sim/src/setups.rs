@@ -64,8 +64,18 @@ fn camera(name: &str, x: f64, y: f64, yaw: f64) -> CameraConfig {
 impl SensorSetup {
     /// One of [`SETUP_NAMES`].
     pub fn by_name(name: &str) -> Result<SensorSetup> {
-        let front_back_lidars = || vec![lidar("lidar_front", 0.2, 0.0), lidar("lidar_back", -0.2, PI)];
-        let fb_cams = || vec![camera("camera_front", 0.2, 0.0, 0.0), camera("camera_back", -0.2, 0.0, PI)];
+        let front_back_lidars = || {
+            vec![
+                lidar("lidar_front", 0.2, 0.0),
+                lidar("lidar_back", -0.2, PI),
+            ]
+        };
+        let fb_cams = || {
+            vec![
+                camera("camera_front", 0.2, 0.0, 0.0),
+                camera("camera_back", -0.2, 0.0, PI),
+            ]
+        };
         let lr_cams = || {
             vec![
                 camera("camera_left", 0.0, 0.2, FRAC_PI_2),
@@ -81,7 +91,10 @@ impl SensorSetup {
                 return Err(EgmError::invalid(
                     "setup",
                     other,
-                    format!("unknown sensor setup (expected one of {})", SETUP_NAMES.join(", ")),
+                    format!(
+                        "unknown sensor setup (expected one of {})",
+                        SETUP_NAMES.join(", ")
+                    ),
                 ))
             }
         };

@@ -17,6 +17,7 @@ use egm_core::{EgmError, Pose2, Result};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rapier2d::prelude::*;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::sync::Mutex;
@@ -182,12 +183,26 @@ impl World {
     /// Loads a scenario file and equips the robot with a named setup (see [`crate::setups`]).
     pub fn from_file(path: impl AsRef<Path>, setup: &str, seed: u64) -> Result<World> {
         let sc = Scenario::from_file(path)?;
-        World::new(sc, SensorSetup::by_name(setup)?, WorldConfig::default(), seed)
+        World::new(
+            sc,
+            SensorSetup::by_name(setup)?,
+            WorldConfig::default(),
+            seed,
+        )
     }
 
-    pub fn new(scenario: Scenario, setup: SensorSetup, cfg: WorldConfig, seed: u64) -> Result<World> {
+    pub fn new(
+        scenario: Scenario,
+        setup: SensorSetup,
+        cfg: WorldConfig,
+        seed: u64,
+    ) -> Result<World> {
         if !(cfg.physics_dt.is_finite() && cfg.physics_dt > 0.0 && cfg.physics_dt <= 0.1) {
-            return Err(EgmError::invalid("physics_dt", cfg.physics_dt, "must be in (0, 0.1] s"));
+            return Err(EgmError::invalid(
+                "physics_dt",
+                cfg.physics_dt,
+                "must be in (0, 0.1] s",
+            ));
         }
         let r = &cfg.robot;
         for (n, v) in [
@@ -346,9 +361,14 @@ impl World {
             };
             let builder = match &p.shape {
                 Shape::Circle { radius } => Some(ColliderBuilder::ball(*radius as Real)),
-                Shape::Box { half_x, half_y } => Some(ColliderBuilder::cuboid(*half_x as Real, *half_y as Real)),
+                Shape::Box { half_x, half_y } => {
+                    Some(ColliderBuilder::cuboid(*half_x as Real, *half_y as Real))
+                }
                 Shape::Polygon { points } => {
-                    let pts: Vec<Vector> = points.iter().map(|q| Vector::new(q[0] as Real, q[1] as Real)).collect();
+                    let pts: Vec<Vector> = points
+                        .iter()
+                        .map(|q| Vector::new(q[0] as Real, q[1] as Real))
+                        .collect();
                     ColliderBuilder::convex_hull(&pts)
                 }
             };
@@ -427,7 +447,8 @@ impl World {
         }
         self.odom.update(&prev, &self.true_pose);
         for i in 0..self.objects.len() {
-            if !self.objects[i].active && self.objects[i].appear_at.is_some_and(|t| t <= self.time) {
+            if !self.objects[i].active && self.objects[i].appear_at.is_some_and(|t| t <= self.time)
+            {
                 self.activate(i);
             }
         }
@@ -440,7 +461,9 @@ impl World {
             Err(_) => return,
         };
         for e in events {
-            let CollisionEvent::Started(a, b, _) = e else { continue };
+            let CollisionEvent::Started(a, b, _) = e else {
+                continue;
+            };
             let other = if a == self.robot_collider {
                 b
             } else if b == self.robot_collider {
@@ -448,7 +471,9 @@ impl World {
             } else {
                 continue;
             };
-            let Some(co) = self.phys.colliders.get(other) else { continue };
+            let Some(co) = self.phys.colliders.get(other) else {
+                continue;
+            };
             let (pi, _, _) = unpack_user_data(co.user_data);
             if let Some(p) = self.parts.get(pi) {
                 let o = &self.objects[p.object];
@@ -506,11 +531,18 @@ impl World {
                 odom_pose: odom,
             }));
         }
-        for c in &mut self.cameras {
-            if t + 1e-9 < c.next_due {
-                continue;
-            }
-            let points = c.capture(&self.geoms, &pose);
+        // Cameras are the hot path: render the due ones in parallel (each has its own noise
+        // stream, so the result does not depend on the thread schedule).
+        let geoms = &self.geoms;
+        let frames: Vec<(usize, Vec<f32>)> = self
+            .cameras
+            .par_iter_mut()
+            .enumerate()
+            .filter(|(_, c)| t + 1e-9 >= c.next_due)
+            .map(|(i, c)| (i, c.capture(geoms, &pose)))
+            .collect();
+        for (i, points) in frames {
+            let c = &mut self.cameras[i];
             c.next_due = next_due(c.next_due, 1.0 / c.cfg.rate, t);
             self.pending.push(Reading::Camera(CameraReading {
                 sensor: c.cfg.name.clone(),
@@ -534,7 +566,11 @@ impl World {
     /// Moves the robot (ground truth and odometry) to `pose`, at rest; for tests and resets.
     pub fn teleport(&mut self, pose: Pose2) -> Result<()> {
         if !pose.is_finite() {
-            return Err(EgmError::invalid("pose", format!("{pose:?}"), "must be finite"));
+            return Err(EgmError::invalid(
+                "pose",
+                format!("{pose:?}"),
+                "must be finite",
+            ));
         }
         if let Some(b) = self.phys.bodies.get_mut(self.robot_body) {
             b.set_position(to_pose(&pose), true);

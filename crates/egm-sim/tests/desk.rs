@@ -20,8 +20,15 @@ pose = [4.0, 3.0, 1.5707963]
 "#;
 
 fn world(text: &str, setup: &str) -> World {
-    let sc = Scenario::from_toml_str(text, Path::new("desk_test.toml"), 0.27).unwrap_or_else(|e| panic!("{e}"));
-    World::new(sc, SensorSetup::by_name(setup).expect("setup"), WorldConfig::default(), 7).expect("world")
+    let sc = Scenario::from_toml_str(text, Path::new("desk_test.toml"), 0.27)
+        .unwrap_or_else(|e| panic!("{e}"));
+    World::new(
+        sc,
+        SensorSetup::by_name(setup).expect("setup"),
+        WorldConfig::default(),
+        7,
+    )
+    .expect("world")
 }
 
 #[test]
@@ -68,10 +75,19 @@ fn front_lidar_sees_legs_only_camera_sees_top_body_hits_top() {
             assert!(d_top < 0.08, "return at ({x:.2},{y:.2}) hits nothing known");
         }
     }
-    assert!(on_legs >= 4, "front LiDAR should see the desk legs, saw {on_legs} returns");
-    assert_eq!(on_top_only, 0, "the LiDAR plane (0.2 m) must pass under the top (0.72 m)");
+    assert!(
+        on_legs >= 4,
+        "front LiDAR should see the desk legs, saw {on_legs} returns"
+    );
+    assert_eq!(
+        on_top_only, 0,
+        "the LiDAR plane (0.2 m) must pass under the top (0.72 m)"
+    );
     let centre = lidar.scan.ranges[lidar.scan.len() / 2];
-    assert!(centre > 5.0, "straight ahead passes between the legs to the far wall, got {centre}");
+    assert!(
+        centre > 5.0,
+        "straight ahead passes between the legs to the far wall, got {centre}"
+    );
 
     // Camera: points at desk-top height inside the top's footprint.
     let cam = readings
@@ -100,18 +116,36 @@ fn front_lidar_sees_legs_only_camera_sees_top_body_hits_top() {
             floor_pts += 1;
         }
     }
-    assert!(top_pts > 100, "the camera cloud should contain the desk top, got {top_pts} points");
-    assert!(floor_pts > 100, "a tilted camera sees the floor, got {floor_pts} points");
+    assert!(
+        top_pts > 100,
+        "the camera cloud should contain the desk top, got {top_pts} points"
+    );
+    assert!(
+        floor_pts > 100,
+        "a tilted camera sees the floor, got {floor_pts} points"
+    );
 
     // Commanded straight between the legs: the body stops at the top's edge and says so.
     for _ in 0..60 {
         w.step(0.5, 0.0, 0.1).expect("step");
     }
-    let hit = w.contacts().iter().find(|c| c.object == "desk").expect("a contact with the desk");
-    assert_eq!(hit.part, "top", "the body hits the top, not a leg: {:?}", w.contacts());
+    let hit = w
+        .contacts()
+        .iter()
+        .find(|c| c.object == "desk")
+        .expect("a contact with the desk");
+    assert_eq!(
+        hit.part,
+        "top",
+        "the body hits the top, not a leg: {:?}",
+        w.contacts()
+    );
     let x = w.true_pose().x;
     let edge = 4.0 - 0.35 - 0.27;
-    assert!(x < edge + 0.03 && x > edge - 0.1, "robot stopped at x = {x:.3}, top edge reached at {edge:.3}");
+    assert!(
+        x < edge + 0.03 && x > edge - 0.1,
+        "robot stopped at x = {x:.3}, top edge reached at {edge:.3}"
+    );
 }
 
 #[test]
@@ -138,6 +172,14 @@ parts = [
     for _ in 0..80 {
         w.step(0.6, 0.0, 0.1).expect("step");
     }
-    assert!(w.contacts().is_empty(), "nothing to hit: {:?}", w.contacts());
-    assert!(w.true_pose().x > 5.0, "drove under the table to x = {}", w.true_pose().x);
+    assert!(
+        w.contacts().is_empty(),
+        "nothing to hit: {:?}",
+        w.contacts()
+    );
+    assert!(
+        w.true_pose().x > 5.0,
+        "drove under the table to x = {}",
+        w.true_pose().x
+    );
 }

@@ -9,7 +9,10 @@ use std::collections::VecDeque;
 const NAMES: [&str; 3] = ["simple", "moderate", "complex"];
 
 fn bfs_reachable(map: &OccupancyMap, from: (f64, f64), to: (f64, f64)) -> bool {
-    let (Some(s), Some(g)) = (map.world_to_cell(from.0, from.1), map.world_to_cell(to.0, to.1)) else {
+    let (Some(s), Some(g)) = (
+        map.world_to_cell(from.0, from.1),
+        map.world_to_cell(to.0, to.1),
+    ) else {
         return false;
     };
     let (w, h) = (map.width, map.height);
@@ -45,7 +48,8 @@ fn waypoints_are_ten_and_reachable_in_order() {
         let path = scenarios_dir().join(format!("{name}.toml"));
         let sc = Scenario::from_file(&path).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(sc.waypoints.len(), 10, "{name}: P0..P9");
-        let mut w = World::new(sc.clone(), SensorSetup::none(), WorldConfig::default(), 0).expect("world");
+        let mut w =
+            World::new(sc.clone(), SensorSetup::none(), WorldConfig::default(), 0).expect("world");
         let r = w.config().robot.radius;
         for pending in [false, true] {
             let map = w
@@ -90,12 +94,19 @@ fn each_scenario_has_a_desk_between_consecutive_waypoints_with_a_wide_leg_gap() 
                 (a.0 + t * dx - o.pose.x).hypot(a.1 + t * dy - o.pose.y) < 0.1
             });
             // Gap between the two legs on one long side, from the parts themselves.
-            let legs: Vec<_> = o.parts.iter().filter(|p| p.name.starts_with("leg")).collect();
+            let legs: Vec<_> = o
+                .parts
+                .iter()
+                .filter(|p| p.name.starts_with("leg"))
+                .collect();
             let gap = (legs[0].offset.x - legs[1].offset.x).abs() - 0.05;
             if crosses && gap > robot_d {
                 found = true;
             }
         }
-        assert!(found, "{name}: no desk on the route with a leg gap > {robot_d} m");
+        assert!(
+            found,
+            "{name}: no desk on the route with a leg gap > {robot_d} m"
+        );
     }
 }
