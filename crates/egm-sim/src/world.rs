@@ -638,6 +638,38 @@ impl World {
             })
             .collect()
     }
+    /// First hit of a horizontal ray at height `z` from (x, y) along `angle`, through rapier's
+    /// own query pipeline (the physics' view of the world), with the hit's object and part.
+    /// The sensors use the analytic footprints instead; this cross-checks that both agree.
+    pub fn physics_ray_cast(
+        &self,
+        x: f64,
+        y: f64,
+        angle: f64,
+        z: f64,
+        max_range: f64,
+    ) -> Option<(f64, String, String)> {
+        let in_band = |_h: ColliderHandle, c: &Collider| {
+            let (_, lo, hi) = unpack_user_data(c.user_data);
+            (lo as f64) <= z && z <= (hi as f64)
+        };
+        let filter = QueryFilter::default()
+            .exclude_collider(self.robot_collider)
+            .predicate(&in_band);
+        let ray = Ray::new(
+            Vector::new(x as Real, y as Real),
+            Vector::new(angle.cos() as Real, angle.sin() as Real),
+        );
+        let (h, toi) = self.phys.cast_ray(&ray, max_range as Real, true, filter)?;
+        let (pi, _, _) = unpack_user_data(self.phys.colliders.get(h)?.user_data);
+        let p = self.parts.get(pi)?;
+        Some((
+            toi as f64,
+            self.objects[p.object].name.clone(),
+            p.name.clone(),
+        ))
+    }
+
     /// Number of colliders rapier holds (parts + robot).
     pub fn collider_count(&self) -> usize {
         self.phys.colliders.len()
