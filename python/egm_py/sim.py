@@ -67,6 +67,9 @@ def render_top_view(world: World, out: str | Path, dpi: int = 110) -> Path:
         if p["moving"] and p["part"] == "torso":
             c = np.asarray(p["outline"]).mean(axis=0)
             ax.annotate("walking", c + [0.0, 0.35], color="purple", fontsize=7, ha="center")
+    for _name, path, looped, _speed in world.walkers:
+        pts = np.asarray(path + path[:1] if looped else path)
+        ax.plot(pts[:, 0], pts[:, 1], ":", color="purple", lw=1.0)
     r, _ = world.robot_size
     hx, hy, ht = world.home
     ax.add_patch(Circle((hx, hy), r, fc="none", ec="blue", lw=1.5))

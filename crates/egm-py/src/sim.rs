@@ -157,6 +157,21 @@ impl PyWorld {
             .collect()
     }
 
+    /// Walking objects: list of (name, path [(x, y), ...], looped, speed).
+    #[getter]
+    fn walkers(&self) -> Vec<(String, Vec<(f64, f64)>, bool, f64)> {
+        self.inner
+            .scenario()
+            .objects
+            .iter()
+            .filter_map(|o| {
+                let m = o.motion.as_ref()?;
+                let pts = m.points.iter().map(|p| (p[0], p[1])).collect();
+                Some((o.name.clone(), pts, m.looped, m.speed))
+            })
+            .collect()
+    }
+
     /// Robot radius and height (m).
     #[getter]
     fn robot_size(&self) -> (f64, f64) {
