@@ -15,9 +15,8 @@ use crate::polar_index::PolarIndex;
 use egm_core::geometry::{normalize_angle, Pose3};
 use egm_core::{EgmError, Pose2, Result};
 use nalgebra::Vector3;
-use rand::{Rng, RngCore};
+use rand::RngCore;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
 /// An RGB-D camera (defaults: an Xtion-like depth camera at 160×120).
@@ -157,6 +156,25 @@ impl CameraReading {
 }
 
 /// Per-pixel constants in `base_link`, computed once from the mount and intrinsics.
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normal_table_is_standard_normal() {
+        let t = normal_table();
+        let n = t.len() as f64;
+        let mean = t.iter().map(|&v| v as f64).sum::<f64>() / n;
+        let var = t.iter().map(|&v| (v as f64 - mean).powi(2)).sum::<f64>() / n;
+        assert!(
+            mean.abs() < 1e-6 && (var - 1.0).abs() < 1e-3,
+            "{mean} {var}"
+        );
+        assert!((inv_normal_cdf(0.975) - 1.959_964).abs() < 1e-5);
+        assert!((inv_normal_cdf(0.001) + 3.090_232).abs() < 1e-5);
+    }
+}
+
 #[derive(Clone, Copy)]
 struct PixelRay {
     /// Unit horizontal direction in `base_link`.
@@ -173,8 +191,68 @@ struct PixelRay {
     b: f32,
 }
 
+/// Quantiles of N(0, 1) at (i + ½)/2¹⁶: one table lookup per pixel draws the depth noise
+/// (inverse-CDF sampling on a 65536-level grid), much cheaper than a ziggurat call.
+/// Built once, shared by all cameras.
+fn normal_table() -> &'static [f32] {
+    static TABLE: std::sync::OnceLock<Vec<f32>> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        (0..1usize << 16)
+            .map(|i| inv_normal_cdf((i as f64 + 0.5) / 65536.0) as f32)
+            .collect()
+    })
+}
+
+/// Φ⁻¹(p) by Acklam's rational approximation (relative error < 1.2e-9).
+fn inv_normal_cdf(p: f64) -> f64 {
+    const A: [f64; 6] = [
+        -3.969_683_028_665_376e1,
+        2.209_460_984_245_205e2,
+        -2.759_285_104_469_687e2,
+        1.383_577_518_672_69e2,
+        -3.066_479_806_614_716e1,
+        2.506_628_277_459_239,
+    ];
+    const B: [f64; 5] = [
+        -5.447_609_879_822_406e1,
+        1.615_858_368_580_409e2,
+        -1.556_989_798_598_866e2,
+        6.680_131_188_771_972e1,
+        -1.328_068_155_288_572e1,
+    ];
+    const C: [f64; 6] = [
+        -7.784_894_002_430_293e-3,
+        -3.223_964_580_411_365e-1,
+        -2.400_758_277_161_838,
+        -2.549_732_539_343_734,
+        4.374_664_141_464_968,
+        2.938_163_982_698_783,
+    ];
+    const D: [f64; 4] = [
+        7.784_695_709_041_462e-3,
+        3.224_671_290_700_398e-1,
+        2.445_134_137_142_996,
+        3.754_408_661_907_416,
+    ];
+    let tail = |q: f64| {
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    };
+    if p < 0.02425 {
+        tail((-2.0 * p.ln()).sqrt())
+    } else if p > 1.0 - 0.02425 {
+        -tail((-2.0 * (1.0 - p).ln()).sqrt())
+    } else {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    }
+}
+
 pub struct Camera {
     pub cfg: CameraConfig,
+    normal: &'static [f32],
     pix: Vec<PixelRay>,
     heading: f64,
     max_s: f64,
@@ -224,6 +302,7 @@ impl Camera {
         }
         let index = PolarIndex::new(lo - 1e-6, hi + 1e-6, 2 * cfg.width);
         Ok(Camera {
+            normal: normal_table(),
             max_s: cfg.max_depth * max_h,
             cfg,
             pix,
@@ -294,13 +373,16 @@ impl Camera {
             }
             let mut depth = best * p.inv_h;
             let mut valid = hit && depth >= dmin;
-            if valid && p_inv > 0.0 && self.rng.next_u32() < inv_threshold {
-                valid = false;
-            }
-            if valid && k > 0.0 {
-                let n: f64 = self.rng.sample(StandardNormal);
-                depth += k * depth * depth * n;
-                valid = depth >= dmin && depth <= dmax;
+            if valid && (p_inv > 0.0 || k > 0.0) {
+                // One draw per pixel: low 32 bits decide invalidity, high 16 pick the noise.
+                let bits = self.rng.next_u64();
+                if p_inv > 0.0 && (bits as u32) < inv_threshold {
+                    valid = false;
+                } else if k > 0.0 {
+                    let n = self.normal[(bits >> 48) as usize] as f64;
+                    depth += k * depth * depth * n;
+                    valid = depth >= dmin && depth <= dmax;
+                }
             }
             if valid {
                 let d = depth as f32;
