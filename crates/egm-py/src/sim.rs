@@ -24,6 +24,9 @@ fn mount<'py>(py: Python<'py>, m: &Pose3) -> PyResult<Bound<'py, PyDict>> {
 }
 
 /// (cells (height, width), origin pose, resolution).
+/// (name, path, looped, speed).
+type Walker = (String, Vec<(f64, f64)>, bool, f64);
+
 type Grid<'py> = (Bound<'py, PyAny>, (f64, f64, f64), f64);
 
 /// The simulated world: a Tiago-like robot in a scenario, with a named sensor setup.
@@ -159,7 +162,7 @@ impl PyWorld {
 
     /// Walking objects: list of (name, path [(x, y), ...], looped, speed).
     #[getter]
-    fn walkers(&self) -> Vec<(String, Vec<(f64, f64)>, bool, f64)> {
+    fn walkers(&self) -> Vec<Walker> {
         self.inner
             .scenario()
             .objects
