@@ -13,6 +13,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     cli_demo.register(sub)
     cli_slam.register(sub)
+    from egm_py import cli_sim
+
+    cli_sim.register(sub)
     return parser
 
 
