@@ -61,11 +61,24 @@ fn fast_floor(v: f64) -> i32 {
 #[derive(Clone)]
 struct Tile {
     cells: [Cell; CELLS_PER_TILE],
+    /// Bit i set ⇔ cells[i] is occupied at the grid's threshold: the matcher reads a
+    /// window of occupancy with one load instead of one per cell.
+    occupied: u64,
+}
+
+impl Tile {
+    fn empty() -> Self {
+        Tile {
+            cells: [Cell::default(); CELLS_PER_TILE],
+            occupied: 0,
+        }
+    }
 }
 
 /// A growable grid of shared tiles, in integer cell coordinates `(floor(x/res), floor(y/res))`.
 #[derive(Clone)]
 pub struct SlamGrid {
+    occupied_threshold: f32,
     resolution: f64,
     inv_res: f64,
     /// Tile coordinates of `tiles[0]`, and the table's size in tiles.
@@ -77,8 +90,11 @@ pub struct SlamGrid {
 }
 
 impl SlamGrid {
-    pub fn new(resolution: f64) -> Self {
+    /// `occupied_threshold`: the reflection probability above which the tiles' occupancy
+    /// masks mark a cell (the scan matcher's threshold).
+    pub fn new(resolution: f64, occupied_threshold: f32) -> Self {
         SlamGrid {
+            occupied_threshold,
             resolution,
             inv_res: 1.0 / resolution,
             tx0: 0,
@@ -193,25 +209,46 @@ impl SlamGrid {
         (self.tx0, self.ty0, self.ntx, self.nty) = (nx0, ny0, ntx, nty);
     }
 
-    /// Writable cell; the caller has reserved it. Copies a shared tile on first write.
+    /// Changes one cell (the caller has reserved it) and keeps its tile's occupancy mask
+    /// true. Copies a shared tile on first write.
     #[inline]
-    fn cell_mut(&mut self, cx: i32, cy: i32) -> Option<&mut Cell> {
-        let i = self.tile_index(cx, cy)?;
-        let tile = self.tiles[i].get_or_insert_with(|| {
-            Arc::new(Tile {
-                cells: [Cell::default(); CELLS_PER_TILE],
-            })
-        });
-        Some(&mut Arc::make_mut(tile).cells[Self::offset(cx, cy)])
+    fn update_cell(&mut self, cx: i32, cy: i32, f: impl FnOnce(&mut Cell)) {
+        let Some(i) = self.tile_index(cx, cy) else {
+            return;
+        };
+        let thr = self.occupied_threshold;
+        let tile = Arc::make_mut(self.tiles[i].get_or_insert_with(|| Arc::new(Tile::empty())));
+        let o = Self::offset(cx, cy);
+        let c = &mut tile.cells[o];
+        f(c);
+        let bit = 1u64 << o;
+        if c.is_occupied(thr) {
+            tile.occupied |= bit;
+        } else {
+            tile.occupied &= !bit;
+        }
+    }
+
+    /// The threshold the occupancy masks use.
+    pub fn occupied_threshold(&self) -> f32 {
+        self.occupied_threshold
+    }
+
+    /// The occupancy mask of the tile holding (cx, cy) (bit [`SlamGrid::cell_offset`]),
+    /// and its cells; `None` where the tile was never written.
+    #[inline]
+    pub fn tile_with_mask(&self, cx: i32, cy: i32) -> Option<(u64, &[Cell])> {
+        let t = self.tiles[self.tile_index(cx, cy)?].as_deref()?;
+        Some((t.occupied, &t.cells[..]))
     }
 
     /// A beam passed through the cell.
     #[inline]
     pub fn mark_free(&mut self, cx: i32, cy: i32) {
-        if let Some(c) = self.cell_mut(cx, cy) {
+        self.update_cell(cx, cy, |c| {
             c.saturate();
             c.visits += 1;
-        }
+        });
     }
 
     /// A beam ended at world point (x, y) inside cell (cx, cy).
@@ -221,14 +258,14 @@ impl SlamGrid {
             ((x * self.inv_res - cx as f64) * SUB).clamp(0.0, SUB - 1.0),
             ((y * self.inv_res - cy as f64) * SUB).clamp(0.0, SUB - 1.0),
         );
-        if let Some(c) = self.cell_mut(cx, cy) {
+        self.update_cell(cx, cy, |c| {
             c.saturate();
             c.visits += 1;
             c.hits += 1;
             let n = c.hits as f64;
             c.mean_x = (c.mean_x as f64 + (fx - c.mean_x as f64) / n).round() as u16;
             c.mean_y = (c.mean_y as f64 + (fy - c.mean_y as f64) / n).round() as u16;
-        }
+        });
     }
 
     /// Integrates one scan: cells along each beam are free, the end cell of a hit is
@@ -333,7 +370,7 @@ mod tests {
 
     #[test]
     fn clone_shares_tiles_until_written() {
-        let mut a = SlamGrid::new(0.05);
+        let mut a = SlamGrid::new(0.05, 0.2);
         a.integrate((0.0, 0.0), &[(1.0, 0.0)], &[true]);
         let mut b = a.clone();
         assert_eq!(b.tile_counts().1, 0, "all tiles shared after clone");
@@ -348,7 +385,7 @@ mod tests {
 
     #[test]
     fn hit_mean_is_sub_cell_accurate() {
-        let mut g = SlamGrid::new(0.05);
+        let mut g = SlamGrid::new(0.05, 0.2);
         g.integrate((0.0, 0.0), &[(1.0123, 0.0311)], &[true]);
         let (cx, cy) = g.world_to_cell(1.0123, 0.0311);
         let c = *g.cell(cx, cy).expect("cell");
@@ -358,7 +395,7 @@ mod tests {
 
     #[test]
     fn grows_in_every_direction_and_keeps_cells() {
-        let mut g = SlamGrid::new(0.1);
+        let mut g = SlamGrid::new(0.1, 0.2);
         g.integrate((0.0, 0.0), &[(5.0, 5.0)], &[true]);
         g.integrate((0.0, 0.0), &[(-40.0, -30.0)], &[true]);
         let (cx, cy) = g.world_to_cell(5.0, 5.0);
@@ -369,7 +406,7 @@ mod tests {
 
     #[test]
     fn counts_saturate_without_overflow() {
-        let mut g = SlamGrid::new(0.1);
+        let mut g = SlamGrid::new(0.1, 0.2);
         for _ in 0..1000 {
             g.integrate((0.0, 0.0), &[(1.0, 0.0)], &[true]);
         }

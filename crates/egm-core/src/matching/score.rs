@@ -4,7 +4,7 @@
 
 use super::PreparedScan;
 use crate::geometry::Pose2;
-use crate::grid::SlamGrid;
+use crate::grid::{SlamGrid, TILE_CELLS as TILE};
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
@@ -48,30 +48,42 @@ fn nearest_hit_sq(grid: &SlamGrid, cfg: &ScoreConfig, e: (f64, f64), f: (f64, f6
     let (ex, ey) = grid.world_to_cell(e.0, e.1);
     let (fx, fy) = grid.world_to_cell(f.0, f.1);
     let k = cfg.kernel;
-    // Most windows lie inside one tile: then one tile lookup serves the whole window.
-    let one_tile =
-        |cx, cy| SlamGrid::window_in_one_tile(cx, cy, k).then(|| grid.tile_cells(cx, cy));
-    match (one_tile(ex, ey), one_tile(fx, fy)) {
-        (Some(None), _) => None,
-        (Some(Some(hit_tile)), Some(free_tile)) => window(
-            grid,
-            cfg,
-            e,
-            (ex, ey),
-            (fx, fy),
-            |x, y| hit_tile.get(SlamGrid::cell_offset(x, y)),
-            |x, y| free_tile.and_then(|t| t.get(SlamGrid::cell_offset(x, y))),
-        ),
-        _ => window(
-            grid,
-            cfg,
-            e,
-            (ex, ey),
-            (fx, fy),
-            |x, y| grid.cell(x, y),
-            |x, y| grid.cell(x, y),
-        ),
+    // Most windows lie inside one tile: then the tile's occupancy mask says at once
+    // which cells of the window are occupied (and which free-side cells are not free).
+    if k <= 3
+        && grid.occupied_threshold() == cfg.occupied_threshold
+        && SlamGrid::window_in_one_tile(ex, ey, k)
+        && SlamGrid::window_in_one_tile(fx, fy, k)
+    {
+        let (hit_mask, cells) = grid.tile_with_mask(ex, ey)?;
+        let free_mask = grid.tile_with_mask(fx, fy).map_or(0, |t| t.0);
+        let (hx, hy) = (ex & (TILE - 1), ey & (TILE - 1));
+        let (gx, gy) = (fx & (TILE - 1), fy & (TILE - 1));
+        let row_bits = (1u64 << (2 * k + 1)) - 1;
+        let mut best = f64::INFINITY;
+        for dy in -k..=k {
+            let mut row = (hit_mask >> ((hy + dy) * TILE + hx - k)) & row_bits;
+            let blocked = (free_mask >> ((gy + dy) * TILE + gx - k)) & row_bits;
+            row &= !blocked;
+            while row != 0 {
+                let dx = row.trailing_zeros() as i32 - k;
+                row &= row - 1;
+                let (cx, cy) = (ex + dx, ey + dy);
+                let (mx, my) = grid.hit_mean(cx, cy, &cells[SlamGrid::cell_offset(cx, cy)]);
+                best = best.min((mx - e.0).powi(2) + (my - e.1).powi(2));
+            }
+        }
+        return best.is_finite().then_some(best);
     }
+    window(
+        grid,
+        cfg,
+        e,
+        (ex, ey),
+        (fx, fy),
+        |x, y| grid.cell(x, y),
+        |x, y| grid.cell(x, y),
+    )
 }
 
 #[inline(always)]

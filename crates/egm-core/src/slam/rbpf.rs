@@ -70,7 +70,7 @@ pub struct Slam {
 impl Slam {
     pub fn new(cfg: SlamConfig) -> Result<Self> {
         cfg.validate()?;
-        let grid = SlamGrid::new(cfg.resolution);
+        let grid = SlamGrid::new(cfg.resolution, score_config(&cfg).occupied_threshold);
         let root = TrajectoryNode::new(Pose2::IDENTITY, None);
         let particles = (0..cfg.particles)
             .map(|_| Particle {
