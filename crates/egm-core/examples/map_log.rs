@@ -51,10 +51,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .ok_or("usage: map_log LOG [RELATIONS] [options]")?;
     let mut cfg = SlamConfig::preset(&preset)?;
     if let Some(json) = set {
-        // Overrides as a JSON object merged over the preset.
-        let mut v = serde_json::to_value(&cfg)?;
-        merge(&mut v, serde_json::from_str(&json)?);
-        cfg = serde_json::from_value(v)?;
+        cfg = egm_core::overlay::overlay_json(&cfg, &json)?;
     }
     if let Some(n) = particles {
         cfg.particles = n;
@@ -101,15 +98,4 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
     }
     Ok(())
-}
-
-fn merge(a: &mut serde_json::Value, b: serde_json::Value) {
-    match (a, b) {
-        (serde_json::Value::Object(a), serde_json::Value::Object(b)) => {
-            for (k, v) in b {
-                merge(a.entry(k).or_insert(serde_json::Value::Null), v);
-            }
-        }
-        (a, b) => *a = b,
-    }
 }

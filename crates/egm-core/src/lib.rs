@@ -11,6 +11,7 @@ pub mod grid;
 pub mod io;
 pub mod localization;
 pub mod matching;
+pub mod overlay;
 pub mod planning;
 pub mod scan;
 pub mod slam;

@@ -20,6 +20,19 @@ pub fn to_py(e: EgmError) -> PyErr {
     }
 }
 
+/// A finite pose from a Python (x, y, θ) tuple; `what` names it in the error.
+pub fn pose_of(t: (f64, f64, f64), what: &str) -> PyResult<egm_core::Pose2> {
+    let p = egm_core::Pose2::new(t.0, t.1, t.2);
+    if !p.is_finite() {
+        return Err(to_py(EgmError::invalid(
+            what,
+            format!("{t:?}"),
+            "must be finite",
+        )));
+    }
+    Ok(p)
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("EgmFormatError", m.py().get_type::<EgmFormatError>())?;
     Ok(())

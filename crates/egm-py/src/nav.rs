@@ -3,7 +3,7 @@
 //! as (grid (H, W) float with −1 = unknown and row 0 at the bottom, resolution,
 //! origin (x, y, θ)), like `Slam.map()` returns.
 
-use crate::errors::to_py;
+use crate::errors::{pose_of, to_py};
 use egm_core::grid::OccupancyMap;
 use egm_core::localization::{Amcl, AmclConfig};
 use egm_core::planning::{
@@ -19,38 +19,16 @@ use pyo3::prelude::*;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-fn pose_of(t: (f64, f64, f64), what: &str) -> PyResult<Pose2> {
-    let p = Pose2::new(t.0, t.1, t.2);
-    if !p.is_finite() {
-        return Err(to_py(EgmError::invalid(
-            what,
-            format!("{t:?}"),
-            "must be finite",
-        )));
-    }
-    Ok(p)
-}
-
 fn tuple(p: &Pose2) -> (f64, f64, f64) {
     (p.x, p.y, p.theta)
 }
 
-/// Lays a JSON object over a config's defaults (unknown keys are errors), then validates.
+/// Lays a JSON object over a config's defaults (unknown keys are errors).
 fn overlay<T: Serialize + DeserializeOwned + Default>(json: Option<&str>) -> egm_core::Result<T> {
-    let base = T::default();
-    let Some(json) = json else { return Ok(base) };
-    let bad = |e: serde_json::Error| EgmError::invalid("config", json, e.to_string());
-    let mut v = serde_json::to_value(&base).map_err(bad)?;
-    let over: serde_json::Value = serde_json::from_str(json).map_err(bad)?;
-    match (&mut v, over) {
-        (serde_json::Value::Object(a), serde_json::Value::Object(b)) => {
-            for (k, val) in b {
-                a.insert(k, val);
-            }
-        }
-        (_, other) => return Err(EgmError::invalid("config", other, "must be a JSON object")),
+    match json {
+        Some(json) => egm_core::overlay::overlay_json(&T::default(), json),
+        None => Ok(T::default()),
     }
-    serde_json::from_value(v).map_err(bad)
 }
 
 fn to_json<T: Serialize>(t: &T) -> PyResult<String> {

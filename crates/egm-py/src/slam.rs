@@ -1,7 +1,7 @@
 //! Python bindings of the SLAM core: `LaserLog` (a log in memory), `Slam` (the filter),
 //! `evaluate_relations`, map and trajectory writers.
 
-use crate::errors::to_py;
+use crate::errors::{pose_of, to_py};
 use egm_core::eval::relations_error;
 use egm_core::io::carmen::{self, CarmenOptions, LaserRecord};
 use egm_core::io::{map_files, relations, tum};
@@ -13,18 +13,6 @@ use numpy::{
 use pyo3::exceptions::PyIndexError;
 use pyo3::prelude::*;
 use std::path::PathBuf;
-
-fn pose_of(t: (f64, f64, f64), what: &str) -> PyResult<Pose2> {
-    let p = Pose2::new(t.0, t.1, t.2);
-    if !p.is_finite() {
-        return Err(to_py(EgmError::invalid(
-            what,
-            format!("{t:?}"),
-            "must be finite",
-        )));
-    }
-    Ok(p)
-}
 
 /// Laser scans with the odometry at their times, in acquisition order.
 #[pyclass(module = "egm_py._egm")]
@@ -320,20 +308,7 @@ impl PySlam {
 }
 
 fn overlay(base: &SlamConfig, json: &str) -> egm_core::Result<SlamConfig> {
-    fn merge(a: &mut serde_json::Value, b: serde_json::Value) {
-        match (a, b) {
-            (serde_json::Value::Object(a), serde_json::Value::Object(b)) => {
-                for (k, v) in b {
-                    merge(a.entry(k).or_insert(serde_json::Value::Null), v);
-                }
-            }
-            (a, b) => *a = b,
-        }
-    }
-    let bad = |e: serde_json::Error| EgmError::invalid("config", json, e.to_string());
-    let mut v = serde_json::to_value(base).map_err(bad)?;
-    merge(&mut v, serde_json::from_str(json).map_err(bad)?);
-    let cfg: SlamConfig = serde_json::from_value(v).map_err(bad)?;
+    let cfg: SlamConfig = egm_core::overlay::overlay_json(base, json)?;
     cfg.validate()?;
     Ok(cfg)
 }
