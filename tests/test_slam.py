@@ -162,3 +162,10 @@ def test_bag_gives_the_same_scans_as_the_log(datasets):
     assert np.array_equal(bag.scan(5000)["ranges"], log.scan(5000)["ranges"])
     same_odom = np.hypot(*(bag.odom[:, :2] - log.odom[:, :2]).T) < 1e-6
     assert same_odom.mean() > 0.95
+    # The bag's header spreads 180 beams over [-90°, 90°]; the log's layout is centred.
+    s = log.scan(0)
+    fixed = egm_py.read_bag(
+        datasets / "intel" / "intel.bag", beam_layout=(s["angle_min"], s["angle_increment"])
+    )
+    assert np.isclose(fixed.scan(0)["angle_increment"], s["angle_increment"])
+    assert np.isclose(fixed.scan(0)["angle_min"], s["angle_min"])

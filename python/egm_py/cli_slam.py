@@ -24,6 +24,13 @@ def register(sub) -> None:
     p.add_argument("--relations", default=None, help="score the run against this file")
     p.add_argument("--scan-topic", default="/scan")
     p.add_argument("--odom-topic", default="/odom")
+    p.add_argument(
+        "--beam-layout",
+        nargs=2,
+        type=float,
+        metavar=("ANGLE_MIN", "ANGLE_INCREMENT"),
+        help="replace a bag's scan header angles (radians)",
+    )
     p.add_argument("--progress", action="store_true", help="force the progress bar")
     p.set_defaults(func=run_slam)
 
@@ -59,7 +66,8 @@ def run_slam(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t_read = time.perf_counter()
-    log = open_log(args.log, args.scan_topic, args.odom_topic)
+    layout = tuple(args.beam_layout) if args.beam_layout else None
+    log = open_log(args.log, args.scan_topic, args.odom_topic, layout)
     t_read = time.perf_counter() - t_read
     slam = Slam(args.preset, config=args.config, particles=args.particles, seed=args.seed)
     progress = Progress(len(log), "egm slam", enabled=True if args.progress else None)

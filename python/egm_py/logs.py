@@ -10,14 +10,20 @@ import numpy as np
 from egm_py._egm import LaserLog
 
 
-def open_log(path: str | Path, scan_topic: str = "/scan", odom_topic: str = "/odom") -> LaserLog:
+def open_log(
+    path: str | Path,
+    scan_topic: str = "/scan",
+    odom_topic: str = "/odom",
+    beam_layout: tuple[float, float] | None = None,
+) -> LaserLog:
     """A CARMEN log (.clf/.log, optionally gzipped) or a ROS bag (.bag file or a ROS 2
-    bag folder)."""
+    bag folder). `beam_layout` = (angle_min, angle_increment) replaces a bag's scan
+    header (for bags whose header is known to be wrong)."""
     p = Path(path)
     if not p.exists():
         raise FileNotFoundError(f"{p}: no such file or directory")
     if p.suffix == ".bag" or p.is_dir() or p.suffix in (".db3", ".mcap"):
-        return read_bag(p, scan_topic, odom_topic)
+        return read_bag(p, scan_topic, odom_topic, beam_layout)
     return LaserLog.read_carmen(str(p))
 
 
@@ -29,7 +35,12 @@ def _stamp(header) -> float:
     return header.stamp.sec + header.stamp.nanosec * 1e-9
 
 
-def read_bag(path: Path, scan_topic: str = "/scan", odom_topic: str = "/odom") -> LaserLog:
+def read_bag(
+    path: Path,
+    scan_topic: str = "/scan",
+    odom_topic: str = "/odom",
+    beam_layout: tuple[float, float] | None = None,
+) -> LaserLog:
     """sensor_msgs/LaserScan + nav_msgs/Odometry from a ROS 1 or ROS 2 bag.
 
     Scans come in acquisition order: by ROS 1 `header.seq` when the bag has it (a bag
@@ -77,4 +88,6 @@ def read_bag(path: Path, scan_topic: str = "/scan", odom_topic: str = "/odom") -
     pose = od[latest, 1:4]
     ranges = np.stack([r for _, _, r in scans])
     amin, ainc, rmin, rmax = header
+    if beam_layout is not None:
+        amin, ainc = beam_layout
     return LaserLog.from_arrays(stamps, pose, ranges, amin, ainc, rmin, rmax)
