@@ -16,6 +16,9 @@ def build_parser() -> argparse.ArgumentParser:
     from egm_py import cli_sim
 
     cli_sim.register(sub)
+    from egm_py import cli_mission
+
+    cli_mission.register(sub)
     return parser
 
 

@@ -406,6 +406,17 @@ fn synthetic_drive<'py>(
     ))
 }
 
+/// Reads a map_server map (YAML + PGM), as `Slam.save_map` writes it: (grid (H, W) float32
+/// with 1 occupied / 0 free / -1 unknown, row 0 at the bottom; resolution; origin).
+#[pyfunction]
+fn read_map(py: Python<'_>, yaml_path: PathBuf) -> PyResult<MapTuple<'_>> {
+    let m = py
+        .detach(|| map_files::read_map(&yaml_path))
+        .map_err(to_py)?;
+    let arr = PyArray1::from_vec(py, m.data).reshape([m.height, m.width])?;
+    Ok((arr, m.resolution, (m.origin.x, m.origin.y, m.origin.theta)))
+}
+
 /// Names of the built-in SLAM presets.
 #[pyfunction]
 fn slam_presets() -> Vec<&'static str> {
@@ -417,6 +428,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySlam>()?;
     m.add_function(wrap_pyfunction!(evaluate_relations, m)?)?;
     m.add_function(wrap_pyfunction!(slam_presets, m)?)?;
+    m.add_function(wrap_pyfunction!(read_map, m)?)?;
     m.add_function(wrap_pyfunction!(synthetic_drive, m)?)?;
     Ok(())
 }

@@ -1,0 +1,218 @@
+"""`egm mission`: map the waypoint tour, then navigate it with AMCL (Figure 4's loop);
+writes segments.csv, summary.md, map.png and trajectory.png."""
+
+from __future__ import annotations
+
+import csv
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from egm_py.mission import MODULES, Mission, MissionConfig, PhaseResult
+
+
+def register(sub) -> None:
+    p = sub.add_parser("mission", help="map the waypoint tour, then navigate it with AMCL")
+    d = MissionConfig()
+    p.add_argument("--scenario", default=d.scenario, help="simple, moderate, complex or a TOML")
+    p.add_argument("--setup", default=d.setup, help="sensor setup: AS, FB_CL, LRFB_C, FB_L")
+    p.add_argument("--mapper", default=d.mapper, help="SLAM preset: egm or gm")
+    p.add_argument("--particles", type=int, default=d.particles, help="SLAM particles")
+    p.add_argument("--amcl-particles", type=int, default=d.amcl_max_particles)
+    p.add_argument("--seed", type=int, default=d.seed)
+    p.add_argument("--rate", type=float, default=d.control_rate, help="control rate (Hz)")
+    p.add_argument("--goal-tolerance", type=float, default=d.goal_tolerance)
+    p.add_argument("--timeout", type=float, default=d.segment_timeout, help="per segment (s)")
+    p.add_argument("--waypoints", type=int, default=None, help="only the first N waypoints")
+    p.add_argument("--out", default="results/mission")
+    p.set_defaults(func=run_mission)
+
+
+def _fmt(v: float, nd: int = 2) -> str:
+    return "–" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.{nd}f}"
+
+
+def write_csv(path: Path, phases: list[PhaseResult]) -> None:
+    rows = [s.row() for ph in phases for s in ph.segments]
+    if not rows:
+        return
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+
+
+def phase_table(ph: PhaseResult) -> list[str]:
+    err_name = "SLAM error (m)" if ph.phase == "mapping" else "loc. error (m)"
+    lines = [
+        f"| segment | distance (m) | time (s) | goal reached | {err_name} | overlap ratio"
+        " | collisions | recoveries |",
+        "|---|---:|---:|:---:|---:|---:|---:|---:|",
+    ]
+    for s in ph.segments:
+        ovl = "–" if math.isnan(s.overlap_mean) else f"{s.overlap_mean * 100:.1f}%"
+        lines.append(
+            f"| {s.name} | {s.distance:.2f} | {s.time:.1f} | {'yes' if s.reached else 'no'}"
+            f" | {_fmt(s.loc_error_mean, 3)} | {ovl} | {s.collisions} | {s.recoveries} |"
+        )
+    t = ph.totals()
+    ovl = "–" if math.isnan(t["overlap_mean"]) else f"{t['overlap_mean'] * 100:.1f}%"
+    lines.append(
+        f"| **total** | **{t['distance']:.2f}** | **{t['time']:.1f}** |"
+        f" **{t['reached']}/{t['goals']}** | **{_fmt(t['loc_error_mean'], 3)}** | **{ovl}**"
+        f" | **{t['collisions']}** | **{sum(s.recoveries for s in ph.segments)}** |"
+    )
+    return lines
+
+
+def cpu_table(phases: list[PhaseResult]) -> list[str]:
+    lines = [
+        "| phase | " + " | ".join(MODULES) + " | wall (s) |",
+        "|---|" + "---:|" * (len(MODULES) + 1),
+    ]
+    for ph in phases:
+        lines.append(
+            f"| {ph.phase} | "
+            + " | ".join(f"{ph.cpu[m]:.2f}" for m in MODULES)
+            + f" | {ph.wall_time:.1f} |"
+        )
+    return lines
+
+
+def write_summary(path: Path, cfg: MissionConfig, phases: list[PhaseResult], cmd: str) -> None:
+    out = [
+        f"# Mission: {cfg.scenario}, setup {cfg.setup}, mapper {cfg.mapper}",
+        "",
+        f"Command: `{cmd}`",
+        "",
+        f"Seed {cfg.seed}, control {cfg.control_rate:g} Hz, goal tolerance"
+        f" {cfg.goal_tolerance:g} m, segment timeout {cfg.segment_timeout:g} s, SLAM particles"
+        f" {cfg.particles}, AMCL particles {cfg.amcl_min_particles}–{cfg.amcl_max_particles}.",
+        "Distance is ∫|v|dt from wheel odometry; error is the position error against ground"
+        " truth (AMCL pose between filter updates carried by odometry); overlap is the fraction"
+        " of AMCL particles within 0.5 m of the truth, averaged over filter updates.",
+        "",
+    ]
+    for ph in phases:
+        if ph.phase == "mapping":
+            out += [
+                "## Phase 1: mapping tour (guided)",
+                "",
+                "Driven like a teleoperated mapping run: A* on the true-world raster and DWA"
+                " on the live merged scan, steered by the true pose. The map comes from SLAM"
+                " alone (merged scan + odometry). Error = SLAM best particle vs truth.",
+                "",
+            ]
+        else:
+            out += [
+                "## Phase 2: navigation on the saved map (AMCL + costmap + A* + DWA)",
+                "",
+            ]
+        out += phase_table(ph) + [""]
+    out += ["## CPU time per module (s, process time)", ""] + cpu_table(phases) + [""]
+    path.write_text("\n".join(out))
+
+
+def plot_map(path: Path, grid: np.ndarray, res: float, origin, waypoints, home) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(9, 6.5), dpi=110)
+    _draw_map(ax, grid, res, origin)
+    _draw_waypoints(ax, waypoints, home)
+    ax.set_title("SLAM map (saved) with home and P0…P9")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def _draw_map(ax, grid, res, origin) -> None:
+    img = np.where(grid < 0, 0.75, 1.0 - np.clip(grid, 0, 1))
+    h, w = grid.shape
+    ext = (origin[0], origin[0] + w * res, origin[1], origin[1] + h * res)
+    ax.imshow(img, origin="lower", extent=ext, cmap="gray", vmin=0, vmax=1)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal")
+
+
+def _draw_waypoints(ax, waypoints, home) -> None:
+    ax.plot(home[0], home[1], "bs", ms=8)
+    ax.annotate("home", (home[0] + 0.15, home[1] - 0.35), color="blue", fontsize=9)
+    for i, (x, y) in enumerate(waypoints):
+        ax.plot(x, y, "o", color="crimson", ms=7)
+        ax.annotate(f"P{i}", (x + 0.15, y + 0.12), color="crimson", fontsize=10, weight="bold")
+
+
+def plot_trajectory(path: Path, grid, res, origin, phases, waypoints, home) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(9, 6.5), dpi=110)
+    _draw_map(ax, grid, res, origin)
+    for ph in phases:
+        tr, es = ph.truth, ph.estimate
+        if ph.phase == "mapping":
+            ax.plot(tr[:, 1], tr[:, 2], "-", color="0.55", lw=1.0, label="mapping tour (truth)")
+        else:
+            ax.plot(tr[:, 1], tr[:, 2], "-", color="green", lw=2.0, label="navigation: truth")
+            ax.plot(es[:, 1], es[:, 2], "--", color="orange", lw=1.2, label="navigation: AMCL")
+    _draw_waypoints(ax, waypoints, home)
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title("Trajectories: ground truth vs AMCL estimate")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def run_mission(args) -> int:
+    from egm_py import _egm
+
+    cfg = MissionConfig(
+        scenario=args.scenario,
+        setup=args.setup,
+        mapper=args.mapper,
+        particles=args.particles,
+        amcl_max_particles=args.amcl_particles,
+        amcl_min_particles=min(100, args.amcl_particles),
+        seed=args.seed,
+        control_rate=args.rate,
+        goal_tolerance=args.goal_tolerance,
+        segment_timeout=args.timeout,
+        waypoints=args.waypoints,
+    )
+    out = Path(args.out)
+    t0 = time.perf_counter()
+
+    def log(msg: str) -> None:
+        print(f"[{time.perf_counter() - t0:6.1f}s] {msg}", file=sys.stderr, flush=True)
+
+    mission = Mission(cfg, out, log=log)
+    log(f"phase 1: mapping {cfg.scenario} with {cfg.mapper}, setup {cfg.setup}")
+    mapping = mission.run_mapping()
+    log("phase 2: navigation with AMCL on the saved map")
+    nav = mission.run_navigation()
+    phases = [mapping, nav]
+    write_csv(out / "segments.csv", phases)
+    cmd = "egm mission " + " ".join(sys.argv[2:] if sys.argv[1:2] == ["mission"] else [])
+    write_summary(out / "summary.md", cfg, phases, cmd.strip())
+    grid, res, origin = _egm.read_map(str(out / "map.yaml"))
+    world_wps = [s.goal for s in nav.segments]
+    home = tuple(nav.truth[0, 1:3])
+    plot_map(out / "map.png", grid, res, origin, world_wps, home)
+    plot_trajectory(out / "trajectory.png", grid, res, origin, phases, world_wps, home)
+    t = nav.totals()
+    print((out / "summary.md").read_text())
+    print(
+        f"navigation: {t['reached']}/{t['goals']} goals, {t['collisions']} collisions,"
+        f" {t['distance']:.2f} m, mean error {t['loc_error_mean']:.3f} m"
+    )
+    print(f"wrote {out}/: segments.csv, summary.md, map.yaml/pgm, map.png, trajectory.png")
+    return 0

@@ -1,0 +1,521 @@
+"""The waypoint mission of Figure 4: sensors -> fusion -> map -> AMCL -> planners -> cmd_vel.
+
+Phase 1 (mapping) drives home -> P0 ... P9 while the chosen mapper (`egm` or `gm`) builds the
+map from the fused 360° scan and the wheel odometry. The mapping tour is driven like a
+guided (teleoperated) mapping run: the driver knows where the robot is (ground truth) and
+plans with A* on the true-world raster, while DWA avoids what the live merged scan shows.
+Only the map built by SLAM from sensors + odometry leaves this phase (saved as map.yaml/pgm).
+
+Phase 2 (navigation) starts a fresh run at home, localizes with AMCL on the saved map (initial
+pose = home, known), keeps a costmap (static layer from the saved map, obstacle layer from
+the live merged scan), plans with A* (replanning when the path is blocked, and every
+`replan_period` s), drives with DWA and falls back to the recovery behaviours when stuck.
+
+Each control tick: read the sensors, fuse every LiDAR scan and camera cloud into one 360°
+scan (clouds projected in the robot's height band), update SLAM or AMCL, update the costmap,
+plan, run DWA, step the world. Per segment: distance (∫|v|dt from odometry), time, goal
+reached (true position within `goal_tolerance` when the planner stops, before the
+timeout), collisions (World contacts), localization error against ground truth, overlap
+ratio (fraction of AMCL particles within 0.5 m of the truth) and CPU time per module.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from egm_py import _egm
+from egm_py.sim import World, scenario_path
+
+MODULES = ("fusion", "slam", "amcl", "planning", "dwa", "sim")
+
+
+@dataclass
+class MissionConfig:
+    """Everything a mission run needs; `validate()` names the first bad field."""
+
+    #: Scenario name (simple, moderate, complex) or a TOML path.
+    scenario: str = "moderate"
+    #: Sensor setup: AS, FB_CL, LRFB_C or FB_L.
+    setup: str = "AS"
+    #: SLAM preset used in phase 1: "egm" or "gm".
+    mapper: str = "egm"
+    #: SLAM particles (None = the preset's).
+    particles: int | None = 30
+    #: AMCL particle bounds (KLD-sampling adapts between them).
+    amcl_min_particles: int = 100
+    amcl_max_particles: int = 1000
+    #: Seed of the world (phase 2 uses seed + 1), SLAM and AMCL.
+    seed: int = 0
+    #: Control rate (Hz): sensors are fused and the planners run once per period.
+    control_rate: float = 10.0
+    #: A goal counts as reached when the true position is this close (m) when the robot stops.
+    goal_tolerance: float = 0.3
+    #: A segment that takes longer than this (s, simulated) fails.
+    segment_timeout: float = 120.0
+    #: Drive only the first N waypoints (None = all).
+    waypoints: int | None = None
+    #: Forward speed limit (m/s) of DWA.
+    max_speed: float = 0.5
+    #: Height band (m, base_link) in which camera clouds become scan readings; None =
+    #: [0.05, robot height + 0.05].
+    height_band: tuple[float, float] | None = None
+    #: Camera points farther than this (m) are ignored (depth noise grows with d²).
+    camera_range: float = 4.5
+    #: Replan at least this often (s) even if the path is not blocked.
+    replan_period: float = 3.0
+    #: Obstacle points for DWA: merged-scan returns within this range (m).
+    dwa_scan_range: float = 3.0
+    #: Run phase 2 (navigation) after mapping.
+    navigate: bool = True
+
+    def validate(self) -> None:
+        def bad(name: str, value, why: str):
+            raise ValueError(f"mission config: {name} = {value!r}: {why}")
+
+        if self.setup not in _egm.SENSOR_SETUPS:
+            bad("setup", self.setup, f"expected one of {', '.join(_egm.SENSOR_SETUPS)}")
+        if self.mapper not in ("egm", "gm"):
+            bad("mapper", self.mapper, 'expected "egm" or "gm"')
+        if self.particles is not None and self.particles < 1:
+            bad("particles", self.particles, "must be >= 1")
+        if self.amcl_min_particles < 1:
+            bad("amcl_min_particles", self.amcl_min_particles, "must be >= 1")
+        if self.amcl_max_particles < self.amcl_min_particles:
+            bad("amcl_max_particles", self.amcl_max_particles, "must be >= amcl_min_particles")
+        for name in (
+            "control_rate",
+            "goal_tolerance",
+            "segment_timeout",
+            "max_speed",
+            "camera_range",
+            "replan_period",
+            "dwa_scan_range",
+        ):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                bad(name, v, "must be finite and > 0")
+        if self.control_rate > 100:
+            bad("control_rate", self.control_rate, "must be <= 100 Hz (physics runs at 100 Hz)")
+        if self.waypoints is not None and self.waypoints < 1:
+            bad("waypoints", self.waypoints, "must be >= 1")
+        if self.height_band is not None:
+            lo, hi = self.height_band
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+                bad("height_band", self.height_band, "must be finite (min, max) with min < max")
+        if not Path(scenario_path(self.scenario)).exists():
+            bad("scenario", self.scenario, "no such scenario name or file")
+
+
+@dataclass
+class Segment:
+    """One leg of the tour (start -> goal) with its figures."""
+
+    phase: str
+    index: int
+    name: str
+    goal: tuple[float, float]
+    distance: float = 0.0
+    time: float = 0.0
+    reached: bool = False
+    final_error: float = math.nan  # true distance to the goal at the end (m)
+    collisions: int = 0
+    loc_error_mean: float = math.nan
+    loc_error_max: float = math.nan
+    overlap_mean: float = math.nan
+    replans: int = 0
+    recoveries: int = 0
+    end: str = ""  # goal_reached / timeout / exhausted
+    _err: list = field(default_factory=list, repr=False)
+    _ovl: list = field(default_factory=list, repr=False)
+
+    def close(self) -> None:
+        if self._err:
+            self.loc_error_mean = float(np.mean(self._err))
+            self.loc_error_max = float(np.max(self._err))
+        if self._ovl:
+            self.overlap_mean = float(np.mean(self._ovl))
+
+    def row(self) -> dict:
+        d = {k: v for k, v in asdict(self).items() if not k.startswith("_")}
+        d["goal"] = f"{self.goal[0]:.2f} {self.goal[1]:.2f}"
+        return d
+
+
+@dataclass
+class PhaseResult:
+    phase: str
+    segments: list[Segment]
+    cpu: dict[str, float]
+    truth: np.ndarray  # (n, 4): t, x, y, θ
+    estimate: np.ndarray  # (n, 4): t, x, y, θ (SLAM best pose / AMCL pose)
+    wall_time: float = 0.0
+
+    def totals(self) -> dict:
+        s = self.segments
+        err = np.concatenate([np.asarray(x._err) for x in s]) if s else np.zeros(0)
+        ovl = np.concatenate([np.asarray(x._ovl) for x in s]) if s else np.zeros(0)
+        return {
+            "distance": sum(x.distance for x in s),
+            "time": sum(x.time for x in s),
+            "reached": sum(x.reached for x in s),
+            "goals": len(s),
+            "collisions": sum(x.collisions for x in s),
+            "loc_error_mean": float(err.mean()) if err.size else math.nan,
+            "loc_error_max": float(err.max()) if err.size else math.nan,
+            "overlap_mean": float(ovl.mean()) if ovl.size else math.nan,
+        }
+
+
+def compose(a, b):
+    """a ∘ b for (x, y, θ) poses."""
+    c, s = math.cos(a[2]), math.sin(a[2])
+    return (a[0] + c * b[0] - s * b[1], a[1] + s * b[0] + c * b[1], wrap(a[2] + b[2]))
+
+
+def inverse(a):
+    c, s = math.cos(a[2]), math.sin(a[2])
+    return (-c * a[0] - s * a[1], s * a[0] - c * a[1], wrap(-a[2]))
+
+
+def wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+class Fusion:
+    """Every LiDAR scan and camera cloud of the world -> one 360° scan in base_link."""
+
+    RANGE_MAX = 25.0
+
+    def __init__(self, band: tuple[float, float], camera_range: float):
+        self.merger = _egm.ScanMerger({"range_min": 0.05, "range_max": self.RANGE_MAX})
+        self.band = band
+        self.camera_range = camera_range
+        self.known: set[str] = set()
+        self.last_odom = -math.inf
+
+    def _register(self, r: dict) -> None:
+        sid = r["sensor"]
+        if r["type"] == "lidar":
+            self.merger.add_laser_sensor(sid, dict(r["mount"]), timeout=0.5)
+        else:
+            proj = {
+                "min_height": self.band[0],
+                "max_height": self.band[1],
+                "range_max": self.camera_range,
+            }
+            self.merger.add_cloud_sensor(sid, dict(r["mount"]), proj, timeout=0.5)
+        self.known.add(sid)
+
+    def odometry(self, stamp: float, pose) -> None:
+        if stamp > self.last_odom:
+            self.merger.add_odometry(stamp, *pose)
+            self.last_odom = stamp
+
+    def feed(self, readings: list[dict]) -> None:
+        for r in readings:
+            if r["sensor"] not in self.known:
+                self._register(r)
+            self.odometry(r["stamp"], r["odom_pose"])
+            if r["type"] == "lidar":
+                self.merger.add_scan(
+                    r["sensor"],
+                    r["ranges"],
+                    r["stamp"],
+                    r["angle_min"],
+                    r["angle_increment"],
+                    r["range_min"],
+                    r["range_max"],
+                )
+            else:
+                self.merger.add_cloud(r["sensor"], r["points"], r["stamp"])
+
+    def merge(self, now: float):
+        return self.merger.merge(now)
+
+
+def scan_points(pose, angle_min, angle_inc, ranges, max_range) -> np.ndarray:
+    """Finite returns within `max_range` as map points (M, 2)."""
+    a = angle_min + angle_inc * np.arange(len(ranges))
+    ok = np.isfinite(ranges) & (ranges < max_range)
+    r = ranges[ok].astype(np.float64)
+    a = a[ok] + pose[2]
+    return np.column_stack([pose[0] + r * np.cos(a), pose[1] + r * np.sin(a)])
+
+
+class Mission:
+    """Runs the two phases; `run()` returns (mapping, navigation) PhaseResults."""
+
+    def __init__(self, config: MissionConfig, out: str | Path | None = None, log=None):
+        config.validate()
+        self.cfg = config
+        self.out = Path(out) if out is not None else None
+        self.log = log or (lambda msg: None)
+        self.dt = 1.0 / config.control_rate
+        self.map_yaml: Path | None = None
+        self.slam_map = None
+
+    # ----- helpers -----
+    def _world(self, seed: int) -> World:
+        return World.from_file(str(scenario_path(self.cfg.scenario)), self.cfg.setup, seed)
+
+    def _band(self, world: World) -> tuple[float, float]:
+        if self.cfg.height_band is not None:
+            return tuple(self.cfg.height_band)
+        return (0.05, world.robot_size[1] + 0.05)
+
+    def _goals(self, world: World) -> list[tuple[float, float]]:
+        wps = list(world.waypoints)
+        return wps[: self.cfg.waypoints] if self.cfg.waypoints else wps
+
+    def _dwa(self, robot_radius: float) -> _egm.Dwa:
+        return _egm.Dwa(
+            json.dumps(
+                {
+                    "max_vel_x": self.cfg.max_speed,
+                    "acc_lim_x": 1.0,  # the simulated base's limits
+                    "acc_lim_theta": 2.0,
+                    "max_vel_theta": 1.0,
+                    "sim_period": self.dt,
+                    "xy_goal_tolerance": min(0.15, self.cfg.goal_tolerance),
+                    "yaw_goal_tolerance": math.pi,  # waypoints have no heading
+                    "robot_radius": robot_radius,
+                }
+            )
+        )
+
+    @staticmethod
+    def _costmap_config(robot_radius: float) -> str:
+        return json.dumps(
+            {
+                "robot_radius": robot_radius + 0.03,
+                "inflation_radius": robot_radius + 0.35,
+                "cost_scaling_factor": 6.0,
+            }
+        )
+
+    # ----- the control loop shared by both phases -----
+    def _drive(self, world: World, phase: str, locate, update_filter, costmap, goals, cpu):
+        """Drives through `goals`; `locate()` gives the pose the robot believes,
+        `update_filter(odom, scan, now)` runs SLAM or AMCL (and records errors)."""
+        cfg = self.cfg
+        r_robot = world.robot_size[0]
+        fusion = Fusion(self._band(world), cfg.camera_range)
+        dwa = self._dwa(r_robot)
+        recovery = _egm.Recovery(json.dumps({"progress_timeout": 8.0}))
+        segments: list[Segment] = []
+        truth_log, est_log = [], []
+        prev_odom = world.odom_pose
+        prev_name = "home"
+        vel = (0.0, 0.0)
+        for gi, goal in enumerate(goals):
+            seg = Segment(phase, gi, f"{prev_name}→P{gi}", goal)
+            prev_name = f"P{gi}"
+            t_start = world.time
+            contacts0 = len(world.contacts)
+            path = None
+            last_plan = -math.inf
+            dwa.reset()
+            recovery.reset()
+            rec_active = False
+            while True:
+                now = world.time
+                t0 = time.process_time()
+                fusion.odometry(now, world.odom_pose)
+                fusion.feed(world.read_sensors())
+                amin, ainc, ranges = fusion.merge(now)
+                t1 = time.process_time()
+                cpu["fusion"] += t1 - t0
+                update_filter(world, ranges, amin, ainc, now, seg)
+                pose = locate(world)
+                truth_log.append((now, *world.true_pose))
+                est_log.append((now, *pose))
+                t2 = time.process_time()
+                costmap.update_scan(ranges, amin, ainc, Fusion.RANGE_MAX, pose)
+                gpose = (goal[0], goal[1], math.atan2(goal[1] - pose[1], goal[0] - pose[0]))
+                need = path is None or now - last_plan >= cfg.replan_period
+                if not need:
+                    k = int(np.argmin(np.hypot(path[:, 0] - pose[0], path[:, 1] - pose[1])))
+                    path = path[k:]
+                    need = _egm.path_blocked(costmap, path)
+                if need:
+                    try:
+                        path = _egm.plan(costmap, pose, gpose, "astar")
+                        seg.replans += 1
+                    except ValueError:
+                        if path is None or _egm.path_blocked(costmap, path):
+                            path = None
+                    last_plan = now
+                t3 = time.process_time()
+                cpu["planning"] += t3 - t2
+                if path is not None and len(path) > 0:
+                    pts = scan_points(pose, amin, ainc, ranges, cfg.dwa_scan_range)
+                    v, w, status = dwa.step(costmap, pose, vel, path, pts)
+                else:
+                    v, w, status = 0.0, 0.0, "no_valid_trajectory"
+                t4 = time.process_time()
+                cpu["dwa"] += t4 - t3
+                if status == "goal_reached":
+                    seg.end = "goal_reached"
+                    break
+                kind, rv, rw, behavior = recovery.update(now, pose, status, costmap)
+                if kind == "command":
+                    v, w = rv, rw
+                    if not rec_active:
+                        seg.recoveries += 1
+                    rec_active = True
+                elif kind == "finished":
+                    path, rec_active = None, False
+                elif kind == "exhausted":
+                    seg.end = "exhausted"
+                    break
+                else:
+                    rec_active = False
+                if now - t_start > cfg.segment_timeout:
+                    seg.end = "timeout"
+                    break
+                t5 = time.process_time()
+                world.step(v, w, self.dt)
+                cpu["sim"] += time.process_time() - t5
+                odom = world.odom_pose
+                d = math.hypot(odom[0] - prev_odom[0], odom[1] - prev_odom[1])
+                seg.distance += d
+                # Velocity for DWA from odometry (the base's twist), signed by direction.
+                fwd = math.cos(math.atan2(odom[1] - prev_odom[1], odom[0] - prev_odom[0]) - odom[2])
+                vel = (math.copysign(d, fwd) / self.dt, wrap(odom[2] - prev_odom[2]) / self.dt)
+                prev_odom = odom
+            world.step(0.0, 0.0, self.dt)  # brake command between legs
+            vel = (0.0, 0.0)
+            prev_odom = world.odom_pose
+            seg.time = world.time - t_start
+            tx, ty, _ = world.true_pose
+            seg.final_error = math.hypot(tx - goal[0], ty - goal[1])
+            seg.reached = seg.end == "goal_reached" and seg.final_error <= cfg.goal_tolerance
+            seg.collisions = len(world.contacts) - contacts0
+            seg.close()
+            segments.append(seg)
+            self.log(
+                f"[{phase}] {seg.name}: {'reached' if seg.reached else 'FAILED (' + seg.end + ')'}"
+                f" d={seg.distance:.2f} m t={seg.time:.1f} s err={seg.loc_error_mean:.3f} m"
+                f" overlap={seg.overlap_mean:.2f} collisions={seg.collisions}"
+            )
+        return segments, np.asarray(truth_log), np.asarray(est_log)
+
+    # ----- phase 1 -----
+    def run_mapping(self) -> PhaseResult:
+        cfg = self.cfg
+        wall = time.perf_counter()
+        world = self._world(cfg.seed)
+        r_robot = world.robot_size[0]
+        grid, origin, res = world.occupancy(resolution=0.05)
+        costmap = _egm.Costmap(grid, res, origin, self._costmap_config(r_robot))
+        slam = _egm.Slam(cfg.mapper, particles=cfg.particles, seed=cfg.seed)
+        cpu = dict.fromkeys(MODULES, 0.0)
+        # SLAM's frame starts at its first pose; the map is anchored at the known home pose
+        # (as an operator places a map), so that map = world frame for phase 2 and the truth.
+        home = world.home
+
+        def update(world, ranges, amin, ainc, now, seg):
+            t = time.process_time()
+            if slam.update(world.odom_pose, ranges, amin, ainc, Fusion.RANGE_MAX, now, 0.05):
+                bx, by, _ = compose(home, slam.best_pose)
+                tx, ty, _ = world.true_pose
+                seg._err.append(math.hypot(bx - tx, by - ty))
+            cpu["slam"] += time.process_time() - t
+
+        segments, truth, est = self._drive(
+            world, "mapping", lambda w: w.true_pose, update, costmap, self._goals(world), cpu
+        )
+        # The estimate of phase 1 is SLAM's trajectory (best particle at each processed scan).
+        traj = slam.trajectory()
+        for row in traj:
+            row[1:] = compose(home, tuple(row[1:]))
+        grid, res, origin = slam.map()
+        origin = compose(home, origin)
+        self.slam_map = (grid, res, origin)
+        if self.out is not None:
+            self.out.mkdir(parents=True, exist_ok=True)
+            self.map_yaml = self.out / "map.yaml"
+            slam.save_map(str(self.map_yaml))
+            text = re.sub(
+                r"^origin: .*$",
+                f"origin: [{origin[0]!r}, {origin[1]!r}, {origin[2]!r}]",
+                self.map_yaml.read_text(),
+                flags=re.M,
+            )
+            self.map_yaml.write_text(text)
+        res = PhaseResult("mapping", segments, cpu, truth, traj if len(traj) else est)
+        res.wall_time = time.perf_counter() - wall
+        return res
+
+    # ----- phase 2 -----
+    def run_navigation(self) -> PhaseResult:
+        cfg = self.cfg
+        wall = time.perf_counter()
+        if self.map_yaml is not None:
+            grid, res, origin = _egm.read_map(str(self.map_yaml))
+        elif self.slam_map is not None:
+            grid, res, origin = self.slam_map
+        else:
+            raise ValueError("run_navigation needs a map: run_mapping first")
+        world = self._world(cfg.seed + 1)
+        r_robot = world.robot_size[0]
+        costmap = _egm.Costmap(grid, res, origin, self._costmap_config(r_robot))
+        amcl = _egm.Amcl(
+            grid,
+            res,
+            origin,
+            config=json.dumps(
+                {
+                    "update_min_d": 0.1,
+                    "update_min_a": 0.15,
+                    "laser_max_beams": 90,
+                    "laser_sigma_hit": 0.1,
+                    "odom_alpha1": 0.1,
+                    "odom_alpha2": 0.1,
+                    "odom_alpha3": 0.1,
+                    "odom_alpha4": 0.1,
+                }
+            ),
+            min_particles=cfg.amcl_min_particles,
+            max_particles=cfg.amcl_max_particles,
+            seed=cfg.seed,
+        )
+        home = world.home
+        amcl.set_initial_pose(home, np.diag([0.05**2, 0.05**2, 0.03**2]))
+        cpu = dict.fromkeys(MODULES, 0.0)
+        # map <- odom correction, refreshed at each AMCL update (as ROS amcl's tf).
+        state = {"map_odom": compose(home, inverse(world.odom_pose))}
+
+        def locate(w):
+            return compose(state["map_odom"], w.odom_pose)
+
+        def update(world, ranges, amin, ainc, now, seg):
+            t = time.process_time()
+            odom = world.odom_pose
+            if amcl.update(odom, ranges, amin, ainc, Fusion.RANGE_MAX, 0.05, now):
+                est, _ = amcl.estimate()
+                state["map_odom"] = compose(est, inverse(odom))
+                seg._ovl.append(amcl.overlap_ratio(world.true_pose, 0.5))
+            cpu["amcl"] += time.process_time() - t
+            p, tp = locate(world), world.true_pose
+            seg._err.append(math.hypot(p[0] - tp[0], p[1] - tp[1]))
+
+        segments, truth, est = self._drive(
+            world, "navigation", locate, update, costmap, self._goals(world), cpu
+        )
+        res = PhaseResult("navigation", segments, cpu, truth, est)
+        res.wall_time = time.perf_counter() - wall
+        self.final_particles = amcl.particles()
+        return res
+
+    def run(self) -> tuple[PhaseResult, PhaseResult | None]:
+        mapping = self.run_mapping()
+        nav = self.run_navigation() if self.cfg.navigate else None
+        return mapping, nav

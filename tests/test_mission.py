@@ -1,0 +1,87 @@
+"""The mission loop end to end on a short real run: map the first waypoints of the simple
+office, then navigate them with AMCL on the saved map; and bad configs."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from egm_py import _egm
+from egm_py.cli import main
+from egm_py.mission import Mission, MissionConfig
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("mission")
+    cfg = MissionConfig(
+        scenario="simple",
+        setup="FB_L",
+        mapper="egm",
+        particles=8,
+        amcl_min_particles=100,
+        amcl_max_particles=300,
+        seed=1,
+        waypoints=2,
+        segment_timeout=60.0,
+    )
+    mission = Mission(cfg, out)
+    mapping, nav = mission.run()
+    return out, mapping, nav
+
+
+def test_short_mission_reaches_its_goals_without_collisions(short_run):
+    out, mapping, nav = short_run
+    assert len(mapping.segments) == len(nav.segments) == 2
+    for seg in mapping.segments + nav.segments:
+        assert seg.reached, seg
+        assert seg.final_error <= 0.3
+        assert seg.collisions == 0
+    t = nav.totals()
+    # home (1, 1) -> P0 (2, 5) -> P1 (5.5, 5): at least the straight lines, not much more.
+    straight = math.hypot(1.0, 4.0) + 3.5
+    assert straight - 0.3 < t["distance"] < 1.4 * straight
+    assert t["loc_error_mean"] < 0.15
+    assert t["overlap_mean"] > 0.5
+    for module in ("fusion", "amcl", "planning", "dwa"):
+        assert nav.cpu[module] > 0.0
+    assert mapping.cpu["slam"] > 0.0
+    # The saved SLAM map reads back and marks walls around the room.
+    grid, res, _origin = _egm.read_map(str(out / "map.yaml"))
+    assert res == pytest.approx(0.05) and (grid == 1.0).sum() > 200
+
+
+def test_navigation_trajectory_follows_the_truth(short_run):
+    _, _, nav = short_run
+    err = np.hypot(nav.truth[:, 1] - nav.estimate[:, 1], nav.truth[:, 2] - nav.estimate[:, 2])
+    assert err.max() < 0.4
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("setup", "XYZ"),
+        ("mapper", "cartographer"),
+        ("particles", 0),
+        ("control_rate", 0.0),
+        ("control_rate", math.nan),
+        ("goal_tolerance", -0.1),
+        ("segment_timeout", math.inf),
+        ("waypoints", 0),
+        ("amcl_max_particles", 10),
+        ("height_band", (1.0, 0.5)),
+        ("scenario", "no_such_scenario"),
+    ],
+)
+def test_bad_config_values_raise_value_error(field, value):
+    cfg = MissionConfig(scenario="simple")
+    setattr(cfg, field, value)
+    with pytest.raises(ValueError, match=field):
+        Mission(cfg)
+
+
+def test_cli_reports_bad_mapper(tmp_path, capsys):
+    rc = main(["mission", "--scenario", "simple", "--mapper", "xx", "--out", str(tmp_path)])
+    assert rc == 2
+    assert "mapper" in capsys.readouterr().err
