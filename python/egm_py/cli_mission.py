@@ -48,23 +48,34 @@ def write_csv(path: Path, phases: list[PhaseResult]) -> None:
 def phase_table(ph: PhaseResult) -> list[str]:
     err_name = "SLAM error (m)" if ph.phase == "mapping" else "loc. error (m)"
     lines = [
-        f"| segment | distance (m) | time (s) | goal reached | {err_name} | overlap ratio"
-        " | collisions | recoveries |",
-        "|---|---:|---:|:---:|---:|---:|---:|---:|",
+        f"| segment | distance (m) | shortest (m) | time (s) | goal reached | {err_name}"
+        " | overlap ratio | collisions | struck by walker | recoveries |",
+        "|---|---:|---:|---:|:---:|---:|---:|---:|---:|---:|",
     ]
     for s in ph.segments:
         ovl = "–" if math.isnan(s.overlap_mean) else f"{s.overlap_mean * 100:.1f}%"
         lines.append(
-            f"| {s.name} | {s.distance:.2f} | {s.time:.1f} | {'yes' if s.reached else 'no'}"
-            f" | {_fmt(s.loc_error_mean, 3)} | {ovl} | {s.collisions} | {s.recoveries} |"
+            f"| {s.name} | {s.distance:.2f} | {_fmt(s.shortest)} | {s.time:.1f}"
+            f" | {'yes' if s.reached else 'no'} | {_fmt(s.loc_error_mean, 3)} | {ovl}"
+            f" | {s.collisions} | {s.struck} | {s.recoveries} |"
         )
     t = ph.totals()
     ovl = "–" if math.isnan(t["overlap_mean"]) else f"{t['overlap_mean'] * 100:.1f}%"
     lines.append(
-        f"| **total** | **{t['distance']:.2f}** | **{t['time']:.1f}** |"
-        f" **{t['reached']}/{t['goals']}** | **{_fmt(t['loc_error_mean'], 3)}** | **{ovl}**"
-        f" | **{t['collisions']}** | **{sum(s.recoveries for s in ph.segments)}** |"
+        f"| **total** | **{t['distance']:.2f}** | **{_fmt(t['shortest'])}** | **{t['time']:.1f}**"
+        f" | **{t['reached']}/{t['goals']}** | **{_fmt(t['loc_error_mean'], 3)}** | **{ovl}**"
+        f" | **{t['collisions']}** | **{t['struck']}**"
+        f" | **{sum(s.recoveries for s in ph.segments)}** |"
     )
+    ratio = t["distance"] / t["shortest"] if t["shortest"] > 0 else math.nan
+    lines += [
+        "",
+        f"Distance / shortest collision-free path: {_fmt(ratio, 3)}"
+        f" ({_fmt((ratio - 1) * 100, 1)}% longer)."
+        " Shortest = A* on the true-world raster (robot radius inscribed), string-pulled."
+        " Collisions = contacts while the robot translated; struck = a walking person ran"
+        " into the robot while it stood or turned in place.",
+    ]
     return lines
 
 
@@ -212,7 +223,9 @@ def run_mission(args) -> int:
     print((out / "summary.md").read_text())
     print(
         f"navigation: {t['reached']}/{t['goals']} goals, {t['collisions']} collisions,"
-        f" {t['distance']:.2f} m, mean error {t['loc_error_mean']:.3f} m"
+        f" ({t['struck']} struck by walkers), {t['distance']:.2f} m (shortest"
+        f" {t['shortest']:.2f} m), mean error {t['loc_error_mean']:.3f} m,"
+        f" overlap {t['overlap_mean'] * 100:.1f}%"
     )
     print(f"wrote {out}/: segments.csv, summary.md, map.yaml/pgm, map.png, trajectory.png")
     return 0

@@ -125,7 +125,9 @@ class Segment:
     time: float = 0.0
     reached: bool = False
     final_error: float = math.nan  # true distance to the goal at the end (m)
-    collisions: int = 0
+    collisions: int = 0  # contacts while the robot was driving (translating)
+    struck: int = 0  # contacts of a walking person with the robot standing still
+    shortest: float = math.nan  # shortest collision-free path on the true world (m)
     loc_error_mean: float = math.nan
     loc_error_max: float = math.nan
     overlap_mean: float = math.nan
@@ -167,6 +169,8 @@ class PhaseResult:
             "reached": sum(x.reached for x in s),
             "goals": len(s),
             "collisions": sum(x.collisions for x in s),
+            "struck": sum(x.struck for x in s),
+            "shortest": sum(x.shortest for x in s),
             "loc_error_mean": float(err.mean()) if err.size else math.nan,
             "loc_error_max": float(err.max()) if err.size else math.nan,
             "overlap_mean": float(ovl.mean()) if ovl.size else math.nan,
@@ -249,6 +253,51 @@ def scan_points(pose, angle_min, angle_inc, ranges, max_range) -> np.ndarray:
     return np.column_stack([pose[0] + r * np.cos(a), pose[1] + r * np.sin(a)])
 
 
+def _line_free(costs: np.ndarray, origin, res: float, a, b) -> bool:
+    """True when every cell along the segment a-b is below the inscribed cost (253)."""
+    n = max(2, int(math.hypot(b[0] - a[0], b[1] - a[1]) / (res / 2)) + 1)
+    xs = np.linspace(a[0], b[0], n)
+    ys = np.linspace(a[1], b[1], n)
+    cols = ((xs - origin[0]) / res).astype(int)
+    rows = ((ys - origin[1]) / res).astype(int)
+    h, w = costs.shape
+    if cols.min() < 0 or rows.min() < 0 or cols.max() >= w or rows.max() >= h:
+        return False
+    return bool((costs[rows, cols] < 253).all())
+
+
+def shortest_lengths(world: World, goals) -> list[float]:
+    """Per leg (home -> P0 -> ...), the shortest collision-free path on the true world: A* on
+    the true raster (robot radius as the inscribed radius), then string-pulled (greedy
+    line-of-sight shortcuts), since an 8-connected grid path is up to 8% longer."""
+    r = world.robot_size[0]
+    grid, origin, res = world.occupancy(resolution=0.05)
+    cm = _egm.Costmap(
+        grid, res, origin, json.dumps({"robot_radius": r + 0.01, "inflation_radius": r + 0.01})
+    )
+    costs = cm.costs()
+    out = []
+    start = world.home
+    for g in goals:
+        goal = (g[0], g[1], 0.0)
+        try:
+            path = _egm.plan(cm, start, goal, "astar")[:, :2]
+        except ValueError:
+            out.append(math.nan)
+            start = goal
+            continue
+        i, length = 0, 0.0
+        while i < len(path) - 1:
+            j = len(path) - 1
+            while j > i + 1 and not _line_free(costs, origin, res, path[i], path[j]):
+                j -= 1
+            length += math.hypot(path[j, 0] - path[i, 0], path[j, 1] - path[i, 1])
+            i = j
+        out.append(length)
+        start = goal
+    return out
+
+
 class Mission:
     """Runs the two phases; `run()` returns (mapping, navigation) PhaseResults."""
 
@@ -285,7 +334,7 @@ class Mission:
                     "sim_period": self.dt,
                     "xy_goal_tolerance": min(0.15, self.cfg.goal_tolerance),
                     "yaw_goal_tolerance": math.pi,  # waypoints have no heading
-                    "robot_radius": robot_radius,
+                    "robot_radius": robot_radius + 0.05,
                 }
             )
         )
@@ -294,11 +343,27 @@ class Mission:
     def _costmap_config(robot_radius: float) -> str:
         return json.dumps(
             {
-                "robot_radius": robot_radius + 0.03,
-                "inflation_radius": robot_radius + 0.35,
+                # A margin for the 5 cm cells and the localization error.
+                "robot_radius": robot_radius + 0.08,
+                "inflation_radius": robot_radius + 0.45,
                 "cost_scaling_factor": 6.0,
+                # See people early enough to replan around them.
+                "obstacle_range": 4.0,
+                "raytrace_range": 5.0,
             }
         )
+
+    def _classify_contacts(self, seg: Segment, contacts) -> None:
+        """A contact counts as a collision when the robot was translating (commanded or
+        measured); a person walking into a standing (or turning) robot is `struck`."""
+        cmds = np.asarray(self.cmd_log)
+        for tc, *_ in contacts:
+            k = int(np.searchsorted(cmds[:, 0], tc, side="right")) - 1 if len(cmds) else -1
+            v, vm = (cmds[k, 1], cmds[k, 3]) if k >= 0 else (0.0, 0.0)
+            if abs(v) > 0.02 or abs(vm) > 0.05:
+                seg.collisions += 1
+            else:
+                seg.struck += 1
 
     # ----- the control loop shared by both phases -----
     def _drive(self, world: World, phase: str, locate, update_filter, costmap, goals, cpu):
@@ -310,12 +375,13 @@ class Mission:
         dwa = self._dwa(r_robot)
         recovery = _egm.Recovery(json.dumps({"progress_timeout": 8.0}))
         segments: list[Segment] = []
-        truth_log, est_log = [], []
+        shortest = shortest_lengths(world, goals)
+        truth_log, est_log, self.cmd_log = [], [], []
         prev_odom = world.odom_pose
         prev_name = "home"
         vel = (0.0, 0.0)
         for gi, goal in enumerate(goals):
-            seg = Segment(phase, gi, f"{prev_name}→P{gi}", goal)
+            seg = Segment(phase, gi, f"{prev_name}→P{gi}", goal, shortest=shortest[gi])
             prev_name = f"P{gi}"
             t_start = world.time
             contacts0 = len(world.contacts)
@@ -380,6 +446,7 @@ class Mission:
                 if now - t_start > cfg.segment_timeout:
                     seg.end = "timeout"
                     break
+                self.cmd_log.append((now, v, w, vel[0], vel[1]))
                 t5 = time.process_time()
                 world.step(v, w, self.dt)
                 cpu["sim"] += time.process_time() - t5
@@ -397,13 +464,13 @@ class Mission:
             tx, ty, _ = world.true_pose
             seg.final_error = math.hypot(tx - goal[0], ty - goal[1])
             seg.reached = seg.end == "goal_reached" and seg.final_error <= cfg.goal_tolerance
-            seg.collisions = len(world.contacts) - contacts0
+            self._classify_contacts(seg, world.contacts[contacts0:])
             seg.close()
             segments.append(seg)
             self.log(
                 f"[{phase}] {seg.name}: {'reached' if seg.reached else 'FAILED (' + seg.end + ')'}"
                 f" d={seg.distance:.2f} m t={seg.time:.1f} s err={seg.loc_error_mean:.3f} m"
-                f" overlap={seg.overlap_mean:.2f} collisions={seg.collisions}"
+                f" overlap={seg.overlap_mean:.2f} collisions={seg.collisions} struck={seg.struck}"
             )
         return segments, np.asarray(truth_log), np.asarray(est_log)
 
