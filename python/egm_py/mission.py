@@ -128,6 +128,7 @@ class Segment:
     collisions: int = 0  # contacts while the robot was driving (translating)
     struck: int = 0  # contacts of a walking person with the robot standing still
     shortest: float = math.nan  # shortest collision-free path on the true world (m)
+    contacts: str = ""  # "t:object:part(kind)" of each contact, for the CSV
     loc_error_mean: float = math.nan
     loc_error_max: float = math.nan
     overlap_mean: float = math.nan
@@ -198,7 +199,13 @@ class Fusion:
     RANGE_MAX = 25.0
 
     def __init__(self, band: tuple[float, float], camera_range: float):
-        self.merger = _egm.ScanMerger({"range_min": 0.05, "range_max": self.RANGE_MAX})
+        cfg = {"range_min": 0.05, "range_max": self.RANGE_MAX}
+        self.merger = _egm.ScanMerger(cfg)
+        # The LiDARs alone, to tell a camera's "nothing within its 4.5 m" from a LiDAR's
+        # "nothing within 25 m": where a LiDAR beam dropped out (NaN) the union would
+        # otherwise read +inf and SLAM would clear free space through walls.
+        self.lidar_merger = _egm.ScanMerger(cfg)
+        self.has_lidar = self.has_camera = False
         self.band = band
         self.camera_range = camera_range
         self.known: set[str] = set()
@@ -208,7 +215,10 @@ class Fusion:
         sid = r["sensor"]
         if r["type"] == "lidar":
             self.merger.add_laser_sensor(sid, dict(r["mount"]), timeout=0.5)
+            self.lidar_merger.add_laser_sensor(sid, dict(r["mount"]), timeout=0.5)
+            self.has_lidar = True
         else:
+            self.has_camera = True
             proj = {
                 "min_height": self.band[0],
                 "max_height": self.band[1],
@@ -220,6 +230,7 @@ class Fusion:
     def odometry(self, stamp: float, pose) -> None:
         if stamp > self.last_odom:
             self.merger.add_odometry(stamp, *pose)
+            self.lidar_merger.add_odometry(stamp, *pose)
             self.last_odom = stamp
 
     def feed(self, readings: list[dict]) -> None:
@@ -228,7 +239,7 @@ class Fusion:
                 self._register(r)
             self.odometry(r["stamp"], r["odom_pose"])
             if r["type"] == "lidar":
-                self.merger.add_scan(
+                args = (
                     r["sensor"],
                     r["ranges"],
                     r["stamp"],
@@ -237,11 +248,18 @@ class Fusion:
                     r["range_min"],
                     r["range_max"],
                 )
+                self.merger.add_scan(*args)
+                self.lidar_merger.add_scan(*args)
             else:
                 self.merger.add_cloud(r["sensor"], r["points"], r["stamp"])
 
     def merge(self, now: float):
-        return self.merger.merge(now)
+        amin, ainc, ranges = self.merger.merge(now)
+        if self.has_lidar and self.has_camera:
+            _, _, lidar = self.lidar_merger.merge(now)
+            if len(lidar) == len(ranges):
+                ranges[np.isposinf(ranges) & np.isnan(lidar)] = np.nan
+        return amin, ainc, ranges
 
 
 def scan_points(pose, angle_min, angle_inc, ranges, max_range) -> np.ndarray:
@@ -357,13 +375,17 @@ class Mission:
         """A contact counts as a collision when the robot was translating (commanded or
         measured); a person walking into a standing (or turning) robot is `struck`."""
         cmds = np.asarray(self.cmd_log)
-        for tc, *_ in contacts:
+        items = []
+        for tc, obj, _kind, part in contacts:
             k = int(np.searchsorted(cmds[:, 0], tc, side="right")) - 1 if len(cmds) else -1
             v, vm = (cmds[k, 1], cmds[k, 3]) if k >= 0 else (0.0, 0.0)
             if abs(v) > 0.02 or abs(vm) > 0.05:
                 seg.collisions += 1
+                items.append(f"{tc:.1f}:{obj}:{part}(driving v={v:.2f})")
             else:
                 seg.struck += 1
+                items.append(f"{tc:.1f}:{obj}:{part}(standing)")
+        seg.contacts = "; ".join(items)
 
     # ----- the control loop shared by both phases -----
     def _drive(self, world: World, phase: str, locate, update_filter, costmap, goals, cpu):
@@ -439,7 +461,7 @@ class Mission:
                 elif kind == "finished":
                     path, rec_active = None, False
                 elif kind == "exhausted":
-                    seg.end = "exhausted"
+                    seg.end = "exhausted"  # every behaviour tried: give the goal up
                     break
                 else:
                     rec_active = False
@@ -482,7 +504,9 @@ class Mission:
         r_robot = world.robot_size[0]
         grid, origin, res = world.occupancy(resolution=0.05)
         costmap = _egm.Costmap(grid, res, origin, self._costmap_config(r_robot))
-        slam = _egm.Slam(cfg.mapper, particles=cfg.particles, seed=cfg.seed)
+        # Camera-only setups: a no-return bin means "nothing within the camera's range".
+        over = None if cfg.setup != "LRFB_C" else json.dumps({"no_return_range": cfg.camera_range})
+        slam = _egm.Slam(cfg.mapper, over, particles=cfg.particles, seed=cfg.seed)
         cpu = dict.fromkeys(MODULES, 0.0)
         # SLAM's frame starts at its first pose; the map is anchored at the known home pose
         # (as an operator places a map), so that map = world frame for phase 2 and the truth.
@@ -548,6 +572,10 @@ class Mission:
                     "odom_alpha2": 0.1,
                     "odom_alpha3": 0.1,
                     "odom_alpha4": 0.1,
+                    # Random particles when the fit collapses (a walker may push the robot,
+                    # which the wheel odometry does not see).
+                    "recover_alpha_slow": 0.001,
+                    "recover_alpha_fast": 0.1,
                 }
             ),
             min_particles=cfg.amcl_min_particles,
