@@ -17,13 +17,13 @@ def short_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("mission")
     cfg = MissionConfig(
         scenario="simple",
-        setup="FB_L",
+        setup="AS",
         mapper="egm",
         particles=8,
         amcl_min_particles=100,
         amcl_max_particles=300,
         seed=1,
-        waypoints=2,
+        waypoints=3,
         segment_timeout=60.0,
     )
     mission = Mission(cfg, out)
@@ -33,15 +33,17 @@ def short_run(tmp_path_factory):
 
 def test_short_mission_reaches_its_goals_without_collisions(short_run):
     out, mapping, nav = short_run
-    assert len(mapping.segments) == len(nav.segments) == 2
+    assert len(mapping.segments) == len(nav.segments) == 3
+    # P1 -> P2 passes the lone desk in the aisle whose top only the cameras see.
     for seg in mapping.segments + nav.segments:
         assert seg.reached, seg
         assert seg.final_error <= 0.3
-        assert seg.collisions == 0
+        assert seg.collisions == 0 and seg.struck == 0, seg.contacts
     t = nav.totals()
-    # home (1, 1) -> P0 (2, 5) -> P1 (5.5, 5): at least the straight lines, not much more.
-    straight = math.hypot(1.0, 4.0) + 3.5
-    assert straight - 0.3 < t["distance"] < 1.4 * straight
+    # home (1, 1) -> P0 (2, 5) -> P1 (5.5, 5) -> P2 (8.5, 5): at least the straight lines.
+    straight = math.hypot(1.0, 4.0) + 3.5 + 3.0
+    assert straight - 0.5 < t["shortest"] <= t["distance"] + 0.5
+    assert t["distance"] < 1.15 * t["shortest"]
     assert t["loc_error_mean"] < 0.15
     assert t["overlap_mean"] > 0.5
     for module in ("fusion", "amcl", "planning", "dwa"):
@@ -79,6 +81,19 @@ def test_bad_config_values_raise_value_error(field, value):
     setattr(cfg, field, value)
     with pytest.raises(ValueError, match=field):
         Mission(cfg)
+
+
+def test_cli_writes_tables_and_plots(tmp_path):
+    out = tmp_path / "m"
+    args = ["mission", "--scenario", "simple", "--setup", "FB_L", "--waypoints", "1"]
+    assert main([*args, "--particles", "5", "--amcl-particles", "200", "--out", str(out)]) == 0
+    for name in ("segments.csv", "summary.md", "map.yaml", "map.pgm", "map.png", "trajectory.png"):
+        assert (out / name).stat().st_size > 0, name
+    assert (out / "trajectory.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    summary = (out / "summary.md").read_text()
+    assert "| home→P0 |" in summary and "**1/1**" in summary
+    lines = (out / "segments.csv").read_text().splitlines()
+    assert lines[0].startswith("phase,index,name,goal,distance") and len(lines) == 3
 
 
 def test_cli_reports_bad_mapper(tmp_path, capsys):
