@@ -129,6 +129,9 @@ class Segment:
     struck: int = 0  # contacts of a walking person with the robot standing still
     shortest: float = math.nan  # shortest collision-free path on the true world (m)
     contacts: str = ""  # "t:object:part(kind)" of each contact, for the CSV
+    v_mean: float = math.nan  # commanded linear velocity: mean and standard deviation (m/s)
+    v_std: float = math.nan
+    w_std: float = math.nan  # commanded angular velocity: standard deviation (rad/s)
     loc_error_mean: float = math.nan
     loc_error_max: float = math.nan
     overlap_mean: float = math.nan
@@ -381,7 +384,7 @@ class Mission:
             v, vm = (cmds[k, 1], cmds[k, 3]) if k >= 0 else (0.0, 0.0)
             if abs(v) > 0.02 or abs(vm) > 0.05:
                 seg.collisions += 1
-                items.append(f"{tc:.1f}:{obj}:{part}(driving v={v:.2f})")
+                items.append(f"{tc:.1f}:{obj}:{part}(driving: cmd v={v:.2f}, odom v={vm:.2f})")
             else:
                 seg.struck += 1
                 items.append(f"{tc:.1f}:{obj}:{part}(standing)")
@@ -407,6 +410,7 @@ class Mission:
             prev_name = f"P{gi}"
             t_start = world.time
             contacts0 = len(world.contacts)
+            n_cmd0 = len(self.cmd_log)
             path = None
             last_plan = -math.inf
             dwa.reset()
@@ -487,6 +491,10 @@ class Mission:
             seg.final_error = math.hypot(tx - goal[0], ty - goal[1])
             seg.reached = seg.end == "goal_reached" and seg.final_error <= cfg.goal_tolerance
             self._classify_contacts(seg, world.contacts[contacts0:])
+            cmds = np.asarray(self.cmd_log[n_cmd0:])
+            if len(cmds):
+                seg.v_mean, seg.v_std = float(cmds[:, 1].mean()), float(cmds[:, 1].std())
+                seg.w_std = float(cmds[:, 2].std())
             seg.close()
             segments.append(seg)
             self.log(
