@@ -76,6 +76,14 @@ def phase_table(ph: PhaseResult) -> list[str]:
         " Collisions = contacts while the robot translated; struck = a walking person ran"
         " into the robot while it stood or turned in place.",
     ]
+    segs = [x for x in ph.segments if not math.isnan(x.v_mean)]
+    if segs:
+        lines.append("")
+        lines.append(
+            f"Velocity stability (commands, mean over segments): v = "
+            f"{np.mean([x.v_mean for x in segs]):.3f} ± {np.mean([x.v_std for x in segs]):.3f}"
+            f" m/s, σ(ω) = {np.mean([x.w_std for x in segs]):.3f} rad/s."
+        )
     return lines
 
 
