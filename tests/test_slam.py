@@ -160,8 +160,8 @@ def test_bag_gives_the_same_scans_as_the_log(datasets):
     # Acquisition order (the log's file order), not stamp order: stamps match one to one.
     assert np.array_equal(bag.stamps, log.stamps)
     assert np.array_equal(bag.scan(5000)["ranges"], log.scan(5000)["ranges"])
-    same_odom = np.hypot(*(bag.odom[:, :2] - log.odom[:, :2]).T) < 1e-6
-    assert same_odom.mean() > 0.95
+    # Each scan carries the latest odometry written before it, as the log's lines do.
+    assert np.allclose(bag.odom, log.odom, atol=1e-9)
     # The bag's header spreads 180 beams over [-90°, 90°]; the log's layout is centred.
     s = log.scan(0)
     fixed = egm_py.read_bag(

@@ -35,6 +35,21 @@ def _stamp(header) -> float:
     return header.stamp.sec + header.stamp.nanosec * 1e-9
 
 
+def _write_order(reader, conns, n: int) -> list[int]:
+    """Indices into `reader.messages(conns)` (stamp order) in the order the messages were
+    written. ROS 1 bags index each message by (stamp, chunk, offset); the stamp order is
+    that index sorted, so sorting it by (chunk, offset) instead gives the write order.
+    Other bags keep the stamp order."""
+    ros1 = [r for r in getattr(reader, "readers", []) if hasattr(r, "indexes")]
+    if len(ros1) != 1:
+        return list(range(n))
+    ids = {c.id for c in conns}
+    entries = sorted(e for cid, idx in ros1[0].indexes.items() if cid in ids for e in idx)
+    if len(entries) != n:
+        return list(range(n))
+    return sorted(range(n), key=lambda k: (entries[k].chunk_pos, entries[k].offset))
+
+
 def read_bag(
     path: Path,
     scan_topic: str = "/scan",
@@ -43,49 +58,51 @@ def read_bag(
 ) -> LaserLog:
     """sensor_msgs/LaserScan + nav_msgs/Odometry from a ROS 1 or ROS 2 bag.
 
-    Scans come in acquisition order: by ROS 1 `header.seq` when the bag has it (a bag
-    reader yields messages by stamp, and some logs have stamps that run backwards), else
-    by stamp. The odometry pose of a scan is that of the latest odometry message at or
-    before its stamp; the scan header is the bag's own."""
+    Messages are taken in acquisition order: for a ROS 1 bag the order in which they were
+    written (a bag reader yields them by stamp, and some logs have stamps that run
+    backwards), else by stamp. Each scan gets the pose of the latest odometry message
+    before it in that order, as CARMEN's FLASER lines carry it. The scan header is the
+    bag's own unless `beam_layout` replaces it."""
     try:
         from rosbags.highlevel import AnyReader
     except ImportError as e:  # pragma: no cover - depends on the environment
         raise ImportError("reading bags needs the optional package: pip install 'egm[bags]'") from e
 
-    scans, odom = [], []
-    header = None
+    scans, header = [], None
+    last_odom = None
     with AnyReader([path]) as reader:
         topics = {c.topic for c in reader.connections}
         for t in (scan_topic, odom_topic):
             if t not in topics:
                 raise ValueError(f"{path}: topic {t!r} not in the bag (topics: {sorted(topics)})")
         conns = [c for c in reader.connections if c.topic in (scan_topic, odom_topic)]
-        for conn, _t, raw in reader.messages(connections=conns):
+        messages = list(reader.messages(connections=conns))
+        for k in _write_order(reader, conns, len(messages)):
+            conn, _t, raw = messages[k]
             msg = reader.deserialize(raw, conn.msgtype)
             if conn.topic == scan_topic:
                 if header is None:
                     header = (msg.angle_min, msg.angle_increment, msg.range_min, msg.range_max)
-                seq = getattr(msg.header, "seq", None)
-                scans.append((seq, _stamp(msg.header), np.asarray(msg.ranges, dtype=np.float32)))
+                ranges = np.asarray(msg.ranges, dtype=np.float32)
+                scans.append([_stamp(msg.header), last_odom, ranges])
             else:
                 p = msg.pose.pose
-                odom.append((_stamp(msg.header), p.position.x, p.position.y, _yaw(p.orientation)))
+                last_odom = (p.position.x, p.position.y, _yaw(p.orientation))
+                # Scans before the first odometry message take that first pose.
+                for sc in scans:
+                    if sc[1] is None:
+                        sc[1] = last_odom
     if not scans:
         raise ValueError(f"{path}: no messages on {scan_topic!r}")
-    if len(odom) < 1:
+    if last_odom is None:
         raise ValueError(f"{path}: no messages on {odom_topic!r}")
-    if all(s[0] is not None for s in scans):
-        scans.sort(key=lambda s: s[0])
     beams = {len(r) for _, _, r in scans}
     if len(beams) != 1:
         raise ValueError(
             f"{path}: scans on {scan_topic!r} have different beam counts {sorted(beams)}"
         )
-    od = np.array(sorted(odom))
-    stamps = np.array([s for _, s, _ in scans])
-    # The latest odometry at or before each scan (the first one for scans before it).
-    latest = np.clip(np.searchsorted(od[:, 0], stamps, side="right") - 1, 0, len(od) - 1)
-    pose = od[latest, 1:4]
+    stamps = np.array([s for s, _, _ in scans])
+    pose = np.array([o for _, o, _ in scans], dtype=float)
     ranges = np.stack([r for _, _, r in scans])
     amin, ainc, rmin, rmax = header
     if beam_layout is not None:
