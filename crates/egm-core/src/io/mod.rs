@@ -27,3 +27,47 @@ pub fn read_text(path: &Path) -> Result<String> {
         reason: format!("not UTF-8 text ({e})"),
     })
 }
+
+/// Rows of 8 finite numbers, one per line (`#` comments and blank lines skipped): the
+/// shape of TUM and relation files. `exact` rejects extra fields; `layout` names the
+/// fields in the error; `what` names the rows when there are none.
+pub(crate) fn parse_rows8(
+    text: &str,
+    path: &Path,
+    exact: bool,
+    layout: &str,
+    what: &str,
+) -> Result<Vec<[f64; 8]>> {
+    let mut out = Vec::new();
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let err = |token: &str, reason: &str| EgmError::Parse {
+            path: path.to_path_buf(),
+            line: i + 1,
+            token: token.to_string(),
+            reason: reason.to_string(),
+        };
+        let toks: Vec<&str> = line.split_ascii_whitespace().collect();
+        if toks.len() < 8 || (exact && toks.len() != 8) {
+            return Err(err(line, &format!("expected 8 fields: {layout}")));
+        }
+        let mut v = [0.0f64; 8];
+        for (k, t) in toks[..8].iter().enumerate() {
+            v[k] = match t.parse::<f64>() {
+                Ok(x) if x.is_finite() => x,
+                _ => return Err(err(t, "not a finite number")),
+            };
+        }
+        out.push(v);
+    }
+    if out.is_empty() {
+        return Err(EgmError::BadFile {
+            path: path.to_path_buf(),
+            reason: format!("no {what} in the file"),
+        });
+    }
+    Ok(out)
+}

@@ -35,43 +35,18 @@ pub fn read_tum(path: &Path) -> Result<Vec<StampedPose>> {
 }
 
 pub fn parse_tum(text: &str, path: &Path) -> Result<Vec<StampedPose>> {
-    let mut out = Vec::new();
-    for (i, raw) in text.lines().enumerate() {
-        let line = raw.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
-        }
-        let toks: Vec<&str> = line.split_ascii_whitespace().collect();
-        let err = |token: &str, reason: &str| EgmError::Parse {
-            path: path.to_path_buf(),
-            line: i + 1,
-            token: token.to_string(),
-            reason: reason.to_string(),
-        };
-        if toks.len() != 8 {
-            return Err(err(line, "a TUM line has 8 fields: t x y z qx qy qz qw"));
-        }
-        let mut v = [0.0f64; 8];
-        for (k, t) in toks.iter().enumerate() {
-            v[k] = match t.parse::<f64>() {
-                Ok(x) if x.is_finite() => x,
-                _ => return Err(err(t, "not a finite number")),
-            };
-        }
-        let (qx, qy, qz, qw) = (v[4], v[5], v[6], v[7]);
-        let yaw = (2.0 * (qw * qz + qx * qy)).atan2(1.0 - 2.0 * (qy * qy + qz * qz));
-        out.push(StampedPose {
-            stamp: v[0],
-            pose: Pose2::new(v[1], v[2], yaw),
-        });
-    }
-    if out.is_empty() {
-        return Err(EgmError::BadFile {
-            path: path.to_path_buf(),
-            reason: "no poses in the trajectory file".into(),
-        });
-    }
-    Ok(out)
+    let rows = super::parse_rows8(text, path, true, "t x y z qx qy qz qw", "poses")?;
+    Ok(rows
+        .into_iter()
+        .map(|v| {
+            let (qx, qy, qz, qw) = (v[4], v[5], v[6], v[7]);
+            let yaw = (2.0 * (qw * qz + qx * qy)).atan2(1.0 - 2.0 * (qy * qy + qz * qz));
+            StampedPose {
+                stamp: v[0],
+                pose: Pose2::new(v[1], v[2], yaw),
+            }
+        })
+        .collect())
 }
 
 #[cfg(test)]
