@@ -83,6 +83,10 @@ pub struct SlamConfig {
     pub minimum_score: f64,
     /// Likelihood gain: weights are exp((l − l_max) / (obs_gain · N)) (GMapping `ogain`).
     pub obs_gain: f64,
+    /// The N of that gain; `None` = the particle count, as GMapping does. GMapping's choice
+    /// flattens the weights as particles are added (at 1000 the filter hardly resamples);
+    /// a fixed N keeps the weights' sharpness independent of the particle count.
+    pub obs_gain_particles: Option<usize>,
     pub resampling: ResamplingConfig,
     pub jitter: JitterConfig,
     /// Poses between two updates are blended from both neighbouring corrected poses
@@ -109,6 +113,7 @@ impl Default for SlamConfig {
             matcher: MatcherConfig::default(),
             minimum_score: 0.0,
             obs_gain: 3.0,
+            obs_gain_particles: None,
             resampling: ResamplingConfig::default(),
             jitter: JitterConfig::default(),
             interpolate_trajectory: true,
@@ -172,6 +177,13 @@ impl SlamConfig {
         pos("resolution", self.resolution)?;
         pos("usable_range", self.usable_range)?;
         pos("obs_gain", self.obs_gain)?;
+        if self.obs_gain_particles == Some(0) {
+            return Err(EgmError::invalid(
+                "obs_gain_particles",
+                0,
+                "must be >= 1 (or null)",
+            ));
+        }
         if !(self.no_return_range.is_finite() && self.no_return_range >= 0.0) {
             return Err(EgmError::invalid(
                 "no_return_range",
@@ -229,6 +241,11 @@ mod tests {
             ResamplingPolicy::Ess { .. }
         ));
         assert!(egm.jitter.fraction > 0.0 && gm.jitter.fraction == 0.0);
+        // egm keeps the weights' sharpness fixed as particles are added; gm is GMapping.
+        assert_eq!(
+            (egm.obs_gain_particles, gm.obs_gain_particles),
+            (Some(30), None)
+        );
     }
 
     #[test]
@@ -237,5 +254,6 @@ mod tests {
         assert!(SlamConfig::from_json(r#"{"particles": 0}"#).is_err());
         assert!(SlamConfig::from_json(r#"{"particles": -3}"#).is_err());
         assert!(SlamConfig::from_json(r#"{"resolution": -0.05}"#).is_err());
+        assert!(SlamConfig::from_json(r#"{"obs_gain_particles": 0}"#).is_err());
     }
 }

@@ -200,7 +200,8 @@ impl Slam {
         };
         let n = self.particles.len();
         let log_w: Vec<f64> = self.particles.iter().map(|p| p.log_weight).collect();
-        normalize_log_weights(&log_w, 1.0 / (cfg.obs_gain * n as f64), &mut self.weights);
+        let gain_n = cfg.obs_gain_particles.unwrap_or(n) as f64;
+        normalize_log_weights(&log_w, 1.0 / (cfg.obs_gain * gain_n), &mut self.weights);
         let n_eff = effective_sample_size(&self.weights);
         let resampled = !first
             && match cfg.resampling.policy {
