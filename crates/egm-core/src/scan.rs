@@ -4,6 +4,12 @@
 use crate::error::{EgmError, Result};
 use serde::{Deserialize, Serialize};
 
+/// A reading that is a real return for a sensor with these limits.
+#[inline]
+pub fn is_return(r: f32, range_min: f32, range_max: f32) -> bool {
+    r.is_finite() && r >= range_min && r < range_max
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LaserScan {
     /// Acquisition time (s).
@@ -39,7 +45,7 @@ impl LaserScan {
     /// A reading that is a real return: finite and inside [range_min, range_max).
     #[inline]
     pub fn is_hit(&self, r: f32) -> bool {
-        r.is_finite() && r >= self.range_min && r < self.range_max
+        is_return(r, self.range_min, self.range_max)
     }
 
     /// Checks the header fields; ranges may hold any float (see REP 117 above).

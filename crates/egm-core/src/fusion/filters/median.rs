@@ -5,9 +5,9 @@
 //!
 //! NaN/±inf: non-hits are never changed and never counted.
 
-use super::ScanFilter;
+use super::{hit_windows, ScanFilter};
 use crate::error::{EgmError, Result};
-use crate::scan::LaserScan;
+use crate::scan::{is_return, LaserScan};
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -52,23 +52,11 @@ impl ScanFilter for MedianFilter {
         "median"
     }
     fn apply(&mut self, scan: &mut LaserScan) {
-        self.input.clear();
-        self.input.extend_from_slice(&scan.ranges);
-        let n = self.input.len();
-        let k = self.cfg.half_window;
         let (lo, hi) = (scan.range_min, scan.range_max);
-        let is_hit = |r: f32| r.is_finite() && r >= lo && r < hi;
-        for i in 0..n {
-            if !is_hit(self.input[i]) {
-                continue;
-            }
+        for (i, _, _, window) in hit_windows(scan, &mut self.input, self.cfg.half_window) {
             self.window.clear();
-            self.window.extend(
-                self.input[i.saturating_sub(k)..(i + k + 1).min(n)]
-                    .iter()
-                    .copied()
-                    .filter(|&r| is_hit(r)),
-            );
+            self.window
+                .extend(window.iter().copied().filter(|&r| is_return(r, lo, hi)));
             let mid = (self.window.len() - 1) / 2;
             let (_, m, _) = self.window.select_nth_unstable_by(mid, f32::total_cmp);
             scan.ranges[i] = *m;

@@ -19,7 +19,7 @@ pub use speckle::{SpeckleConfig, SpeckleFilter};
 pub use temporal_average::{TemporalAverageConfig, TemporalMovingAverage};
 
 use crate::error::{EgmError, Result};
-use crate::scan::LaserScan;
+use crate::scan::{is_return, LaserScan};
 use serde::{Deserialize, Serialize};
 
 /// One step of a per-sensor chain. `Send` so a merger can be moved to a worker thread
@@ -128,6 +128,28 @@ impl std::fmt::Debug for FilterChain {
 /// The jump test shared by the smoothing filters: may `other` be averaged with `centre`?
 /// Within `max(jump_abs, jump_rel · centre)` metres of it (a depth edge is a larger step).
 #[inline]
+/// Copies the scan's ranges into `input` (so a filter reads the unfiltered values while it
+/// writes the scan) and yields, for every beam that is a hit, its index, its range, the
+/// index where its ±`k` window starts, and that window of the unfiltered ranges.
+pub(crate) fn hit_windows<'a>(
+    scan: &LaserScan,
+    input: &'a mut Vec<f32>,
+    k: usize,
+) -> impl Iterator<Item = (usize, f32, usize, &'a [f32])> + 'a {
+    input.clear();
+    input.extend_from_slice(&scan.ranges);
+    let input: &'a [f32] = input;
+    let (lo, hi) = (scan.range_min, scan.range_max);
+    let n = input.len();
+    (0..n).filter_map(move |i| {
+        let c = input[i];
+        is_return(c, lo, hi).then(|| {
+            let from = i.saturating_sub(k);
+            (i, c, from, &input[from..(i + k + 1).min(n)])
+        })
+    })
+}
+
 pub(crate) fn same_surface(centre: f32, other: f32, jump_abs: f32, jump_rel: f32) -> bool {
     (other - centre).abs() <= jump_abs.max(jump_rel * centre)
 }

@@ -6,9 +6,9 @@
 //!
 //! NaN/±inf: non-hits are never changed and never used as neighbours.
 
-use super::{check_jump, same_surface, ScanFilter};
+use super::{check_jump, hit_windows, same_surface, ScanFilter};
 use crate::error::{EgmError, Result};
-use crate::scan::LaserScan;
+use crate::scan::{is_return, LaserScan};
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -61,21 +61,12 @@ impl ScanFilter for SpatialMovingAverage {
         "spatial_average"
     }
     fn apply(&mut self, scan: &mut LaserScan) {
-        self.input.clear();
-        self.input.extend_from_slice(&scan.ranges);
-        let n = self.input.len();
-        let k = self.cfg.half_window;
         let (lo, hi) = (scan.range_min, scan.range_max);
-        let is_hit = |r: f32| r.is_finite() && r >= lo && r < hi;
-        for i in 0..n {
-            let c = self.input[i];
-            if !is_hit(c) {
-                continue;
-            }
+        let (jump, rel) = (self.cfg.jump_threshold, self.cfg.jump_relative);
+        for (i, c, _, window) in hit_windows(scan, &mut self.input, self.cfg.half_window) {
             let (mut sum, mut cnt) = (0.0f32, 0u32);
-            for &r in &self.input[i.saturating_sub(k)..(i + k + 1).min(n)] {
-                if is_hit(r) && same_surface(c, r, self.cfg.jump_threshold, self.cfg.jump_relative)
-                {
+            for &r in window {
+                if is_return(r, lo, hi) && same_surface(c, r, jump, rel) {
                     sum += r;
                     cnt += 1;
                 }

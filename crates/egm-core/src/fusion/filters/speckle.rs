@@ -6,9 +6,9 @@
 //! NaN/±inf: non-hits are never changed and never count as neighbours.
 
 use super::non_finite::Replacement;
-use super::{check_jump, same_surface, ScanFilter};
+use super::{check_jump, hit_windows, same_surface, ScanFilter};
 use crate::error::{EgmError, Result};
-use crate::scan::LaserScan;
+use crate::scan::{is_return, LaserScan};
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -69,25 +69,14 @@ impl ScanFilter for SpeckleFilter {
         "speckle"
     }
     fn apply(&mut self, scan: &mut LaserScan) {
-        self.input.clear();
-        self.input.extend_from_slice(&scan.ranges);
-        let n = self.input.len();
-        let k = self.cfg.half_window;
         let (lo, hi) = (scan.range_min, scan.range_max);
-        let is_hit = |r: f32| r.is_finite() && r >= lo && r < hi;
-        for i in 0..n {
-            let c = self.input[i];
-            if !is_hit(c) {
-                continue;
-            }
-            let from = i.saturating_sub(k);
-            let neighbours = self.input[from..(i + k + 1).min(n)]
+        let (jump, rel) = (self.cfg.jump_threshold, self.cfg.jump_relative);
+        for (i, c, from, window) in hit_windows(scan, &mut self.input, self.cfg.half_window) {
+            let neighbours = window
                 .iter()
                 .enumerate()
                 .filter(|&(j, &r)| {
-                    from + j != i
-                        && is_hit(r)
-                        && same_surface(c, r, self.cfg.jump_threshold, self.cfg.jump_relative)
+                    from + j != i && is_return(r, lo, hi) && same_surface(c, r, jump, rel)
                 })
                 .count();
             if neighbours < self.cfg.min_neighbours {
