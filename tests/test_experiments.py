@@ -83,3 +83,18 @@ def test_overhang_recall_is_one_on_the_truth_and_zero_on_an_empty_map():
             for x, y in p["outline"]:
                 legs[int((y - origin[1]) / res), int((x - origin[0]) / res)] = 1.0
     assert experiments.overhang_recall("complex", legs, res, origin) < 0.1
+
+
+def test_overhang_collisions_count_driving_hits_on_parts_above_the_lidar_plane():
+    from types import SimpleNamespace
+
+    contacts = "; ".join(
+        [
+            "22.9:aisle_desk:top(driving: cmd v=0.50, odom v=0.49)",  # the paper's failure
+            "30.1:aisle_desk:leg0(driving: cmd v=0.20, odom v=0.21)",  # a leg: the LiDAR sees it
+            "41.0:aisle_desk:top(standing)",  # pushed into it while standing
+            "50.0:walker1:torso(driving: cmd v=0.30, odom v=0.30)",  # people move: not static
+        ]
+    )
+    segs = [SimpleNamespace(contacts=contacts), SimpleNamespace(contacts="")]
+    assert experiments.overhang_collisions("complex", segs) == 1

@@ -88,6 +88,18 @@ def test_occupancy_of_the_true_world():
         w.occupancy(inflation=-1.0)
 
 
+def test_occupancy_in_a_height_band_sees_what_a_lidar_plane_cuts():
+    w = World.from_file(str(scenario_path("complex")), setup="none", seed=0)
+    body, origin, res = w.occupancy(resolution=0.05)
+    lidar, _, _ = w.occupancy(resolution=0.05, band=(0.2, 0.2))
+    # The aisle desk's middle: its top blocks the robot's body, the LiDAR plane passes below.
+    row, col = int((5.0 - origin[1]) / res), int((6.6 - origin[0]) / res)
+    assert body[row, col] == 1.0 and lidar[row, col] == 0.0
+    assert lidar.sum() < body.sum()
+    with pytest.raises(ValueError, match="band"):
+        w.occupancy(band=(0.5, 0.2))
+
+
 def test_bad_files_raise_value_errors_naming_file_and_key(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text(

@@ -126,6 +126,30 @@ def _perimeter(outline: np.ndarray, step: float = 0.025) -> np.ndarray:
     return np.concatenate(pts) if pts else np.zeros((0, 2))
 
 
+def _overhangs(scenario: str) -> tuple[list, list]:
+    """The static solid parts wholly above the LiDAR plane, and those the plane cuts."""
+    from egm_py.sim import World, scenario_path
+
+    world = World.from_file(str(scenario_path(scenario)), "AS", 0)
+    static = [p for p in world.parts() if p["solid"] and not p["moving"] and p["appear_at"] is None]
+    above = [p for p in static if p["z_min"] > LIDAR_PLANE]
+    cut = [p for p in static if p["z_min"] <= LIDAR_PLANE <= p["z_max"]]
+    return above, cut
+
+
+def overhang_collisions(scenario: str, segments) -> int:
+    """Collisions (contacts while driving) with parts wholly above the LiDAR plane — the
+    paper's LiDAR-only failure: planning between desk legs and hitting the top."""
+    above = {(p["object"], p["part"]) for p in _overhangs(scenario)[0]}
+    n = 0
+    for seg in segments:
+        for item in filter(None, seg.contacts.split("; ")):
+            _t, obj, rest = item.split(":", 2)
+            part, _, how = rest.partition("(")
+            n += how.startswith("driving") and (obj, part) in above
+    return n
+
+
 def overhang_recall(scenario: str, grid, resolution: float, origin) -> float:
     """The paper's reason for the LiDAR-only failure, measured: along the edges of the static
     parts the robot collides with that lie wholly above the LiDAR plane (desk tops, chair
@@ -134,12 +158,7 @@ def overhang_recall(scenario: str, grid, resolution: float, origin) -> float:
     (a leg under the top would count as seeing the top)."""
     from matplotlib.path import Path as Polygon
 
-    from egm_py.sim import World, scenario_path
-
-    world = World.from_file(str(scenario_path(scenario)), "AS", 0)
-    static = [p for p in world.parts() if p["solid"] and not p["moving"] and p["appear_at"] is None]
-    above = [p for p in static if p["z_min"] > LIDAR_PLANE]
-    cut = [p for p in static if p["z_min"] <= LIDAR_PLANE <= p["z_max"]]
+    above, cut = _overhangs(scenario)
     occ = np.asarray(grid) > 0.25  # the saved map's occupied threshold (GMapping occ_thresh)
     near = occ.copy()
     for _ in range(2):  # 2 cells: 0.1 m at 5 cm
@@ -202,6 +221,8 @@ def experiment_task(params: dict, seed: int) -> dict:
             out[f"{prefix}_seg{i}_reached"] = int(s.reached)
     grid, res, origin = mission.slam_map
     out["map_overhang_recall"] = overhang_recall(cfg.scenario, grid, res, origin)
+    if nav is not None:
+        out["nav_overhang_collisions"] = overhang_collisions(cfg.scenario, nav.segments)
     if artifacts:
         d = run_dir(artifacts, params, seed)
         d.mkdir(parents=True, exist_ok=True)
@@ -335,20 +356,24 @@ def table_setups(rows: list[dict], out: Path) -> list[str]:
         lines.append("")
     # goals, collisions and errors beside the accumulated figures
     lines += [
-        "| setup | goals reached | collisions | loc. error (m) | overlap | drive energy (Wh)"
-        " | overhangs in the map |",
-        "|---|---:|---:|---:|---:|---:|---:|",
+        "| setup | goals reached | collisions | of them under overhangs | loc. error (m)"
+        " | overlap | drive energy (Wh) | overhangs in the map |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for setup in SETUPS:
         rs = [r for r in rows if r["setup"] == setup]
         lines.append(
             f"| {setup} | {_cell(rs, 'nav_reached', 1)[0]} / {nseg}"
-            f" | {_cell(rs, 'nav_collisions', 1)[0]} | {_cell(rs, 'nav_loc_error_mean', 3)[0]}"
+            f" | {_cell(rs, 'nav_collisions', 1)[0]}"
+            f" | {_cell(rs, 'nav_overhang_collisions', 1)[0]}"
+            f" | {_cell(rs, 'nav_loc_error_mean', 3)[0]}"
             f" | {_cell(rs, 'nav_overlap_mean', 3)[0]} | {_cell(rs, 'nav_energy_wh', 2)[0]}"
             f" | {_cell(rs, 'map_overhang_recall', 2)[0]} |"
         )
     lines += [
         "",
+        "Under overhangs: collisions with parts wholly above the LiDAR plane (a desk top"
+        " over the gap between its legs).",
         "Overhangs in the map: along the edges of the static parts the robot hits that lie"
         f" wholly above the LiDAR plane ({LIDAR_PLANE} m: desk tops, chair seats, torsos), the"
         " fraction the saved map marks occupied (within 0.1 m; edges near legs left out) —"

@@ -210,3 +210,65 @@ fn no_valid_trajectory_triggers_recovery_after_the_patience() {
     })
     .is_err());
 }
+
+/// Runs only the back-up behaviour at `pose`, integrating its commands; returns how far the
+/// robot moved.
+fn back_up_from(cm: &mut Costmap, pose: Pose2) -> f64 {
+    let mut rec = Recovery::new(RecoveryConfig {
+        behaviors: vec![RecoveryBehavior::BackUp],
+        progress_timeout: 1.0,
+
+        ..Default::default()
+    })
+    .expect("recovery");
+    let mut p = pose;
+    for k in 0..2000 {
+        let t = k as f64 * DT;
+        match rec.update(t, &p, DwaStatus::Moving, cm).expect("recovery") {
+            RecoveryOutput::Command { v, .. } => {
+                p = p.compose(&Pose2::new(v * DT, 0.0, 0.0));
+            }
+            RecoveryOutput::Finished(b) => {
+                assert_eq!(b, RecoveryBehavior::BackUp);
+                break;
+            }
+            RecoveryOutput::Idle => {}
+            RecoveryOutput::Exhausted => panic!("back-up never finished"),
+        }
+    }
+    (p.x - pose.x).hypot(p.y - pose.y)
+}
+
+#[test]
+fn back_up_checks_the_footprint_not_just_the_point_behind() {
+    // A corridor: a wall corner diagonally behind-left of the robot, the space straight
+    // behind its centre free. The robot (radius 0.27, costmap radius 0.35) is already
+    // inside inscribed space. Backing up 0.3 m would sweep its rear-left edge into the wall.
+    let map = room(6.0, 4.0, &[(0.1, 2.35, 2.0, 4.0)]);
+    let mut cm = Costmap::from_map(
+        &map,
+        CostmapConfig {
+            robot_radius: 0.35,
+            inflation_radius: 0.8,
+            ..Default::default()
+        },
+    )
+    .expect("costmap");
+    let pose = Pose2::new(2.21, 2.16, 0.0);
+    assert_eq!(
+        cm.cost_at(pose.x, pose.y),
+        Some(INSCRIBED_INFLATED_OBSTACLE),
+        "the test starts in inscribed space"
+    );
+    let moved = back_up_from(&mut cm, pose);
+    let end = pose.compose(&Pose2::new(-moved, 0.0, 0.0));
+    // The footprint must keep off the box (its cells reach x = 2.0, down to y = 2.35).
+    let gap = (end.x - 2.0).max(0.0).hypot(2.35 - end.y) - 0.27;
+    assert!(
+        gap > 0.0,
+        "backed {moved:.2} m into the corner (gap {gap:.3} m)"
+    );
+    // Where there is room, back-up drives its full distance.
+    let open = back_up_from(&mut cm, Pose2::new(4.5, 1.2, 0.0));
+    assert!(open >= 0.29, "backed {open:.2} m in the open");
+}

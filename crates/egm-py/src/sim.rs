@@ -207,7 +207,9 @@ impl PyWorld {
     /// The true collision footprint at the robot's height as a grid:
     /// (data (height, width) float32 with 1 occupied / 0 free, row 0 at the bottom,
     /// origin (x, y, theta) of cell (0, 0)'s lower-left corner, resolution).
-    #[pyo3(signature = (resolution = 0.05, inflation = 0.0, include_pending = false, include_moving = false))]
+    /// `band` (z_min, z_max) rasterizes the parts in that height band instead, e.g. a
+    /// LiDAR's plane (legs without the desk top).
+    #[pyo3(signature = (resolution = 0.05, inflation = 0.0, include_pending = false, include_moving = false, band = None))]
     fn occupancy<'py>(
         &mut self,
         py: Python<'py>,
@@ -215,6 +217,7 @@ impl PyWorld {
         inflation: f64,
         include_pending: bool,
         include_moving: bool,
+        band: Option<(f64, f64)>,
     ) -> PyResult<Grid<'py>> {
         let m = self
             .inner
@@ -223,6 +226,7 @@ impl PyWorld {
                 inflation,
                 include_pending,
                 include_moving,
+                band: band.map(|(lo, hi)| [lo, hi]),
                 ..RasterOptions::default()
             })
             .map_err(to_py)?;

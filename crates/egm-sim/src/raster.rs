@@ -59,6 +59,15 @@ impl World {
                 "must be >= 0.005 m",
             ));
         }
+        if let Some([lo, hi]) = opts.band {
+            if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+                return Err(EgmError::invalid(
+                    "band",
+                    format!("[{lo}, {hi}]"),
+                    "must be finite with z_min <= z_max",
+                ));
+            }
+        }
         let res = opts.resolution;
         let size = self.scenario().size;
         let width = ((size[0] + 2.0 * opts.margin) / res).ceil() as usize;

@@ -3,7 +3,7 @@
 //! `progress_timeout`, run the next behaviour (clear the obstacle layer, rotate in place,
 //! back up); progress resets the list; when it runs out the goal is given up.
 
-use super::costmap::{Costmap, INSCRIBED_INFLATED_OBSTACLE, LETHAL_OBSTACLE};
+use super::costmap::{Costmap, LETHAL_OBSTACLE, NO_INFORMATION};
 use super::dwa::DwaStatus;
 use crate::error::{EgmError, Result};
 use crate::geometry::{normalize_angle, Pose2};
@@ -42,8 +42,12 @@ pub struct RecoveryConfig {
     pub backup_vel: f64,
     /// Distance the back-up behaviour drives, m.
     pub backup_distance: f64,
-    /// Clearance checked behind the robot's centre before each back-up step, m.
+    /// Clearance checked behind the robot's footprint before each back-up step, m.
     pub backup_check_distance: f64,
+    /// The robot's true radius, m: back-up never moves the footprint onto an obstacle cell
+    /// (the costmap's `robot_radius` usually carries a margin, and the robot backing out of
+    /// inscribed space is already inside that margin).
+    pub footprint_radius: f64,
     /// A behaviour that has not finished after this many seconds is abandoned.
     pub behavior_timeout: f64,
 }
@@ -64,6 +68,7 @@ impl Default for RecoveryConfig {
             backup_vel: 0.1,
             backup_distance: 0.3,
             backup_check_distance: 0.1,
+            footprint_radius: 0.3,
             behavior_timeout: 20.0,
         }
     }
@@ -80,6 +85,7 @@ impl RecoveryConfig {
             ("backup_vel", self.backup_vel),
             ("backup_distance", self.backup_distance),
             ("backup_check_distance", self.backup_check_distance),
+            ("footprint_radius", self.footprint_radius),
             ("behavior_timeout", self.behavior_timeout),
         ] {
             if !(v.is_finite() && v > 0.0) {
@@ -264,14 +270,8 @@ impl Recovery {
             }
             RecoveryBehavior::BackUp => {
                 let moved = (pose.x - start.x).hypot(pose.y - start.y);
-                let (bx, by) = pose.transform_point(-cfg.backup_check_distance, 0.0);
-                // Backing out of inscribed space is allowed as long as it does not reach an
-                // obstacle cell.
-                let here = cm.cost_at(pose.x, pose.y).unwrap_or(LETHAL_OBSTACLE);
-                let free_behind = cm.cost_at(bx, by).is_some_and(|c| {
-                    c < INSCRIBED_INFLATED_OBSTACLE
-                        || (here >= INSCRIBED_INFLATED_OBSTACLE && c == INSCRIBED_INFLATED_OBSTACLE)
-                });
+                let free_behind =
+                    rear_is_clear(cm, pose, cfg.footprint_radius, cfg.backup_check_distance);
                 if moved >= cfg.backup_distance || !free_behind {
                     return Ok(self.finish(t, pose, behavior));
                 }
@@ -283,4 +283,23 @@ impl Recovery {
             }
         }
     }
+}
+
+/// True when the footprint (a disc of `radius`) can move `distance` straight back: no
+/// obstacle, unknown or off-map cell lies in the rear half of the annulus between `radius`
+/// and `radius + distance` (the area the disc sweeps into).
+fn rear_is_clear(cm: &Costmap, pose: &Pose2, radius: f64, distance: f64) -> bool {
+    let step = cm.resolution / 2.0;
+    let rings = (distance / step).ceil().max(1.0) as usize;
+    (1..=rings).all(|i| {
+        let r = radius + distance * i as f64 / rings as f64;
+        let n = ((std::f64::consts::PI * r) / step).ceil().max(2.0) as usize;
+        (0..=n).all(|j| {
+            // From the left side (+90°) round the back to the right side (270°).
+            let a = std::f64::consts::FRAC_PI_2 + std::f64::consts::PI * j as f64 / n as f64;
+            let (x, y) = pose.transform_point(r * a.cos(), r * a.sin());
+            cm.cost_at(x, y)
+                .is_some_and(|c| c != LETHAL_OBSTACLE && c != NO_INFORMATION)
+        })
+    })
 }
