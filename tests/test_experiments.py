@@ -98,3 +98,9 @@ def test_overhang_collisions_count_driving_hits_on_parts_above_the_lidar_plane()
     )
     segs = [SimpleNamespace(contacts=contacts), SimpleNamespace(contacts="")]
     assert experiments.overhang_collisions("complex", segs) == 1
+    # Where: the truth pose at each collision's time, flagged when under an overhang.
+    truth = np.array([[t, t / 10.0, 5.0, 0.0] for t in np.arange(0.0, 60.0, 0.05)])
+    pts = experiments.collision_points("complex", segs, truth)
+    assert pts.shape == (3, 3)
+    np.testing.assert_allclose(pts[:, 0], [2.29, 3.01, 5.0], atol=0.01)
+    assert pts[:, 2].tolist() == [1.0, 0.0, 0.0]

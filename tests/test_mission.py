@@ -119,3 +119,18 @@ def test_free_prefix_stops_short_of_a_blockage():
     assert not _egm.path_blocked(cm, kept)
     assert np.array_equal(_free_prefix(cm, path[:first], 0.3), path[:first])  # free: whole
     assert _free_prefix(cm, path[first - 2 :], 0.3) is None  # too close: nothing left
+
+
+def test_low_band_keeps_only_what_the_main_scan_misses():
+    from egm_py.mission import unseen_by_main
+
+    nan = np.nan
+    # A foot (the LiDAR sees the leg 2 cm off), a lamp base 0.13 m before its pole, a low
+    # return where the main scan has none, a bin without a low return.
+    low = np.array([1.00, 1.00, 0.90, 1.20], dtype=np.float32)
+    main = np.array([1.02, 1.13, nan, 2.0], dtype=np.float32)
+    low[3] = nan
+    out = unseen_by_main(low, main, 0.08)
+    assert out.dtype == np.float32
+    np.testing.assert_array_equal(np.isnan(out), [True, False, False, True])
+    np.testing.assert_allclose(out[1:3], [1.00, 0.90])

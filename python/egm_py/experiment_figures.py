@@ -119,6 +119,15 @@ def figure_setups(rows, out: Path) -> list[str]:
         label = f"{s}: {goals}/{nseg} goals, {coll} collisions"
         ax.plot(tr[:, 1], tr[:, 2], "-", color=SETUP_COLORS.get(s), lw=1.4, label=label)
         ax.plot(tr[-1, 1], tr[-1, 2], "x", color=SETUP_COLORS.get(s), ms=9, mew=2)
+        hits = d.get("navigation.collisions", np.zeros((0, 3)))
+        for over, marker in ((0.0, "o"), (1.0, "*")):
+            h = hits[hits[:, 2] == over] if len(hits) else hits
+            if len(h):
+                ax.plot(
+                    h[:, 0], h[:, 1], marker, mfc="none", mec=SETUP_COLORS.get(s), ms=13, mew=1.6
+                )
+    ax.plot([], [], "*", mfc="none", mec="k", ms=13, label="collision under an overhang")
+    ax.plot([], [], "o", mfc="none", mec="k", ms=11, label="other collision")
     ax.legend(loc="upper right", fontsize=8)
     ax.set_title(f"Navigation trajectories (truth) of the four setups, seed {first}; × = end")
     fig.tight_layout()

@@ -137,17 +137,34 @@ def _overhangs(scenario: str) -> tuple[list, list]:
     return above, cut
 
 
-def overhang_collisions(scenario: str, segments) -> int:
-    """Collisions (contacts while driving) with parts wholly above the LiDAR plane — the
-    paper's LiDAR-only failure: planning between desk legs and hitting the top."""
-    above = {(p["object"], p["part"]) for p in _overhangs(scenario)[0]}
-    n = 0
+def _collisions(segments):
+    """(time, object, part) of each collision (a contact while driving) in `segments`."""
     for seg in segments:
         for item in filter(None, seg.contacts.split("; ")):
-            _t, obj, rest = item.split(":", 2)
+            t, obj, rest = item.split(":", 2)
             part, _, how = rest.partition("(")
-            n += how.startswith("driving") and (obj, part) in above
-    return n
+            if how.startswith("driving"):
+                yield float(t), obj, part
+
+
+def overhang_collisions(scenario: str, segments) -> int:
+    """Collisions with parts wholly above the LiDAR plane — the paper's LiDAR-only failure:
+    planning between desk legs and hitting the top."""
+    above = {(p["object"], p["part"]) for p in _overhangs(scenario)[0]}
+    return sum((obj, part) in above for _t, obj, part in _collisions(segments))
+
+
+def collision_points(scenario: str, segments, truth: np.ndarray) -> np.ndarray:
+    """(k, 3): where the robot truly was at each collision (x, y), and 1 when it hit a part
+    above the LiDAR plane; `truth` rows are (t, x, y, theta)."""
+    above = {(p["object"], p["part"]) for p in _overhangs(scenario)[0]}
+    out = np.zeros((0, 3))
+    hits = list(_collisions(segments))
+    if hits and len(truth):
+        k = np.clip(np.searchsorted(truth[:, 0], [t for t, _, _ in hits]), 0, len(truth) - 1)
+        flags = [float((obj, part) in above) for _t, obj, part in hits]
+        out = np.column_stack([truth[k, 1], truth[k, 2], flags])
+    return out
 
 
 def overhang_recall(scenario: str, grid, resolution: float, origin) -> float:
@@ -232,6 +249,9 @@ def experiment_task(params: dict, seed: int) -> dict:
                 arrays[f"{ph.phase}.truth"] = ph.truth
                 arrays[f"{ph.phase}.estimate"] = ph.estimate
                 arrays[f"{ph.phase}.segment_names"] = np.array([s.name for s in ph.segments])
+                arrays[f"{ph.phase}.collisions"] = collision_points(
+                    cfg.scenario, ph.segments, ph.truth
+                )
         from egm_py.recording import encode_grid
 
         arrays["map_cells"] = encode_grid(grid)

@@ -302,11 +302,27 @@ class Fusion:
         """The merged 360° scan: (angle_min, angle_increment, ranges)."""
         return self.merger.merge(now)
 
-    def merge_low(self, now: float):
-        """The cameras' low-band scan (same layout), or None without cameras."""
+    #: A low-band return within this distance (m) of the main scan's return in its bin is
+    #: something the main scan sees too (a leg, a wall): left to the main source.
+    LOW_SEEN_BY_MAIN = 0.08
+
+    def merge_low(self, now: float, main_ranges=None):
+        """The cameras' low-band scan (same layout), or None without cameras. With the main
+        merged scan's `main_ranges`, only what the main scan misses stays (a lamp base under
+        its pole's reading, not a person's feet): the low source cannot clear near the
+        robot, so marks there would outlive people who walk on."""
         if not (self.has_camera and self.low_band is not None):
             return None
-        return self.low.merge(now)
+        amin, ainc, low = self.low.merge(now)
+        if main_ranges is not None:
+            low = unseen_by_main(low, main_ranges, self.LOW_SEEN_BY_MAIN)
+        return amin, ainc, low
+
+
+def unseen_by_main(low: np.ndarray, main: np.ndarray, tol: float) -> np.ndarray:
+    """`low` with NaN where the main scan has a return within `tol` of it (same bins)."""
+    seen = np.abs(low - main) <= tol
+    return np.where(seen, np.float32(np.nan), low).astype(low.dtype)
 
 
 def scan_points(pose, angle_min, angle_inc, ranges, max_range) -> np.ndarray:
@@ -333,13 +349,13 @@ def _line_free(costs: np.ndarray, origin, res: float, a, b) -> bool:
 
 def _free_prefix(costmap, path: np.ndarray, stop_short: float) -> np.ndarray | None:
     """`path` up to `stop_short` (m, along it) before its first pose in lethal or inscribed
-    space (unknown counts as free, as for the planner); None when that leaves nothing."""
+    space (unknown counts as free, as for the planner; inscribed poses at its start, where
+    the robot escapes the margin it stands in, do not count); None when that leaves
+    nothing."""
+    costs = [costmap.cost_at(x, y) for x, y, _ in path]
+    lead = next((i for i, c in enumerate(costs) if c != 253), len(costs))
     k = next(
-        (
-            i
-            for i, (x, y, _) in enumerate(path)
-            if (c := costmap.cost_at(x, y)) is None or 253 <= c < 255
-        ),
+        (i for i, c in enumerate(costs) if i >= lead and (c is None or 253 <= c < 255)),
         None,
     )
     if k is None:
@@ -421,7 +437,10 @@ class Mission:
                     "sim_period": self.dt,
                     "xy_goal_tolerance": min(0.15, self.cfg.goal_tolerance),
                     "yaw_goal_tolerance": math.pi,  # waypoints have no heading
-                    "robot_radius": robot_radius + 0.05,
+                    # The raw scan check: the footprint plus 2 cm, inside the costmap's
+                    # inscribed radius (r + 3 cm), or the robot freezes in narrow passages
+                    # it may drive (+5 cm stalled it 0.30 m from a wall).
+                    "robot_radius": robot_radius + 0.02,
                 }
             )
         )
@@ -430,8 +449,10 @@ class Mission:
     def _costmap_config(robot_radius: float) -> str:
         return json.dumps(
             {
-                # A margin for the 5 cm cells and the localization error.
-                "robot_radius": robot_radius + 0.08,
+                # The footprint plus a padding for the 5 cm cells (ROS footprint_padding);
+                # the inflation band keeps paths central, and DWA checks the raw scan with
+                # a wider margin. (+0.08 closed the east room's 0.85 m passage to 15 cm.)
+                "robot_radius": robot_radius + 0.03,
                 "inflation_radius": robot_radius + 0.45,
                 "cost_scaling_factor": 6.0,
                 # See people early enough to replan around them.
@@ -468,7 +489,9 @@ class Mission:
         r_robot = world.robot_size[0]
         fusion = Fusion(self._band(world), cfg.camera_range, cfg.low_band, cfg.low_range)
         dwa = self._dwa(r_robot)
-        recovery = _egm.Recovery(json.dumps({"progress_timeout": 8.0}))
+        recovery = _egm.Recovery(
+            json.dumps({"progress_timeout": 8.0, "footprint_radius": r_robot + 0.02})
+        )
         # A person standing on the waypoint makes the goal cell inscribed: plan to the free
         # cell nearest the goal within this distance (m; navfn's default_tolerance) and wait
         # there, replanning every tick, until the goal is free. The segment still needs the
@@ -513,7 +536,7 @@ class Mission:
                     )
                 t2 = time.process_time()
                 costmap.update_scan(ranges, amin, ainc, Fusion.RANGE_MAX, pose)
-                low = fusion.merge_low(now)
+                low = fusion.merge_low(now, ranges)
                 if low is not None:
                     costmap.update_scan(
                         low[2],
@@ -553,6 +576,13 @@ class Mission:
                     v, w, status = 0.0, 0.0, "no_valid_trajectory"
                 t4 = time.process_time()
                 cpu["dwa"] += t4 - t3
+                near_goal = math.dist(pose[:2], goal) <= cfg.goal_tolerance
+                if status == "goal_reached" and math.dist(path[-1, :2], goal) > 1e-6 and near_goal:
+                    # Someone stands on the goal and the robot is as close as they allow,
+                    # within the goal tolerance: the waypoint is reached (waiting would make
+                    # a person who waits for the robot wait for ever).
+                    seg.end = "goal_reached"
+                    break
                 if status == "goal_reached" and math.dist(path[-1, :2], goal) > 1e-6:
                     # At the edge of whoever stands on the goal or in the way (the path ends
                     # short of the goal): wait for them to leave (the

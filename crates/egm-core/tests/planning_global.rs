@@ -1,5 +1,6 @@
-//! Global planning on costmaps of random rooms: never through inflated obstacles, A* and
-//! Dijkstra agree on the optimal cost, clear errors, replanning when the path gets blocked.
+//! Global planning on costmaps of random rooms: never through inflated obstacles (a start
+//! inside the inscribed margin leaves it first), A* and Dijkstra agree on the optimal cost,
+//! clear errors, replanning when the path gets blocked.
 
 mod nav_world;
 
@@ -38,9 +39,20 @@ proptest! {
         let d = plan(&cm, &start, &goal, PlannerAlgorithm::Dijkstra);
         match (a, d) {
             (Ok(a), Ok(d)) => {
-                for p in a.poses.iter().chain(&d.poses) {
-                    let c = cm.cost_at(p.x, p.y).expect("on the map");
-                    prop_assert!(c < INSCRIBED_INFLATED_OBSTACLE, "pose {:?} has cost {}", p, c);
+                for path in [&a.poses, &d.poses] {
+                    // A start inside the inscribed margin (not on an obstacle) escapes it
+                    // within `start_escape` (0.15 m); after that, never inscribed again.
+                    let escape = path
+                        .iter()
+                        .take_while(|p| cm.cost_at(p.x, p.y) == Some(INSCRIBED_INFLATED_OBSTACLE))
+                        .count();
+                    for p in &path[..escape] {
+                        prop_assert!((p.x - start.x).hypot(p.y - start.y) <= 0.15 + 0.05, "escape pose {:?} far from the start", p);
+                    }
+                    for p in &path[escape..] {
+                        let c = cm.cost_at(p.x, p.y).expect("on the map");
+                        prop_assert!(c < INSCRIBED_INFLATED_OBSTACLE, "pose {:?} has cost {}", p, c);
+                    }
                 }
                 prop_assert!((a.cost - d.cost).abs() <= 1e-9 * d.cost.max(1.0), "A* {} vs Dijkstra {}", a.cost, d.cost);
                 prop_assert!(a.expanded <= d.expanded, "A* expands no more cells ({} vs {})", a.expanded, d.expanded);

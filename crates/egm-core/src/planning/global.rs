@@ -49,6 +49,11 @@ pub struct GlobalPlannerConfig {
     /// (navfn / global_planner `default_tolerance`; 0 = fail as before). The plan then ends
     /// at that cell, short of the goal: the caller can tell by comparing the last pose.
     pub goal_tolerance: f64,
+    /// A start in inscribed (not lethal) space — the robot's estimate a few cm inside the
+    /// margin beside a wall — may leave it through inscribed cells within this distance of
+    /// the start, m, at the inscribed cost (navfn clears the robot's own cell for the same
+    /// reason). 0 = such a start is an error.
+    pub start_escape: f64,
 }
 
 impl Default for GlobalPlannerConfig {
@@ -59,6 +64,7 @@ impl Default for GlobalPlannerConfig {
             cost_factor: 3.0,
             allow_unknown: true,
             goal_tolerance: 0.0,
+            start_escape: 0.15,
         }
     }
 }
@@ -119,6 +125,18 @@ pub struct GlobalPlanner {
 }
 
 const NONE: u32 = u32::MAX;
+
+/// Cost multiplier of entering a cell, or `None` if the robot may not be there.
+#[inline]
+fn cell_weight(cfg: &GlobalPlannerConfig, c: u8) -> Option<f64> {
+    if c == NO_INFORMATION {
+        return cfg.allow_unknown.then_some(cfg.neutral_cost);
+    }
+    if c >= INSCRIBED_INFLATED_OBSTACLE {
+        return None;
+    }
+    Some(cfg.neutral_cost + cfg.cost_factor * c as f64)
+}
 /// A substitute for a blocked goal may lie this much (cells) farther than the nearest free
 /// cell, so that the search takes the first one on the start's side.
 const SUBSTITUTE_SLACK_CELLS: f64 = 3.0;
@@ -139,6 +157,13 @@ impl GlobalPlanner {
                 "must be finite and >= 0",
             ));
         }
+        if !(config.start_escape.is_finite() && config.start_escape >= 0.0) {
+            return Err(EgmError::invalid(
+                "start_escape",
+                config.start_escape,
+                "must be finite and >= 0",
+            ));
+        }
         if !(config.goal_tolerance.is_finite() && config.goal_tolerance >= 0.0) {
             return Err(EgmError::invalid(
                 "goal_tolerance",
@@ -152,19 +177,9 @@ impl GlobalPlanner {
         })
     }
 
-    /// Cost multiplier of entering a cell, or `None` if the robot may not be there.
     #[inline]
     fn cell_weight(&self, c: u8) -> Option<f64> {
-        if c == NO_INFORMATION {
-            return self
-                .config
-                .allow_unknown
-                .then_some(self.config.neutral_cost);
-        }
-        if c >= INSCRIBED_INFLATED_OBSTACLE {
-            return None;
-        }
-        Some(self.config.neutral_cost + self.config.cost_factor * c as f64)
+        cell_weight(&self.config, c)
     }
 
     /// Distance (cells) from cell (c, r) to the nearest cell the robot may enter, within
@@ -204,7 +219,10 @@ impl GlobalPlanner {
             )
         })?;
         let cost = cm.cost(c, r);
-        if self.cell_weight(cost).is_none() {
+        let escapes = what == "start"
+            && cost == INSCRIBED_INFLATED_OBSTACLE
+            && self.config.start_escape > 0.0;
+        if self.cell_weight(cost).is_none() && !escapes {
             return Err(EgmError::invalid(
                 what,
                 format!("({:.3}, {:.3})", p.x, p.y),
@@ -255,6 +273,22 @@ impl GlobalPlanner {
         let astar = self.config.algorithm == PlannerAlgorithm::Astar;
         let (tc, tr) = ((t % w) as i64, (t / w) as i64);
         let neutral = self.config.neutral_cost;
+        // Inscribed cells near an inscribed start: passable, at the inscribed cost.
+        let (sc, sr) = ((s % w) as i64, (s / w) as i64);
+        let escape_cells = if cm.costs()[s] == INSCRIBED_INFLATED_OBSTACLE {
+            self.config.start_escape / cm.resolution
+        } else {
+            -1.0
+        };
+        let escape_weight =
+            neutral + self.config.cost_factor * INSCRIBED_INFLATED_OBSTACLE as f64;
+        let cfg = self.config.clone();
+        let weight = |v: usize, c: u8| -> Option<f64> {
+            cell_weight(&cfg, c).or_else(|| {
+                let d = (((v % w) as i64 - sc) as f64).hypot(((v / w) as i64 - sr) as f64);
+                (c == INSCRIBED_INFLATED_OBSTACLE && d <= escape_cells).then_some(escape_weight)
+            })
+        };
         let within_tolerance = |i: usize| -> bool {
             let dx = ((i % w) as i64 - tc) as f64;
             let dy = ((i / w) as i64 - tr) as f64;
@@ -313,15 +347,14 @@ impl GlobalPlanner {
                 if self.closed[v] {
                     continue;
                 }
-                let Some(wv) = self.cell_weight(costs[v]) else {
+                let Some(wv) = weight(v, costs[v]) else {
                     continue;
                 };
                 if dc != 0 && dr != 0 {
                     // No corner cutting past a forbidden cell.
                     let a = ur as usize * w + vc as usize;
                     let b = vr as usize * w + uc as usize;
-                    if self.cell_weight(costs[a]).is_none() || self.cell_weight(costs[b]).is_none()
-                    {
+                    if weight(a, costs[a]).is_none() || weight(b, costs[b]).is_none() {
                         continue;
                     }
                 }
@@ -391,13 +424,19 @@ impl GlobalPlanner {
 }
 
 /// Index of the first pose of `path[from..]` whose cell is lethal, inscribed, or off the
-/// map — the point where the robot would touch an obstacle.
+/// map — the point where the robot would touch an obstacle. Inscribed poses at the start
+/// of `path[from..]` (the robot escaping the margin it stands in) do not count.
 pub fn first_blocked(cm: &Costmap, path: &[Pose2], from: usize) -> Option<usize> {
+    let mut escaping = true;
     path.iter()
         .enumerate()
         .skip(from)
         .find_map(|(i, p)| match cm.cost_at(p.x, p.y) {
-            Some(c) if c < INSCRIBED_INFLATED_OBSTACLE || c == NO_INFORMATION => None,
+            Some(c) if c < INSCRIBED_INFLATED_OBSTACLE || c == NO_INFORMATION => {
+                escaping = false;
+                None
+            }
+            Some(INSCRIBED_INFLATED_OBSTACLE) if escaping => None,
             _ => Some(i),
         })
 }
@@ -482,6 +521,44 @@ mod tests {
             "{e}"
         );
         assert!("bfs".parse::<PlannerAlgorithm>().is_err());
+    }
+
+    /// Regression (complex scenario, the east room's 0.85 m passage): the robot's estimate
+    /// a few cm inside the inscribed margin of the wall made every plan fail ("start is in
+    /// inscribed space") and the robot gave up every later goal from there.
+    #[test]
+    fn a_start_in_inscribed_space_escapes_it() {
+        let cm = wall_map();
+        // 0.28 m right of the wall at x = 2.0 (inscribed radius 0.3), not on a lethal cell.
+        let start = Pose2::new(2.305, 0.5, 0.0);
+        let goal = Pose2::new(3.5, 0.5, 0.0);
+        let (sc, sr) = cm.world_to_cell(start.x, start.y).expect("cell");
+        assert_eq!(cm.cost(sc, sr), INSCRIBED_INFLATED_OBSTACLE);
+        let p = plan(&cm, &start, &goal, PlannerAlgorithm::Astar).expect("escapes");
+        assert_eq!((p.poses[0].x, p.poses[0].y), (start.x, start.y));
+        // It leaves the margin at once (away from the wall) and never enters it again.
+        let first_free = p
+            .poses
+            .iter()
+            .position(|q| cm.cost_at(q.x, q.y).is_some_and(|c| c < INSCRIBED_INFLATED_OBSTACLE))
+            .expect("reaches free space");
+        assert!(first_free <= 2, "escaped after {first_free} cells");
+        assert!(p.poses[first_free..]
+            .iter()
+            .all(|q| cm.cost_at(q.x, q.y).is_some_and(|c| c < INSCRIBED_INFLATED_OBSTACLE)));
+        assert!(!path_blocked(&cm, &p.poses), "the escape is not a blockage");
+        // Without the escape, the old error.
+        let mut strict = GlobalPlanner::new(GlobalPlannerConfig {
+            start_escape: 0.0,
+            ..Default::default()
+        })
+        .expect("planner");
+        let e = strict.plan(&cm, &start, &goal).expect_err("inscribed start");
+        assert!(e.to_string().contains("inscribed"), "{e}");
+        // A path that enters inscribed space later is still blocked.
+        let mut through = p.poses.clone();
+        through.push(Pose2::new(2.2, 0.5, 0.0));
+        assert!(path_blocked(&cm, &through));
     }
 
     /// Regression (complex scenario, P3): a walker standing on the waypoint made the goal
