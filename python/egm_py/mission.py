@@ -231,9 +231,10 @@ def overlap_ratio(particles: np.ndarray, truth, radius: float = 0.5) -> float:
 
 
 class Fusion:
-    """Every LiDAR scan and camera cloud of the world -> one 360° scan in base_link, plus a
-    camera-only scan of the low band (below the LiDARs' and the main band's reach) for the
-    costmap's second observation source."""
+    """Every LiDAR scan and camera cloud of the world -> one 360° scan in base_link (the
+    costmap's source 0, SLAM, AMCL, DWA), plus two camera-only scans for the costmap's own
+    sources: the main band (source 2) and the low band below the LiDARs' and the main
+    band's reach (source 1)."""
 
     RANGE_MAX = 25.0
 
@@ -243,7 +244,11 @@ class Fusion:
         # merged scan (the merger's default), not +inf: SLAM must not clear through walls.
         self.merger = _egm.ScanMerger(cfg)
         self.low = _egm.ScanMerger({"range_min": 0.05, "range_max": low_range})
+        # The cameras' main band alone: the costmap's camera source, whose marks (a torso
+        # over legs, a desk top) the LiDARs' rays below them cannot clear.
+        self.cams = _egm.ScanMerger({"range_min": 0.05, "range_max": camera_range})
         self.has_camera = False
+        self.has_lidar = False
         self.band = band
         self.camera_range = camera_range
         self.low_band = low_band
@@ -254,6 +259,7 @@ class Fusion:
     def _register(self, r: dict) -> None:
         sid = r["sensor"]
         if r["type"] == "lidar":
+            self.has_lidar = True
             self.merger.add_laser_sensor(sid, dict(r["mount"]), timeout=0.5)
         else:
             self.has_camera = True
@@ -263,6 +269,7 @@ class Fusion:
                 "range_max": self.camera_range,
             }
             self.merger.add_cloud_sensor(sid, dict(r["mount"]), proj, timeout=0.5)
+            self.cams.add_cloud_sensor(sid, dict(r["mount"]), proj, timeout=0.5)
             if self.low_band is not None:
                 low = {
                     "min_height": self.low_band[0],
@@ -276,6 +283,7 @@ class Fusion:
         if stamp > self.last_odom:
             self.merger.add_odometry(stamp, *pose)
             self.low.add_odometry(stamp, *pose)
+            self.cams.add_odometry(stamp, *pose)
             self.last_odom = stamp
 
     def feed(self, readings: list[dict]) -> None:
@@ -295,12 +303,20 @@ class Fusion:
                 )
             else:
                 self.merger.add_cloud(r["sensor"], r["points"], r["stamp"])
+                self.cams.add_cloud(r["sensor"], r["points"], r["stamp"])
                 if self.low_band is not None:
                     self.low.add_cloud(r["sensor"], r["points"], r["stamp"])
 
     def merge(self, now: float):
         """The merged 360° scan: (angle_min, angle_increment, ranges)."""
         return self.merger.merge(now)
+
+    def merge_cameras(self, now: float):
+        """The cameras' main-band scan alone (same layout), or None unless the setup has
+        both cameras and LiDARs (with cameras only, the merged scan is this)."""
+        if not (self.has_camera and self.has_lidar):
+            return None
+        return self.cams.merge(now)
 
     #: A low-band return within this distance (m) of the main scan's return in its bin is
     #: something the main scan sees too (a leg, a wall): left to the main source.
@@ -437,10 +453,11 @@ class Mission:
                     "sim_period": self.dt,
                     "xy_goal_tolerance": min(0.15, self.cfg.goal_tolerance),
                     "yaw_goal_tolerance": math.pi,  # waypoints have no heading
-                    # The raw scan check: the footprint plus 2 cm, inside the costmap's
-                    # inscribed radius (r + 3 cm), or the robot freezes in narrow passages
-                    # it may drive (+5 cm stalled it 0.30 m from a wall).
-                    "robot_radius": robot_radius + 0.02,
+                    # The raw scan check: keep 4 cm beyond the footprint; a robot found
+                    # inside that margin (a localization jump beside a corner) may drive
+                    # out of it, never nearer than 1 cm (the mask's cells).
+                    "robot_radius": robot_radius + 0.04,
+                    "footprint_radius": robot_radius + 0.01,
                 }
             )
         )
@@ -536,6 +553,9 @@ class Mission:
                     )
                 t2 = time.process_time()
                 costmap.update_scan(ranges, amin, ainc, Fusion.RANGE_MAX, pose)
+                cams = fusion.merge_cameras(now)
+                if cams is not None:
+                    costmap.update_scan(cams[2], cams[0], cams[1], cfg.camera_range, pose, source=2)
                 low = fusion.merge_low(now, ranges)
                 if low is not None:
                     costmap.update_scan(

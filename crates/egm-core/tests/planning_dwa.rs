@@ -384,3 +384,61 @@ fn drives_out_when_the_estimate_lies_in_inscribed_space() {
         "never went closer to the wall: {min_clear:.3} m"
     );
 }
+
+/// Regression (complex scenario, beside the coffee table): after a localization jump the
+/// estimated centre lay nearer to the table's scan points than `robot_radius`, every
+/// trajectory was refused and the robot gave up every later goal from there.
+#[test]
+fn drives_out_when_scan_points_lie_within_the_margin() {
+    let map = room(6.0, 4.0, &[]);
+    let cm = Costmap::from_map(&map, CostmapConfig::default()).expect("costmap");
+    // A table corner's points 0.30 m south of the robot (margin 0.32, footprint 0.28).
+    let pts: Vec<(f64, f64)> = (0..8).map(|i| (3.0 + 0.02 * i as f64, 1.7)).collect();
+    let start = Pose2::new(3.05, 2.0, std::f64::consts::PI);
+    let goal = Pose2::new(1.5, 2.0, std::f64::consts::PI);
+    let path = plan(&cm, &start, &goal, PlannerAlgorithm::Astar)
+        .expect("plan")
+        .poses;
+    let cfg = DwaConfig {
+        robot_radius: 0.32,
+        footprint_radius: 0.28,
+        ..Default::default()
+    };
+    let mut dwa = Dwa::new(cfg.clone()).expect("dwa");
+    let mut robot = Robot::new(start);
+    let clearance = |p: &Pose2| {
+        pts.iter()
+            .map(|&(x, y)| (x - p.x).hypot(y - p.y))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut min_clear = f64::INFINITY;
+    for _ in 0..100 {
+        let cmd = dwa
+            .step(&cm, &robot.pose, (robot.v, robot.w), &path, &pts)
+            .expect("step");
+        assert_ne!(
+            cmd.status,
+            DwaStatus::NoValidTrajectory,
+            "at {:?}",
+            robot.pose
+        );
+        robot.apply(cmd.v, cmd.w, DT, cfg.acc_lim_x, cfg.acc_lim_theta);
+        min_clear = min_clear.min(clearance(&robot.pose));
+    }
+    assert!(clearance(&robot.pose) > 0.32, "got out: {:?}", robot.pose);
+    assert!(
+        min_clear >= 0.28 - 0.04,
+        "kept the footprint off: {min_clear:.3} m"
+    );
+    // Facing the points with a path through them: no way out, nothing drives.
+    let mut dwa = Dwa::new(cfg).expect("dwa");
+    let into = [
+        Pose2::new(3.05, 2.0, -1.57),
+        Pose2::new(3.05, 1.5, -1.57),
+        Pose2::new(3.05, 1.0, -1.57),
+    ];
+    let cmd = dwa
+        .step(&cm, &Pose2::new(3.05, 2.0, -1.57), (0.0, 0.0), &into, &pts)
+        .expect("step");
+    assert!(cmd.v <= 1e-9, "does not drive into the corner: {cmd:?}");
+}

@@ -63,8 +63,13 @@ pub struct DwaConfig {
     pub xy_goal_tolerance: f64,
     /// Goal heading tolerance, rad (0.1).
     pub yaw_goal_tolerance: f64,
-    /// Robot radius for the raw scan-point check, m (the costmap's inscribed radius).
+    /// Clearance kept from the raw scan points, m (about the costmap's inscribed radius).
     pub robot_radius: f64,
+    /// The robot's true radius (plus the scan mask's cell), m: no simulated pose comes
+    /// nearer to a scan point. A robot already nearer than `robot_radius` (after a
+    /// localization jump, beside a corner) may drive out through that margin, and turn in
+    /// place, but must end the trajectory outside it.
+    pub footprint_radius: f64,
     /// The local goal is the path point this far (m) ahead of the robot along the path.
     pub local_goal_distance: f64,
 }
@@ -95,6 +100,7 @@ impl Default for DwaConfig {
             xy_goal_tolerance: 0.1,
             yaw_goal_tolerance: 0.1,
             robot_radius: 0.3,
+            footprint_radius: 0.25,
             local_goal_distance: 2.0,
         }
     }
@@ -149,6 +155,14 @@ impl DwaConfig {
         pos("xy_goal_tolerance", self.xy_goal_tolerance)?;
         pos("yaw_goal_tolerance", self.yaw_goal_tolerance)?;
         pos("robot_radius", self.robot_radius)?;
+        pos("footprint_radius", self.footprint_radius)?;
+        if self.footprint_radius > self.robot_radius {
+            return Err(EgmError::invalid(
+                "footprint_radius",
+                self.footprint_radius,
+                format!("must be <= robot_radius ({})", self.robot_radius),
+            ));
+        }
         pos("local_goal_distance", self.local_goal_distance)?;
         Ok(())
     }
@@ -179,15 +193,16 @@ pub struct DwaCommand {
     pub valid: usize,
 }
 
-/// Raw scan points stamped with the robot radius on a small grid around the robot,
-/// so checking a simulated pose is one lookup.
+/// Raw scan points on a small grid around the robot: each cell holds the distance from
+/// its centre to the nearest point within the robot radius, so checking a simulated pose
+/// is one lookup.
 #[derive(Debug, Clone, Default)]
 struct ScanMask {
     x0: f64,
     y0: f64,
     res: f64,
     n: usize,
-    cells: Vec<bool>,
+    cells: Vec<f32>,
     any: bool,
 }
 
@@ -198,7 +213,7 @@ impl ScanMask {
         self.x0 = center.x - reach;
         self.y0 = center.y - reach;
         self.cells.clear();
-        self.cells.resize(self.n * self.n, false);
+        self.cells.resize(self.n * self.n, f32::INFINITY);
         self.any = false;
         let rc = (radius / res).ceil() as i64;
         let r2 = radius * radius;
@@ -225,8 +240,10 @@ impl ScanMask {
                     // The cell centre within the radius of the point.
                     let cx = self.x0 + (i as f64 + 0.5) * res - px;
                     let cy = self.y0 + (j as f64 + 0.5) * res - py;
-                    if cx * cx + cy * cy <= r2 {
-                        self.cells[(j * n + i) as usize] = true;
+                    let d2 = cx * cx + cy * cy;
+                    if d2 <= r2 {
+                        let cell = &mut self.cells[(j * n + i) as usize];
+                        *cell = cell.min(d2.sqrt() as f32);
                         self.any = true;
                     }
                 }
@@ -234,17 +251,18 @@ impl ScanMask {
         }
     }
 
+    /// Distance to the nearest scan point, m (infinite beyond the robot radius).
     #[inline]
-    fn blocked(&self, x: f64, y: f64) -> bool {
+    fn clearance(&self, x: f64, y: f64) -> f64 {
         if !self.any {
-            return false;
+            return f64::INFINITY;
         }
         let i = ((x - self.x0) / self.res).floor();
         let j = ((y - self.y0) / self.res).floor();
         if i < 0.0 || j < 0.0 || i >= self.n as f64 || j >= self.n as f64 {
-            return false;
+            return f64::INFINITY;
         }
-        self.cells[j as usize * self.n + i as usize]
+        self.cells[j as usize * self.n + i as usize] as f64
     }
 }
 
@@ -498,12 +516,14 @@ impl Dwa {
 
     /// Simulates (v, w) from `pose` into `self.traj`; `None` on collision or leaving the
     /// map, else the score of the obstacle critic (highest cost met, plus the price of the
-    /// points spent escaping inscribed space).
+    /// points spent escaping).
     ///
-    /// A robot whose (estimated) centre already lies in inscribed space may drive out of it:
-    /// points stay allowed while the trajectory has not yet left that space, as long as they
-    /// are not lethal and clear of the raw scan points; the trajectory must end outside.
-    /// Without this a small localization error next to a wall freezes the robot.
+    /// A robot whose (estimated) centre already lies in inscribed space, or nearer than
+    /// `robot_radius` to a scan point, may drive out: points stay allowed while the
+    /// trajectory has not yet left that margin, as long as they are not lethal and keep
+    /// `footprint_radius` from the scan points; the trajectory must end outside (turning in
+    /// place may stay). Without this a small localization error next to a wall freezes the
+    /// robot.
     fn simulate(&mut self, cm: &Costmap, pose: &Pose2, v: f64, w: f64) -> Option<f64> {
         let c = &self.config;
         let steps = ((v.abs() * c.sim_time / c.sim_granularity)
@@ -514,7 +534,8 @@ impl Dwa {
         self.traj.clear();
         let mut p = *pose;
         let mut max_cost = 0u8;
-        let mut escaping = cm.cost_at(pose.x, pose.y) == Some(INSCRIBED_INFLATED_OBSTACLE);
+        let mut escaping = cm.cost_at(pose.x, pose.y) == Some(INSCRIBED_INFLATED_OBSTACLE)
+            || self.mask.clearance(pose.x, pose.y) < c.robot_radius;
         let mut escape_points = 0usize;
         for _ in 0..steps {
             // Exact unicycle arc over dt.
@@ -528,10 +549,11 @@ impl Dwa {
                 p.y += v * dt * p.theta.sin();
             }
             let cost = cm.cost_at(p.x, p.y)?;
-            if self.mask.blocked(p.x, p.y) || cost > INSCRIBED_INFLATED_OBSTACLE {
-                return None; // lethal or unknown, or a scan point within the robot radius
+            let clearance = self.mask.clearance(p.x, p.y);
+            if cost > INSCRIBED_INFLATED_OBSTACLE || clearance < c.footprint_radius {
+                return None; // lethal or unknown, or touching a scan point
             }
-            if cost == INSCRIBED_INFLATED_OBSTACLE {
+            if cost == INSCRIBED_INFLATED_OBSTACLE || clearance < c.robot_radius {
                 if !escaping {
                     return None;
                 }
@@ -542,8 +564,8 @@ impl Dwa {
             }
             self.traj.push(p);
         }
-        if escaping {
-            return None; // never got out
+        if escaping && v.abs() > 1e-9 {
+            return None; // drove without getting out
         }
         Some(max_cost as f64 + INSCRIBED_INFLATED_OBSTACLE as f64 * escape_points as f64)
     }

@@ -137,9 +137,10 @@ fn cell_weight(cfg: &GlobalPlannerConfig, c: u8) -> Option<f64> {
     }
     Some(cfg.neutral_cost + cfg.cost_factor * c as f64)
 }
+
 /// A substitute for a blocked goal may lie this much (cells) farther than the nearest free
 /// cell, so that the search takes the first one on the start's side.
-const SUBSTITUTE_SLACK_CELLS: f64 = 3.0;
+const SUBSTITUTE_SLACK_CELLS: f64 = 1.0;
 
 impl GlobalPlanner {
     pub fn new(config: GlobalPlannerConfig) -> Result<Self> {
@@ -280,8 +281,7 @@ impl GlobalPlanner {
         } else {
             -1.0
         };
-        let escape_weight =
-            neutral + self.config.cost_factor * INSCRIBED_INFLATED_OBSTACLE as f64;
+        let escape_weight = neutral + self.config.cost_factor * INSCRIBED_INFLATED_OBSTACLE as f64;
         let cfg = self.config.clone();
         let weight = |v: usize, c: u8| -> Option<f64> {
             cell_weight(&cfg, c).or_else(|| {
@@ -540,12 +540,15 @@ mod tests {
         let first_free = p
             .poses
             .iter()
-            .position(|q| cm.cost_at(q.x, q.y).is_some_and(|c| c < INSCRIBED_INFLATED_OBSTACLE))
+            .position(|q| {
+                cm.cost_at(q.x, q.y)
+                    .is_some_and(|c| c < INSCRIBED_INFLATED_OBSTACLE)
+            })
             .expect("reaches free space");
         assert!(first_free <= 2, "escaped after {first_free} cells");
-        assert!(p.poses[first_free..]
-            .iter()
-            .all(|q| cm.cost_at(q.x, q.y).is_some_and(|c| c < INSCRIBED_INFLATED_OBSTACLE)));
+        assert!(p.poses[first_free..].iter().all(|q| cm
+            .cost_at(q.x, q.y)
+            .is_some_and(|c| c < INSCRIBED_INFLATED_OBSTACLE)));
         assert!(!path_blocked(&cm, &p.poses), "the escape is not a blockage");
         // Without the escape, the old error.
         let mut strict = GlobalPlanner::new(GlobalPlannerConfig {
@@ -553,7 +556,9 @@ mod tests {
             ..Default::default()
         })
         .expect("planner");
-        let e = strict.plan(&cm, &start, &goal).expect_err("inscribed start");
+        let e = strict
+            .plan(&cm, &start, &goal)
+            .expect_err("inscribed start");
         assert!(e.to_string().contains("inscribed"), "{e}");
         // A path that enters inscribed space later is still blocked.
         let mut through = p.poses.clone();
