@@ -451,7 +451,7 @@ class Mission:
                     "acc_lim_theta": 2.0,
                     "max_vel_theta": 1.0,
                     "sim_period": self.dt,
-                    "xy_goal_tolerance": min(0.10, self.cfg.goal_tolerance),
+                    "xy_goal_tolerance": min(0.15, self.cfg.goal_tolerance),
                     "yaw_goal_tolerance": math.pi,  # waypoints have no heading
                     # The raw scan check: keep 4 cm beyond the footprint; a robot found
                     # inside that margin (a localization jump beside a corner) may drive

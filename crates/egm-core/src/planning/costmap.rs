@@ -112,10 +112,6 @@ pub struct Costmap {
     /// clears only its own bit, as ROS gives each source its own obstacle layer: a LiDAR ray
     /// passing over a low lamp base must not erase what a camera saw of that base.
     obstacle_layer: Vec<u8>,
-    /// Per source, the sensor position and `clear_from` of its last update when that was
-    /// > 0: [`Self::clear_obstacles`] keeps that source's marks within this blind range,
-    /// since nothing could mark them again.
-    blind: [Option<(f64, f64, f64)>; OBSTACLE_SOURCES],
     master: Vec<u8>,
     // inflation machinery, kept across updates
     edt: DistanceTransform,
@@ -171,7 +167,6 @@ impl Costmap {
             origin: map.origin,
             static_layer,
             obstacle_layer: vec![0; n],
-            blind: [None; OBSTACLE_SOURCES],
             master: vec![FREE_SPACE; n],
             edt: DistanceTransform::new(),
             lethal: vec![false; n],
@@ -358,33 +353,9 @@ impl Costmap {
         &self.master
     }
 
-    /// Forgets the obstacles seen by scans (the "clear costmap" recovery), except a source's
-    /// marks within its blind range (`clear_from` of its last update) of where it last
-    /// looked from: a lamp base the cameras saw on the way in cannot be seen again from
-    /// next to it.
+    /// Forgets every obstacle seen by scans (the "clear costmap" recovery).
     pub fn clear_obstacles(&mut self) {
-        if self.blind.iter().all(Option::is_none) {
-            self.obstacle_layer.fill(0);
-        } else {
-            let keep: Vec<(u8, f64, f64, f64)> = (0..OBSTACLE_SOURCES)
-                .filter_map(|k| self.blind[k].map(|(x, y, r)| (1u8 << k, x, y, r)))
-                .collect();
-            for row in 0..self.height {
-                for col in 0..self.width {
-                    let i = row * self.width + col;
-                    let bits = self.obstacle_layer[i];
-                    if bits == 0 {
-                        continue;
-                    }
-                    let (x, y) = self.cell_to_world(col, row);
-                    let kept = keep
-                        .iter()
-                        .filter(|&&(_, ox, oy, r)| (x - ox).hypot(y - oy) <= r)
-                        .fold(0u8, |m, &(b, ..)| m | b);
-                    self.obstacle_layer[i] = bits & kept;
-                }
-            }
-        }
+        self.obstacle_layer.fill(0);
         self.inflate();
     }
 
@@ -455,7 +426,6 @@ impl Costmap {
             ));
         }
         let s = robot.compose(sensor);
-        self.blind[source] = (clear_from > 0.0).then_some((s.x, s.y, clear_from));
         let (gx0, gy0) = self.world_to_grid(s.x, s.y);
         for i in 0..scan.ranges.len() {
             let r = scan.ranges[i] as f64;
@@ -637,40 +607,6 @@ mod tests {
             .expect_err("an unknown source index")
             .to_string()
             .contains("source"));
-    }
-
-    /// Regression (complex scenario, lamp bases): the clear-costmap recovery forgot a lamp
-    /// base the cameras' low band saw on the way in; from next to it they cannot see it
-    /// again, and the robot drove into it.
-    #[test]
-    fn clearing_keeps_what_a_source_cannot_see_again() {
-        let mut cm = Costmap::from_map(&room(), CostmapConfig::default()).expect("costmap");
-        let beam = |r: f32| LaserScan {
-            stamp: 0.0,
-            angle_min: 0.0,
-            angle_increment: 0.1,
-            range_min: 0.05,
-            range_max: 10.0,
-            ranges: vec![r],
-        };
-        let id = Pose2::IDENTITY;
-        // A low-band mark 1.0 m ahead, then the LiDAR's mark 2.0 m ahead.
-        let robot = Pose2::new(0.5, 0.3, 0.0);
-        cm.update_obstacles_from(1, &beam(1.0), &robot, &id, 0.0)
-            .expect("low band");
-        cm.update_obstacles(&beam(2.0), &robot, &id).expect("lidar");
-        // The robot moves up; the low band's last look (blind within 1.3 m) is from here.
-        let near = Pose2::new(1.0, 0.3, 0.0);
-        cm.update_obstacles_from(1, &beam(f32::NAN), &near, &id, 1.3)
-            .expect("low band");
-        cm.clear_obstacles();
-        assert_eq!(cm.cost_at(1.5, 0.3), Some(LETHAL_OBSTACLE), "kept: blind");
-        assert_eq!(cm.cost_at(2.5, 0.3), Some(FREE_SPACE), "the LiDAR's mark is gone");
-        // Once the source looks without a blind range, clearing forgets its marks too.
-        cm.update_obstacles_from(1, &beam(f32::NAN), &near, &id, 0.0)
-            .expect("low band");
-        cm.clear_obstacles();
-        assert_eq!(cm.cost_at(1.5, 0.3), Some(FREE_SPACE));
     }
 
     #[test]
