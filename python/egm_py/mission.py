@@ -337,7 +337,8 @@ class Fusion:
 
 def unseen_by_main(low: np.ndarray, main: np.ndarray, tol: float) -> np.ndarray:
     """`low` with NaN where the main scan has a return within `tol` of it (same bins)."""
-    seen = np.abs(low - main) <= tol
+    with np.errstate(invalid="ignore"):  # inf - inf: no return in both, nothing to keep
+        seen = np.abs(low - main) <= tol
     return np.where(seen, np.float32(np.nan), low).astype(low.dtype)
 
 
