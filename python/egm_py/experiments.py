@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import functools
 import json
 import math
 from pathlib import Path
@@ -126,8 +127,10 @@ def _perimeter(outline: np.ndarray, step: float = 0.025) -> np.ndarray:
     return np.concatenate(pts) if pts else np.zeros((0, 2))
 
 
+@functools.lru_cache(maxsize=8)
 def _overhangs(scenario: str) -> tuple[list, list]:
-    """The static solid parts wholly above the LiDAR plane, and those the plane cuts."""
+    """The static solid parts wholly above the LiDAR plane, and those the plane cuts (read
+    once per scenario: every run's metrics ask for them; callers do not modify them)."""
     from egm_py.sim import World, scenario_path
 
     world = World.from_file(str(scenario_path(scenario)), "AS", 0)

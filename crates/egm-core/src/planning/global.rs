@@ -151,26 +151,14 @@ impl GlobalPlanner {
                 "must be finite and > 0",
             ));
         }
-        if !(config.cost_factor.is_finite() && config.cost_factor >= 0.0) {
-            return Err(EgmError::invalid(
-                "cost_factor",
-                config.cost_factor,
-                "must be finite and >= 0",
-            ));
-        }
-        if !(config.start_escape.is_finite() && config.start_escape >= 0.0) {
-            return Err(EgmError::invalid(
-                "start_escape",
-                config.start_escape,
-                "must be finite and >= 0",
-            ));
-        }
-        if !(config.goal_tolerance.is_finite() && config.goal_tolerance >= 0.0) {
-            return Err(EgmError::invalid(
-                "goal_tolerance",
-                config.goal_tolerance,
-                "must be finite and >= 0",
-            ));
+        for (name, v) in [
+            ("cost_factor", config.cost_factor),
+            ("start_escape", config.start_escape),
+            ("goal_tolerance", config.goal_tolerance),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(EgmError::invalid(name, v, "must be finite and >= 0"));
+            }
         }
         Ok(GlobalPlanner {
             config,
