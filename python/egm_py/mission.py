@@ -80,6 +80,10 @@ class MissionConfig:
     low_clear_from: float = 1.3
     #: Replan at least this often (s) even if the path is not blocked.
     replan_period: float = 3.0
+    #: SLAM map cells keep about this many observations (the SLAM config's
+    #: `map_visit_limit`), so a person who stood still while the robot mapped, and left,
+    #: is forgotten once the cell has been seen free again about as often; 255 = GMapping.
+    map_visit_limit: int = 32
     #: Obstacle points for DWA: merged-scan returns within this range (m).
     dwa_scan_range: float = 3.0
     #: Run phase 2 (navigation) after mapping.
@@ -116,6 +120,8 @@ class MissionConfig:
             bad("control_rate", self.control_rate, "must be <= 100 Hz (physics runs at 100 Hz)")
         if self.waypoints is not None and self.waypoints < 1:
             bad("waypoints", self.waypoints, "must be >= 1")
+        if not (isinstance(self.map_visit_limit, int) and 2 <= self.map_visit_limit <= 255):
+            bad("map_visit_limit", self.map_visit_limit, "must be an integer in 2..255")
         if self.height_band is not None:
             lo, hi = self.height_band
             if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
@@ -459,6 +465,9 @@ class Mission:
                     # out of it, never nearer than 1 cm (the mask's cells).
                     "robot_radius": robot_radius + 0.04,
                     "footprint_radius": robot_radius + 0.01,
+                    # Turn on the spot onto a path that starts behind or beside the robot
+                    # (after a waypoint, a wait or a recovery) instead of driving a loop.
+                    "rotate_to_path": math.pi / 4,
                 }
             )
         )
@@ -516,6 +525,9 @@ class Mission:
         # goal itself.
         occupied_goal_tolerance = 1.0
         occupied_goal_clear_period = 4.0
+        # ... and counts as reached only this much (m) inside the goal tolerance by the
+        # estimate, which may be ~0.1 m off (else the truth often lies just outside).
+        occupied_goal_margin = 0.1
         blocked_stop_short = 0.3
         segments: list[Segment] = []
         shortest = shortest_lengths(world, goals)
@@ -597,11 +609,12 @@ class Mission:
                     v, w, status = 0.0, 0.0, "no_valid_trajectory"
                 t4 = time.process_time()
                 cpu["dwa"] += t4 - t3
-                near_goal = math.dist(pose[:2], goal) <= cfg.goal_tolerance
+                # Within the goal tolerance by the estimate, with room for its error.
+                near_goal = math.dist(pose[:2], goal) <= cfg.goal_tolerance - occupied_goal_margin
                 if status == "goal_reached" and math.dist(path[-1, :2], goal) > 1e-6 and near_goal:
                     # Someone stands on the goal and the robot is as close as they allow,
-                    # within the goal tolerance: the waypoint is reached (waiting would make
-                    # a person who waits for the robot wait for ever).
+                    # well within the goal tolerance: the waypoint is reached (waiting would
+                    # make a person who waits for the robot wait for ever).
                     seg.end = "goal_reached"
                     break
                 if status == "goal_reached" and math.dist(path[-1, :2], goal) > 1e-6:
@@ -676,8 +689,10 @@ class Mission:
         grid, origin, res = world.occupancy(resolution=0.05)
         costmap = _egm.Costmap(grid, res, origin, self._costmap_config(r_robot))
         # Camera-only setups: a no-return bin means "nothing within the camera's range".
-        over = None if cfg.setup != "LRFB_C" else json.dumps({"no_return_range": cfg.camera_range})
-        slam = _egm.Slam(cfg.mapper, over, particles=cfg.particles, seed=cfg.seed)
+        over = {"map_visit_limit": cfg.map_visit_limit}
+        if cfg.setup == "LRFB_C":
+            over["no_return_range"] = cfg.camera_range
+        slam = _egm.Slam(cfg.mapper, json.dumps(over), particles=cfg.particles, seed=cfg.seed)
         cpu = dict.fromkeys(MODULES, 0.0)
         # SLAM's frame starts at its first pose; the map is anchored at the known home pose
         # (as an operator places a map), so that map = world frame for phase 2 and the truth.

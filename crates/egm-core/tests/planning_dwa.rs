@@ -442,3 +442,56 @@ fn drives_out_when_scan_points_lie_within_the_margin() {
         .expect("step");
     assert!(cmd.v <= 1e-9, "does not drive into the corner: {cmd:?}");
 }
+
+/// A robot at rest facing away from a new path: with `rotate_to_path` it turns on the spot
+/// and then drives the path; without it, DWA drives a loop to turn onto it.
+#[test]
+fn rotates_onto_a_path_behind_it_before_driving() {
+    let map = room(8.0, 6.0, &[]);
+    let cm = Costmap::from_map(&map, CostmapConfig::default()).expect("costmap");
+    let start = Pose2::new(4.0, 3.0, 0.0);
+    let goal = Pose2::new(1.5, 3.0, 0.0);
+    let path = plan(&cm, &start, &goal, PlannerAlgorithm::Astar)
+        .expect("plan")
+        .poses;
+    // Distance driven until the robot heads along the path (within 15°), and in total.
+    let drive = |rotate: Option<f64>| {
+        let cfg = DwaConfig {
+            rotate_to_path: rotate,
+            ..DwaConfig::default()
+        };
+        let mut dwa = Dwa::new(cfg.clone()).expect("dwa");
+        let mut robot = Robot::new(start);
+        let (mut before_aligned, mut total, mut aligned) = (0.0, 0.0, false);
+        for _ in 0..1200 {
+            let cmd = dwa
+                .step(&cm, &robot.pose, (robot.v, robot.w), &path, &[])
+                .expect("step");
+            if cmd.status == DwaStatus::GoalReached {
+                return (before_aligned, total, true);
+            }
+            let before = robot.pose;
+            robot.apply(cmd.v, cmd.w, DT, cfg.acc_lim_x, cfg.acc_lim_theta);
+            let d = (robot.pose.x - before.x).hypot(robot.pose.y - before.y);
+            total += d;
+            let heading_err =
+                egm_core::geometry::normalize_angle(robot.pose.theta - std::f64::consts::PI);
+            aligned |= heading_err.abs() < 15f64.to_radians();
+            if !aligned {
+                before_aligned += d;
+            }
+        }
+        (before_aligned, total, false)
+    };
+    let (turn_dist, with_total, with_reached) = drive(Some(std::f64::consts::FRAC_PI_4));
+    let (loop_dist, without_total, without_reached) = drive(None);
+    assert!(with_reached && without_reached);
+    assert!(turn_dist < 0.02, "drove {turn_dist:.3} m while turning");
+    assert!(loop_dist > 0.2, "without the option it drives a loop");
+    // The straight line is 2.5 m; the turn on the spot adds nothing.
+    assert!(with_total < 2.6, "{with_total:.2} m");
+    assert!(
+        without_total > with_total,
+        "{without_total:.2} vs {with_total:.2}"
+    );
+}

@@ -134,6 +134,12 @@ impl LaserLog {
 
 /// (grid, resolution, origin) as returned by `Slam.map()`.
 type MapTuple<'py> = (Bound<'py, PyArray2<f32>>, f64, (f64, f64, f64));
+type CountsTuple<'py> = (
+    Bound<'py, PyArray2<f32>>,
+    Bound<'py, PyArray2<f32>>,
+    f64,
+    (f64, f64, f64),
+);
 
 /// The RBPF SLAM (GMapping / Enhanced GMapping).
 #[pyclass(module = "egm_py._egm", name = "Slam")]
@@ -255,6 +261,21 @@ impl PySlam {
         let m = py.detach(|| self.slam.map());
         let arr = PyArray1::from_vec(py, m.data).reshape([m.height, m.width])?;
         Ok((arr, m.resolution, (m.origin.x, m.origin.y, m.origin.theta)))
+    }
+
+    /// The best particle's raw counts behind `map()`: (hits (H, W) float32, visits (H, W)
+    /// float32, resolution, origin). A cell's reflection probability is hits / visits;
+    /// `map()` marks it occupied above the config's `map_occupied_threshold`.
+    fn map_counts<'py>(&self, py: Python<'py>) -> PyResult<CountsTuple<'py>> {
+        let (hits, visits) = py.detach(|| self.slam.map_counts());
+        let (h, w) = (hits.height, hits.width);
+        let o = (hits.origin.x, hits.origin.y, hits.origin.theta);
+        Ok((
+            PyArray1::from_vec(py, hits.data).reshape([h, w])?,
+            PyArray1::from_vec(py, visits.data).reshape([h, w])?,
+            hits.resolution,
+            o,
+        ))
     }
 
     /// Writes map.yaml + map.pgm (map_server) and, if given, a PNG.

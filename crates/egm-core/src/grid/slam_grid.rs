@@ -18,8 +18,9 @@ const CELLS_PER_TILE: usize = (TILE_CELLS * TILE_CELLS) as usize;
 /// Sub-cell position unit: a cell edge is 65536 units.
 const SUB: f64 = 65536.0;
 
-/// 6 bytes: counts saturate at 255 (both are halved, keeping the ratio, so the map can
-/// still change), the hit mean is a fixed-point offset inside the cell.
+/// 6 bytes: when the visits reach the grid's `visit_limit` (at most 255) both counts are
+/// halved, keeping the ratio, so the newest observations weigh most and the map can still
+/// change; the hit mean is a fixed-point offset inside the cell.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Cell {
     pub hits: u8,
@@ -43,10 +44,10 @@ impl Cell {
     }
 
     #[inline]
-    fn saturate(&mut self) {
-        if self.visits == u8::MAX {
-            self.visits = 128;
-            self.hits = (self.hits as u16).div_ceil(2) as u8;
+    fn saturate(&mut self, visit_limit: u8) {
+        if self.visits >= visit_limit {
+            self.visits = self.visits.div_ceil(2);
+            self.hits = self.hits.div_ceil(2);
         }
     }
 }
@@ -79,6 +80,7 @@ impl Tile {
 #[derive(Clone)]
 pub struct SlamGrid {
     occupied_threshold: f32,
+    visit_limit: u8,
     resolution: f64,
     inv_res: f64,
     /// Tile coordinates of `tiles[0]`, and the table's size in tiles.
@@ -95,6 +97,7 @@ impl SlamGrid {
     pub fn new(resolution: f64, occupied_threshold: f32) -> Self {
         SlamGrid {
             occupied_threshold,
+            visit_limit: u8::MAX,
             resolution,
             inv_res: 1.0 / resolution,
             tx0: 0,
@@ -103,6 +106,14 @@ impl SlamGrid {
             nty: 0,
             tiles: Vec::new(),
         }
+    }
+
+    /// The same grid whose cells halve their counts when the visits reach `limit` (≥ 2;
+    /// the default is 255, the most a cell holds). A small limit makes the map forget: a
+    /// cell seen occupied for a while and then free about as often turns free.
+    pub fn with_visit_limit(mut self, limit: u8) -> Self {
+        self.visit_limit = limit.max(2);
+        self
     }
 
     pub fn resolution(&self) -> f64 {
@@ -245,8 +256,9 @@ impl SlamGrid {
     /// A beam passed through the cell.
     #[inline]
     pub fn mark_free(&mut self, cx: i32, cy: i32) {
+        let limit = self.visit_limit;
         self.update_cell(cx, cy, |c| {
-            c.saturate();
+            c.saturate(limit);
             c.visits += 1;
         });
     }
@@ -258,8 +270,9 @@ impl SlamGrid {
             ((x * self.inv_res - cx as f64) * SUB).clamp(0.0, SUB - 1.0),
             ((y * self.inv_res - cy as f64) * SUB).clamp(0.0, SUB - 1.0),
         );
+        let limit = self.visit_limit;
         self.update_cell(cx, cy, |c| {
-            c.saturate();
+            c.saturate(limit);
             c.visits += 1;
             c.hits += 1;
             let n = c.hits as f64;
@@ -310,6 +323,25 @@ impl SlamGrid {
     /// 1 where the reflection probability exceeds `occupied_threshold`, 0 where observed and
     /// not, -1 where never observed.
     pub fn to_occupancy_map(&self, occupied_threshold: f32) -> OccupancyMap {
+        self.render(|c| match c.occupancy() {
+            Some(p) if p > occupied_threshold => 1.0,
+            Some(_) => 0.0,
+            None => OccupancyMap::UNKNOWN,
+        })
+    }
+
+    /// The observed area's raw counts: (hits, visits) per cell over the same extent as
+    /// [`SlamGrid::to_occupancy_map`] (both 0 where never observed).
+    pub fn to_counts(&self) -> (OccupancyMap, OccupancyMap) {
+        (
+            self.render(|c| c.hits as f32),
+            self.render(|c| c.visits as f32),
+        )
+    }
+
+    /// The bounding box of the written tiles as a map whose cell values are `value(cell)`
+    /// (`value(Cell::default())` where nothing was written).
+    fn render(&self, value: impl Fn(&Cell) -> f32) -> OccupancyMap {
         let (mut a, mut b, mut c, mut d) = (i32::MAX, i32::MAX, i32::MIN, i32::MIN);
         for ty in 0..self.nty {
             for tx in 0..self.ntx {
@@ -318,26 +350,24 @@ impl SlamGrid {
                 }
             }
         }
+        let empty = value(&Cell::default());
         if a == i32::MAX {
             return OccupancyMap {
                 width: 1,
                 height: 1,
                 resolution: self.resolution,
                 origin: Pose2::IDENTITY,
-                data: vec![OccupancyMap::UNKNOWN],
+                data: vec![empty],
             };
         }
         let (cx0, cy0) = ((a + self.tx0) << TILE_SHIFT, (b + self.ty0) << TILE_SHIFT);
         let w = ((c - a + 1) << TILE_SHIFT) as usize;
         let h = ((d - b + 1) << TILE_SHIFT) as usize;
-        let mut data = vec![OccupancyMap::UNKNOWN; w * h];
+        let mut data = vec![empty; w * h];
         for r in 0..h {
             for col in 0..w {
-                if let Some(p) = self
-                    .cell(cx0 + col as i32, cy0 + r as i32)
-                    .and_then(Cell::occupancy)
-                {
-                    data[r * w + col] = if p > occupied_threshold { 1.0 } else { 0.0 };
+                if let Some(cell) = self.cell(cx0 + col as i32, cy0 + r as i32) {
+                    data[r * w + col] = value(cell);
                 }
             }
         }
@@ -408,6 +438,33 @@ mod tests {
     fn counts_saturate_without_overflow() {
         let mut g = SlamGrid::new(0.1, 0.2);
         for _ in 0..1000 {
+            g.integrate((0.0, 0.0), &[(1.0, 0.0)], &[true]);
+        }
+        let (cx, cy) = g.world_to_cell(1.0, 0.0);
+        assert_eq!(g.cell(cx, cy).and_then(Cell::occupancy), Some(1.0));
+    }
+
+    /// A person stands in a cell for 20 scans, leaves, and the cell is then seen free 57
+    /// times (what the complex office's walker left on the map): with all counts kept
+    /// it stays occupied (20/77 > 0.25); with a visit limit of 32 it turns free.
+    #[test]
+    fn a_visit_limit_forgets_a_person_who_left() {
+        let ratio = |limit: u8| {
+            let mut g = SlamGrid::new(0.1, 0.25).with_visit_limit(limit);
+            for _ in 0..20 {
+                g.integrate((0.0, 0.0), &[(1.0, 0.0)], &[true]);
+            }
+            for _ in 0..57 {
+                g.integrate((0.0, 0.0), &[(2.0, 0.0)], &[true]);
+            }
+            let (cx, cy) = g.world_to_cell(1.0, 0.0);
+            g.cell(cx, cy).and_then(Cell::occupancy).expect("observed")
+        };
+        assert!(ratio(u8::MAX) > 0.25, "{}", ratio(u8::MAX));
+        assert!(ratio(32) < 0.15, "{}", ratio(32));
+        // A wall seen every time stays a wall.
+        let mut g = SlamGrid::new(0.1, 0.25).with_visit_limit(4);
+        for _ in 0..100 {
             g.integrate((0.0, 0.0), &[(1.0, 0.0)], &[true]);
         }
         let (cx, cy) = g.world_to_cell(1.0, 0.0);

@@ -72,6 +72,13 @@ pub struct DwaConfig {
     pub footprint_radius: f64,
     /// The local goal is the path point this far (m) ahead of the robot along the path.
     pub local_goal_distance: f64,
+    /// Rotate in place first when the path point `rotate_lookahead` ahead lies more than
+    /// this (rad) off the heading, until it lies within a third of it (nav2's
+    /// RotationShimController); `None` = off, as ROS' DWA. Without it a robot that stands
+    /// facing away from a new path drives a loop to turn onto it.
+    pub rotate_to_path: Option<f64>,
+    /// See `rotate_to_path`, m (0.5).
+    pub rotate_lookahead: f64,
 }
 
 impl Default for DwaConfig {
@@ -102,6 +109,8 @@ impl Default for DwaConfig {
             robot_radius: 0.3,
             footprint_radius: 0.25,
             local_goal_distance: 2.0,
+            rotate_to_path: None,
+            rotate_lookahead: 0.5,
         }
     }
 }
@@ -164,6 +173,16 @@ impl DwaConfig {
             ));
         }
         pos("local_goal_distance", self.local_goal_distance)?;
+        if let Some(a) = self.rotate_to_path {
+            if !(a.is_finite() && a > 0.0 && a < std::f64::consts::PI) {
+                return Err(EgmError::invalid(
+                    "rotate_to_path",
+                    a,
+                    "must be in (0, pi) rad, or null (off)",
+                ));
+            }
+        }
+        pos("rotate_lookahead", self.rotate_lookahead)?;
         Ok(())
     }
 }
@@ -279,6 +298,8 @@ pub struct Dwa {
     turn_sign: f64,
     drive_sign: f64,
     osc_anchor: Pose2,
+    /// Turning in place onto the path (`rotate_to_path`).
+    rotating: bool,
 }
 
 impl Dwa {
@@ -293,6 +314,7 @@ impl Dwa {
             turn_sign: 0.0,
             drive_sign: 0.0,
             osc_anchor: Pose2::IDENTITY,
+            rotating: false,
         })
     }
 
@@ -306,6 +328,7 @@ impl Dwa {
         self.latched_goal = None;
         self.turn_sign = 0.0;
         self.drive_sign = 0.0;
+        self.rotating = false;
     }
 
     /// One control step. `pose` is `base_link` in `map`, `(v, w)` the current velocity,
@@ -373,14 +396,10 @@ impl Dwa {
                     valid: 0,
                 });
             }
-            // Turn at the speed from which the robot can still stop on the heading.
-            let w_stop = (2.0 * c.acc_lim_theta * err.abs())
-                .sqrt()
-                .min(c.max_vel_theta);
             let target = if err.abs() <= c.yaw_goal_tolerance {
                 0.0
             } else {
-                w_stop * err.signum()
+                stopping_turn_rate(&c, err)
             };
             let dw = c.acc_lim_theta * c.sim_period;
             let w = target.clamp(w0 - dw, w0 + dw);
@@ -415,6 +434,14 @@ impl Dwa {
         let local = &path[closest..=lg];
         let local_goal = path[lg];
 
+        let reach = c.max_vel_x.max(-c.min_vel_x) * c.sim_time + c.robot_radius + cm.resolution;
+        self.mask
+            .build(pose, reach, cm.resolution, c.robot_radius, scan_points);
+
+        if let Some(cmd) = self.rotate_onto_path(cm, pose, velocity, &path[closest..]) {
+            return Ok(cmd);
+        }
+
         // The dynamic window.
         let dv = c.acc_lim_x * c.sim_period;
         let dw = c.acc_lim_theta * c.sim_period;
@@ -422,10 +449,6 @@ impl Dwa {
         let v_lo = (v0 - dv).max(c.min_vel_x).min(v_hi);
         let w_hi = (w0 + dw).min(c.max_vel_theta).max(-c.max_vel_theta);
         let w_lo = (w0 - dw).max(-c.max_vel_theta).min(w_hi);
-
-        let reach = c.max_vel_x.max(-c.min_vel_x) * c.sim_time + c.robot_radius + cm.resolution;
-        self.mask
-            .build(pose, reach, cm.resolution, c.robot_radius, scan_points);
 
         // The heading point only makes sense while the goal is farther than it; close to
         // the goal it would reward standing still facing it (ROS turns it off there too).
@@ -514,6 +537,59 @@ impl Dwa {
         }
     }
 
+    /// `rotate_to_path`: brake and turn toward the path point `rotate_lookahead` ahead on
+    /// `path` (from the closest pose on), while it lies off the heading; `None` hands over
+    /// to the sampling (aligned, off, or the turn is not free).
+    fn rotate_onto_path(
+        &mut self,
+        cm: &Costmap,
+        pose: &Pose2,
+        (v0, w0): (f64, f64),
+        path: &[Pose2],
+    ) -> Option<DwaCommand> {
+        let c = self.config.clone();
+        let threshold = c.rotate_to_path?;
+        let mut along = 0.0;
+        let mut target = None;
+        for w in path.windows(2) {
+            along += (w[1].x - w[0].x).hypot(w[1].y - w[0].y);
+            if along >= c.rotate_lookahead {
+                target = Some(w[1]);
+                break;
+            }
+        }
+        // Too near the goal to tell a heading: the goal latch takes over there.
+        let Some(t) = target else {
+            self.rotating = false;
+            return None;
+        };
+        let err = normalize_angle((t.y - pose.y).atan2(t.x - pose.x) - pose.theta);
+        self.rotating = if self.rotating {
+            err.abs() > threshold / 3.0
+        } else {
+            err.abs() > threshold
+        };
+        if !self.rotating {
+            return None;
+        }
+        let v = brake(v0, c.acc_lim_x * c.sim_period);
+        let dw = c.acc_lim_theta * c.sim_period;
+        let w = stopping_turn_rate(&c, err).clamp(w0 - dw, w0 + dw);
+        // The braking distance and the turn must be free (a disc turning in place is,
+        // unless a scan point lies within its footprint).
+        let max_cost = self.simulate(cm, pose, v, w)?;
+        std::mem::swap(&mut self.best, &mut self.traj);
+        self.note_command(pose, v, w);
+        Some(DwaCommand {
+            v,
+            w,
+            status: DwaStatus::Moving,
+            score: c.occdist_scale * max_cost,
+            samples: 1,
+            valid: 1,
+        })
+    }
+
     /// Simulates (v, w) from `pose` into `self.traj`; `None` on collision or leaving the
     /// map, else the score of the obstacle critic (highest cost met, plus the price of the
     /// points spent escaping).
@@ -600,6 +676,15 @@ impl Dwa {
             self.osc_anchor = *pose;
         }
     }
+}
+
+/// The turn rate toward a heading `err` (rad) away from which the robot can still stop on
+/// that heading.
+fn stopping_turn_rate(c: &DwaConfig, err: f64) -> f64 {
+    (2.0 * c.acc_lim_theta * err.abs())
+        .sqrt()
+        .min(c.max_vel_theta)
+        * err.signum()
 }
 
 /// A speed after braking at most `dv` toward zero.

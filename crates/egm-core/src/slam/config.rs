@@ -96,6 +96,12 @@ pub struct SlamConfig {
     /// Cells whose reflection probability exceeds this are occupied in the saved map
     /// (GMapping ROS `occ_thresh`).
     pub map_occupied_threshold: f32,
+    /// A cell's hit and visit counts are halved (keeping their ratio) when its visits
+    /// reach this, so only about the last `map_visit_limit` observations decide it (2 to
+    /// 255). 255 keeps nearly everything, as GMapping does; a small limit lets the map
+    /// forget a person who stood still and left, once the cell has been seen free again
+    /// (like OctoMap's clamping).
+    pub map_visit_limit: u8,
 }
 
 impl Default for SlamConfig {
@@ -119,6 +125,7 @@ impl Default for SlamConfig {
             interpolate_trajectory: true,
             seed: 0,
             map_occupied_threshold: 0.25,
+            map_visit_limit: u8::MAX,
         }
     }
 }
@@ -199,6 +206,13 @@ impl SlamConfig {
                 return Err(EgmError::invalid(n, v, "must be finite and >= 0"));
             }
         }
+        if self.map_visit_limit < 2 {
+            return Err(EgmError::invalid(
+                "map_visit_limit",
+                self.map_visit_limit,
+                "must be between 2 and 255",
+            ));
+        }
         self.motion.validate()?;
         if let ResamplingPolicy::Ess { threshold } = self.resampling.policy {
             if !(0.0..=1.0).contains(&threshold) {
@@ -255,5 +269,7 @@ mod tests {
         assert!(SlamConfig::from_json(r#"{"particles": -3}"#).is_err());
         assert!(SlamConfig::from_json(r#"{"resolution": -0.05}"#).is_err());
         assert!(SlamConfig::from_json(r#"{"obs_gain_particles": 0}"#).is_err());
+        assert!(SlamConfig::from_json(r#"{"map_visit_limit": 1}"#).is_err());
+        assert!(SlamConfig::from_json(r#"{"map_visit_limit": 256}"#).is_err());
     }
 }

@@ -70,7 +70,8 @@ pub struct Slam {
 impl Slam {
     pub fn new(cfg: SlamConfig) -> Result<Self> {
         cfg.validate()?;
-        let grid = SlamGrid::new(cfg.resolution, score_config(&cfg).occupied_threshold);
+        let grid = SlamGrid::new(cfg.resolution, score_config(&cfg).occupied_threshold)
+            .with_visit_limit(cfg.map_visit_limit);
         let root = TrajectoryNode::new(Pose2::IDENTITY, None);
         let particles = (0..cfg.particles)
             .map(|_| Particle {
@@ -290,6 +291,11 @@ impl Slam {
         self.particles[self.best_index()]
             .map
             .to_occupancy_map(self.cfg.map_occupied_threshold)
+    }
+
+    /// The best particle's raw counts behind [`Slam::map`]: (hits, visits) per cell.
+    pub fn map_counts(&self) -> (OccupancyMap, OccupancyMap) {
+        self.particles[self.best_index()].map.to_counts()
     }
 
     /// Tiles alive across all particles (shared ones once) and their bytes.
