@@ -74,6 +74,8 @@ def test_navigation_trajectory_follows_the_truth(short_run):
         ("amcl_max_particles", 10),
         ("height_band", (1.0, 0.5)),
         ("scenario", "no_such_scenario"),
+        ("map_visit_limit", 1),
+        ("map_visit_limit", 300),
     ],
 )
 def test_bad_config_values_raise_value_error(field, value):

@@ -119,6 +119,13 @@ def test_api_exposes_particles_map_and_trajectory(tmp_path):
     traj = slam.trajectory()
     assert traj.shape == (80, 4)
     assert np.allclose(traj[:, 0], log.stamps)
+    # The counts behind the map: same extent, occupied exactly where hits/visits > 0.25.
+    hits, visits, res2, origin2 = slam.map_counts()
+    assert hits.shape == visits.shape == grid.shape and (res2, origin2) == (res, origin)
+    assert (hits <= visits).all()
+    p = np.divide(hits, visits, out=np.zeros_like(hits), where=visits > 0)
+    assert np.array_equal(grid > 0.5, (visits > 0) & (p > 0.25))
+    assert np.array_equal(grid < 0, visits == 0)
 
 
 def test_cli_slam_writes_outputs(tmp_path):

@@ -31,7 +31,7 @@ from egm_py import stats
 from egm_py.sweep import Cell, run_sweep
 
 #: Bump when a change alters results: it goes into every cell's config hash.
-VERSION = "2"
+VERSION = "3"
 SETUPS = ("AS", "FB_CL", "LRFB_C", "FB_L")
 ENVIRONMENTS = ("simple", "moderate", "complex")
 MAPPERS = ("egm", "gm")

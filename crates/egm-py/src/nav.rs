@@ -381,9 +381,10 @@ fn path_of(path: PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Pose2>> {
 /// Returns the path, shape (N, 3); ValueError when an end is outside, in lethal or
 /// inscribed space, or unreachable. With `goal_tolerance` > 0 (m) a goal in lethal or
 /// inscribed space is replaced by the first free cell within that distance: the path then
-/// ends short of the goal.
+/// ends short of the goal. `cost_factor` weighs the costmap's cost against distance
+/// (global_planner's 3 when None; navfn's 0.8 takes shorter paths nearer obstacles).
 #[pyfunction]
-#[pyo3(signature = (costmap, start, goal, algorithm="astar", goal_tolerance=0.0))]
+#[pyo3(signature = (costmap, start, goal, algorithm="astar", goal_tolerance=0.0, cost_factor=None))]
 fn plan<'py>(
     py: Python<'py>,
     costmap: PyRef<'_, PyCostmap>,
@@ -391,6 +392,7 @@ fn plan<'py>(
     goal: (f64, f64, f64),
     algorithm: &str,
     goal_tolerance: f64,
+    cost_factor: Option<f64>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let s = pose_of(start, "start")?;
     let g = pose_of(goal, "goal")?;
@@ -398,10 +400,12 @@ fn plan<'py>(
     let cm = &costmap.cm;
     let plan = py
         .detach(|| {
+            let defaults = GlobalPlannerConfig::default();
             GlobalPlanner::new(GlobalPlannerConfig {
                 algorithm,
                 goal_tolerance,
-                ..Default::default()
+                cost_factor: cost_factor.unwrap_or(defaults.cost_factor),
+                ..defaults
             })?
             .plan(cm, &s, &g)
         })
