@@ -184,6 +184,13 @@ fn bad_inputs_are_errors() {
         ..Default::default()
     })
     .is_err());
+    for bad in [0.0, 3.5, f64::NAN] {
+        assert!(Dwa::new(DwaConfig {
+            rotate_to_path: Some(bad),
+            ..Default::default()
+        })
+        .is_err());
+    }
 }
 
 /// The control loop of a mission: scan → costmap → replan if the path is blocked → DWA.
