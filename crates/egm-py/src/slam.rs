@@ -255,8 +255,8 @@ impl PySlam {
         PyArray1::from_vec(py, flat).reshape([w.len(), 4])
     }
 
-    /// The best particle's map: (probabilities (H, W) float32 with -1 = unknown, row 0 at
-    /// the bottom; resolution; origin (x, y, θ)).
+    /// The best particle's map: (occupancy (H, W) float32: 1 occupied, 0 free, -1 unknown,
+    /// row 0 at the bottom; resolution; origin (x, y, θ)). `map_counts()` has the counts.
     fn map<'py>(&self, py: Python<'py>) -> PyResult<MapTuple<'py>> {
         let m = py.detach(|| self.slam.map());
         let arr = PyArray1::from_vec(py, m.data).reshape([m.height, m.width])?;
