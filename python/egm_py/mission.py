@@ -688,9 +688,9 @@ class Mission:
         r_robot = world.robot_size[0]
         grid, origin, res = world.occupancy(resolution=0.05)
         costmap = _egm.Costmap(grid, res, origin, self._costmap_config(r_robot))
-        # Camera-only setups: a no-return bin means "nothing within the camera's range".
         over = {"map_visit_limit": cfg.map_visit_limit}
         if cfg.setup == "LRFB_C":
+            # Camera-only: a no-return bin means "nothing within the camera's range".
             over["no_return_range"] = cfg.camera_range
         slam = _egm.Slam(cfg.mapper, json.dumps(over), particles=cfg.particles, seed=cfg.seed)
         cpu = dict.fromkeys(MODULES, 0.0)
