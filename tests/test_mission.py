@@ -9,7 +9,14 @@ import numpy as np
 import pytest
 from egm_py import _egm
 from egm_py.cli import main
-from egm_py.mission import Mission, MissionConfig
+from egm_py.mission import (
+    REFERENCE_CLEARANCE,
+    Mission,
+    MissionConfig,
+    path_length,
+    shortest_paths,
+)
+from egm_py.sim import World, scenario_path
 
 
 @pytest.fixture(scope="module")
@@ -136,3 +143,25 @@ def test_low_band_keeps_only_what_the_main_scan_misses():
     assert out.dtype == np.float32
     np.testing.assert_array_equal(np.isnan(out), [True, False, False, True])
     np.testing.assert_allclose(out[1:3], [1.00, 0.90])
+
+
+def test_the_reference_path_keeps_its_clearance_from_the_true_geometry():
+    w = World.from_file(str(scenario_path("complex")), setup="none", seed=0)
+    r = w.robot_size[0]
+    goals = list(w.waypoints)
+    paths = shortest_paths(w, goals)
+    start = w.home[:2]
+    for goal, path in zip(goals, paths, strict=True):
+        assert path is not None
+        assert np.allclose(path[0], start, atol=0.02) and np.allclose(path[-1], goal, atol=0.02)
+        assert path_length(path) >= math.dist(start, goal) - 1e-9
+        # Every point of every straight piece, checked against the exact footprints.
+        pieces = zip(path[:-1], path[1:], strict=True)
+        steps = [np.linspace(a, b, 2 + int(math.dist(a, b) / 5e-3)) for a, b in pieces]
+        pts = np.concatenate(steps)
+        assert w.clearance(pts).min() >= r + REFERENCE_CLEARANCE
+        start = goal
+    # P4 -> P5 squeezes between the diamond and the round table with a few cm to spare; a
+    # robot that keeps 10 cm goes round the middle desk instead.
+    assert path_length(paths[5]) < 10.0
+    assert path_length(shortest_paths(w, goals[4:6], clearance=0.10)[1]) > 11.0

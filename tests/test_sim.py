@@ -88,6 +88,25 @@ def test_occupancy_of_the_true_world():
         w.occupancy(inflation=-1.0)
 
 
+def test_clearance_is_the_distance_to_what_occupancy_rasterizes():
+    w = World.from_file(SIMPLE, setup="none", seed=0)
+    data, origin, res = w.occupancy(resolution=0.05)
+    rows, cols = np.mgrid[0 : data.shape[0] : 7, 0 : data.shape[1] : 7]
+    pts = np.column_stack(
+        [origin[0] + (cols.ravel() + 0.5) * res, origin[1] + (rows.ravel() + 0.5) * res]
+    )
+    d = w.clearance(pts)
+    occupied = data[rows.ravel(), cols.ravel()] == 1.0
+    # occupancy marks the cells whose centre lies within half a cell of a footprint.
+    assert occupied.any() and (~occupied).any()
+    assert (d[occupied] <= res / 2 + 1e-9).all() and (d[~occupied] > res / 2).all()
+    assert w.clearance(np.array([w.home[:2]]))[0] > 0.5
+    with pytest.raises(ValueError, match="point"):
+        w.clearance(np.array([[np.nan, 1.0]]))
+    with pytest.raises(ValueError, match=r"\(N, 2\)"):
+        w.clearance(np.zeros((3, 3)))
+
+
 def test_occupancy_in_a_height_band_sees_what_a_lidar_plane_cuts():
     w = World.from_file(str(scenario_path("complex")), setup="none", seed=0)
     body, origin, res = w.occupancy(resolution=0.05)

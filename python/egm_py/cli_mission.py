@@ -11,7 +11,14 @@ from pathlib import Path
 
 import numpy as np
 
-from egm_py.mission import MODULES, Fusion, Mission, MissionConfig, PhaseResult
+from egm_py.mission import (
+    MODULES,
+    REFERENCE_CLEARANCE,
+    Fusion,
+    Mission,
+    MissionConfig,
+    PhaseResult,
+)
 
 
 def register(sub) -> None:
@@ -77,7 +84,9 @@ def phase_table(ph: PhaseResult) -> list[str]:
         "",
         f"Distance / shortest collision-free path: {_fmt(ratio, 3)}"
         f" ({_fmt((ratio - 1) * 100, 1)}% longer)."
-        " Shortest = A* on the true-world raster (robot radius inscribed), string-pulled."
+        " Shortest = the shortest path that keeps the robot's disc"
+        f" {REFERENCE_CLEARANCE * 100:.0f} cm from every true footprint present at the start"
+        " (A* on a configuration-space raster, string-pulled)."
         " Collisions = contacts while the robot translated; struck = a walking person ran"
         " into the robot while it stood or turned in place.",
     ]
@@ -188,9 +197,13 @@ def plot_trajectory(path: Path, grid, res, origin, phases, waypoints, home) -> N
         else:
             ax.plot(tr[:, 1], tr[:, 2], "-", color="green", lw=2.0, label="navigation: truth")
             ax.plot(es[:, 1], es[:, 2], "--", color="orange", lw=1.2, label="navigation: AMCL")
+            refs = [s._reference for s in ph.segments if s._reference is not None]
+            for k, ref in enumerate(refs):
+                label = "shortest collision-free path" if k == 0 else None
+                ax.plot(ref[:, 0], ref[:, 1], ":", color="black", lw=1.2, label=label)
     _draw_waypoints(ax, waypoints, home)
     ax.legend(loc="upper right", fontsize=8)
-    ax.set_title("Trajectories: ground truth vs AMCL estimate")
+    ax.set_title("Navigation: ground truth, AMCL estimate and the shortest collision-free path")
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

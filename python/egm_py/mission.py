@@ -161,6 +161,8 @@ class Segment:
     end: str = ""  # goal_reached / timeout / exhausted
     _err: list = field(default_factory=list, repr=False)
     _ovl: list = field(default_factory=list, repr=False)
+    #: The shortest collision-free path (N, 2) behind `shortest` (None: no path).
+    _reference: np.ndarray | None = field(default=None, repr=False)
 
     def close(self) -> None:
         if self._err:
@@ -357,13 +359,15 @@ def scan_points(pose, angle_min, angle_inc, ranges, max_range) -> np.ndarray:
     return np.column_stack([pose[0] + r * np.cos(a), pose[1] + r * np.sin(a)])
 
 
-def _line_free(costs: np.ndarray, origin, res: float, a, b) -> bool:
-    """True when every cell along the segment a-b is below the inscribed cost (253)."""
-    n = max(2, int(math.hypot(b[0] - a[0], b[1] - a[1]) / (res / 2)) + 1)
+def _line_free(costs: np.ndarray, origin, res: float, a, b, step: float | None = None) -> bool:
+    """True when every cell along the segment a-b is below the inscribed cost (253),
+    sampled every `step` m (default half a cell)."""
+    step = res / 2 if step is None else step
+    n = max(2, int(math.hypot(b[0] - a[0], b[1] - a[1]) / step) + 1)
     xs = np.linspace(a[0], b[0], n)
     ys = np.linspace(a[1], b[1], n)
-    cols = ((xs - origin[0]) / res).astype(int)
-    rows = ((ys - origin[1]) / res).astype(int)
+    cols = np.floor((xs - origin[0]) / res).astype(int)
+    rows = np.floor((ys - origin[1]) / res).astype(int)
     h, w = costs.shape
     if cols.min() < 0 or rows.min() < 0 or cols.max() >= w or rows.max() >= h:
         return False
@@ -388,36 +392,63 @@ def _free_prefix(costmap, path: np.ndarray, stop_short: float) -> np.ndarray | N
     return path[:keep] if keep >= 2 else None
 
 
-def shortest_lengths(world: World, goals) -> list[float]:
-    """Per leg (home -> P0 -> ...), the shortest collision-free path on the true world: A* on
-    the true raster (robot radius as the inscribed radius), then string-pulled (greedy
-    line-of-sight shortcuts), since an 8-connected grid path is up to 8% longer."""
+# The reference path keeps the robot's disc this far (m) from every true footprint, on a
+# configuration-space raster with cells this small (m).
+REFERENCE_CLEARANCE = 0.01
+REFERENCE_RESOLUTION = 0.02
+
+
+def shortest_paths(
+    world: World,
+    goals,
+    clearance: float = REFERENCE_CLEARANCE,
+    resolution: float = REFERENCE_RESOLUTION,
+) -> list[np.ndarray | None]:
+    """Per leg (home -> P0 -> ...), the shortest path (N, 2) along which the robot's disc
+    stays `clearance` away from every true footprint present at the start (people, and
+    objects that appear later, left out), or None when there is none.
+
+    A* runs on a configuration-space raster whose free cells lie wholly beyond robot radius
+    + `clearance` of every footprint, so its 8-connected path is collision-free by
+    construction; it is then string-pulled (greedy line-of-sight shortcuts, each checked
+    on the same raster every 1/8 cell), since a grid path is up to 8% longer."""
     r = world.robot_size[0]
-    grid, origin, res = world.occupancy(resolution=0.05)
+    # `occupancy` blocks cells whose centre lies within inflation + res/2 of a footprint;
+    # growing by half the cell's diagonal less half its edge covers the whole cell.
+    grow = r + clearance + resolution * (math.sqrt(2.0) - 1.0) / 2.0
+    grid, origin, res = world.occupancy(resolution=resolution, inflation=grow)
+    tiny = res / 4  # the blocked cells themselves, nothing around them
     cm = _egm.Costmap(
-        grid, res, origin, json.dumps({"robot_radius": r + 0.01, "inflation_radius": r + 0.01})
+        grid, res, origin, json.dumps({"robot_radius": tiny, "inflation_radius": tiny})
     )
     costs = cm.costs()
-    out = []
+    out: list[np.ndarray | None] = []
     start = world.home
     for g in goals:
         goal = (g[0], g[1], 0.0)
         try:
             path = _egm.plan(cm, start, goal, "astar")[:, :2]
         except ValueError:
-            out.append(math.nan)
+            out.append(None)
             start = goal
             continue
-        i, length = 0, 0.0
+        keep, i = [path[0]], 0
         while i < len(path) - 1:
             j = len(path) - 1
-            while j > i + 1 and not _line_free(costs, origin, res, path[i], path[j]):
+            while j > i + 1 and not _line_free(costs, origin, res, path[i], path[j], res / 8):
                 j -= 1
-            length += math.hypot(path[j, 0] - path[i, 0], path[j, 1] - path[i, 1])
+            keep.append(path[j])
             i = j
-        out.append(length)
+        out.append(np.asarray(keep))
         start = goal
     return out
+
+
+def path_length(path: np.ndarray | None) -> float:
+    """Length (m) of a polyline (N, 2); NaN for None."""
+    if path is None:
+        return math.nan
+    return float(np.hypot(*np.diff(path[:, :2], axis=0).T).sum())
 
 
 class Mission:
@@ -530,13 +561,14 @@ class Mission:
         occupied_goal_margin = 0.1
         blocked_stop_short = 0.3
         segments: list[Segment] = []
-        shortest = shortest_lengths(world, goals)
+        reference = shortest_paths(world, goals)
         truth_log, est_log, self.cmd_log = [], [], []
         prev_odom = world.odom_pose
         prev_name = "home"
         vel = (0.0, 0.0)
         for gi, goal in enumerate(goals):
-            seg = Segment(phase, gi, f"{prev_name}→P{gi}", goal, shortest=shortest[gi])
+            seg = Segment(phase, gi, f"{prev_name}→P{gi}", goal)
+            seg.shortest, seg._reference = path_length(reference[gi]), reference[gi]
             prev_name = f"P{gi}"
             t_start = world.time
             contacts0 = len(world.contacts)

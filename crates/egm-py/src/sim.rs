@@ -4,7 +4,8 @@ use crate::errors::to_py;
 use egm_core::geometry::Pose3;
 use egm_core::Pose2;
 use egm_sim::{RasterOptions, Reading};
-use numpy::{IntoPyArray, PyArrayMethods};
+use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray2};
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -233,6 +234,40 @@ impl PyWorld {
         let (w, h) = (m.width, m.height);
         let arr = m.data.into_pyarray(py).reshape([h, w])?;
         Ok((arr.into_any(), pose2(m.origin), m.resolution))
+    }
+
+    /// Distance (m) from each point of `points` (N, 2) to the nearest true footprint that
+    /// `occupancy` with the same arguments would rasterize: 0 inside one, inf when none.
+    #[pyo3(signature = (points, include_pending = false, include_moving = false, band = None))]
+    fn clearance<'py>(
+        &mut self,
+        py: Python<'py>,
+        points: PyReadonlyArray2<'py, f64>,
+        include_pending: bool,
+        include_moving: bool,
+        band: Option<(f64, f64)>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let a = points.as_array();
+        if a.ncols() != 2 {
+            return Err(PyValueError::new_err(format!(
+                "clearance: points must have shape (N, 2), got (N, {})",
+                a.ncols()
+            )));
+        }
+        let pts: Vec<[f64; 2]> = a.rows().into_iter().map(|r| [r[0], r[1]]).collect();
+        let d = self
+            .inner
+            .clearance(
+                &pts,
+                &RasterOptions {
+                    include_pending,
+                    include_moving,
+                    band: band.map(|(lo, hi)| [lo, hi]),
+                    ..RasterOptions::default()
+                },
+            )
+            .map_err(to_py)?;
+        Ok(d.into_pyarray(py))
     }
 
     /// Puts the robot at (x, y, theta), at rest (odometry restarts there).

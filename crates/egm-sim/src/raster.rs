@@ -1,6 +1,7 @@
 //! The true world's collision footprint at the robot's height as an [`OccupancyMap`]: what
 //! navigation uses for the shortest collision-free path and the evaluation for ground truth.
 
+use crate::footprint::Geom;
 use crate::world::World;
 use egm_core::grid::OccupancyMap;
 use egm_core::{EgmError, Pose2, Result};
@@ -59,15 +60,6 @@ impl World {
                 "must be >= 0.005 m",
             ));
         }
-        if let Some([lo, hi]) = opts.band {
-            if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
-                return Err(EgmError::invalid(
-                    "band",
-                    format!("[{lo}, {hi}]"),
-                    "must be finite with z_min <= z_max",
-                ));
-            }
-        }
         let res = opts.resolution;
         let size = self.scenario().size;
         let width = ((size[0] + 2.0 * opts.margin) / res).ceil() as usize;
@@ -75,18 +67,8 @@ impl World {
         let origin = Pose2::new(-opts.margin, -opts.margin, 0.0);
         let mut map = OccupancyMap::new(width, height, res, origin)?;
         map.data.iter_mut().for_each(|c| *c = 0.0);
-        let [lo, hi] = opts.band.unwrap_or([0.0, self.config().robot.height]);
-        let flags = self.part_flags();
         let reach = opts.inflation + res / 2.0;
-        let geoms = self.geoms().to_vec();
-        for (g, (moving, appear)) in geoms.iter().zip(flags) {
-            let pending = !g.active && appear.is_some();
-            if !(g.active || pending && opts.include_pending) || (moving && !opts.include_moving) {
-                continue;
-            }
-            if !g.band_overlaps(lo, hi) {
-                continue;
-            }
+        for g in self.selected_footprints(opts)? {
             let b = g.aabb();
             let c0 = (((b[0] - reach - origin.x) / res).floor().max(0.0)) as usize;
             let r0 = (((b[1] - reach - origin.y) / res).floor().max(0.0)) as usize;
@@ -102,5 +84,62 @@ impl World {
             }
         }
         Ok(map)
+    }
+}
+
+impl World {
+    /// For each point, the distance (m) to the nearest footprint that `opts` selects (the
+    /// same parts as [`World::occupancy_map`]; its resolution, inflation and margin do not
+    /// matter): 0 inside one, infinity when none is selected. The exact check for paths
+    /// planned on a raster.
+    pub fn clearance(&mut self, points: &[[f64; 2]], opts: &RasterOptions) -> Result<Vec<f64>> {
+        if let Some(p) = points
+            .iter()
+            .find(|p| !(p[0].is_finite() && p[1].is_finite()))
+        {
+            return Err(EgmError::invalid(
+                "point",
+                format!("({}, {})", p[0], p[1]),
+                "must be finite",
+            ));
+        }
+        let geoms = self.selected_footprints(opts)?;
+        Ok(points
+            .iter()
+            .map(|p| {
+                geoms
+                    .iter()
+                    .map(|g| g.distance(p[0], p[1]))
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .collect())
+    }
+
+    /// The footprints in `opts.band` (default: the robot's body), active or (with
+    /// `include_pending`) still to appear, people only with `include_moving`.
+    fn selected_footprints(&mut self, opts: &RasterOptions) -> Result<Vec<Geom>> {
+        if let Some([lo, hi]) = opts.band {
+            if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+                return Err(EgmError::invalid(
+                    "band",
+                    format!("[{lo}, {hi}]"),
+                    "must be finite with z_min <= z_max",
+                ));
+            }
+        }
+        let [lo, hi] = opts.band.unwrap_or([0.0, self.config().robot.height]);
+        let flags = self.part_flags();
+        let geoms = self.geoms();
+        Ok(geoms
+            .iter()
+            .zip(flags)
+            .filter(|(g, (moving, appear))| {
+                let pending = !g.active && appear.is_some();
+                (g.active || pending && opts.include_pending)
+                    && (!moving || opts.include_moving)
+                    && g.band_overlaps(lo, hi)
+            })
+            .map(|(g, _)| *g)
+            .collect())
     }
 }
