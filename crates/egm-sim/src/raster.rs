@@ -143,3 +143,66 @@ impl World {
             .collect())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Scenario, SensorSetup, WorldConfig};
+    use std::path::Path;
+
+    const ONE_BOX: &str = r#"
+name = "t"
+size = [6.0, 4.0]
+home = [1.0, 1.0, 0.0]
+waypoints = [[5.0, 3.0]]
+
+[[objects]]
+type = "box"
+name = "b"
+pose = [3.0, 2.0, 0.0]
+size = [1.0, 0.5]
+height = 0.5
+"#;
+
+    fn world() -> World {
+        let sc = Scenario::from_toml_str(ONE_BOX, Path::new("one_box.toml"), 0.27).unwrap();
+        World::new(sc, SensorSetup::none(), WorldConfig::default(), 0).unwrap()
+    }
+
+    #[test]
+    fn clearance_is_the_exact_distance_to_the_nearest_footprint() {
+        let mut w = world();
+        let opts = RasterOptions::default();
+        // The box spans x 2.5..3.5, y 1.75..2.25; the room's walls lie outside 0..6 × 0..4.
+        let d = w
+            .clearance(&[[3.0, 2.0], [3.0, 2.75], [4.0, 2.25], [3.0, 3.5]], &opts)
+            .unwrap();
+        assert_eq!(d[0], 0.0, "inside the box");
+        assert!(
+            (d[1] - 0.5).abs() < 1e-9,
+            "0.5 m above its top edge: {}",
+            d[1]
+        );
+        assert!(
+            (d[2] - 0.5).abs() < 1e-9,
+            "0.5 m right of its corner: {}",
+            d[2]
+        );
+        assert!(
+            d[3] > 0.0 && d[3] <= 0.5 + 1e-9,
+            "the wall at y = 4 or the box: {}",
+            d[3]
+        );
+        // A band above the box leaves only the walls.
+        let high = RasterOptions {
+            band: Some([0.8, 0.9]),
+            ..RasterOptions::default()
+        };
+        assert!(w.clearance(&[[3.0, 2.0]], &high).unwrap()[0] > 1.0);
+        let e = w
+            .clearance(&[[f64::NAN, 1.0]], &opts)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("point"), "{e}");
+    }
+}
