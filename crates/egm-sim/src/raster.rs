@@ -165,8 +165,9 @@ height = 0.5
 "#;
 
     fn world() -> World {
-        let sc = Scenario::from_toml_str(ONE_BOX, Path::new("one_box.toml"), 0.27).unwrap();
-        World::new(sc, SensorSetup::none(), WorldConfig::default(), 0).unwrap()
+        let sc =
+            Scenario::from_toml_str(ONE_BOX, Path::new("one_box.toml"), 0.27).expect("scenario");
+        World::new(sc, SensorSetup::none(), WorldConfig::default(), 0).expect("world")
     }
 
     #[test]
@@ -176,7 +177,7 @@ height = 0.5
         // The box spans x 2.5..3.5, y 1.75..2.25; the room's walls lie outside 0..6 × 0..4.
         let d = w
             .clearance(&[[3.0, 2.0], [3.0, 2.75], [4.0, 2.25], [3.0, 3.5]], &opts)
-            .unwrap();
+            .expect("clearance");
         assert_eq!(d[0], 0.0, "inside the box");
         assert!(
             (d[1] - 0.5).abs() < 1e-9,
@@ -198,10 +199,10 @@ height = 0.5
             band: Some([0.8, 0.9]),
             ..RasterOptions::default()
         };
-        assert!(w.clearance(&[[3.0, 2.0]], &high).unwrap()[0] > 1.0);
+        assert!(w.clearance(&[[3.0, 2.0]], &high).expect("clearance")[0] > 1.0);
         let e = w
             .clearance(&[[f64::NAN, 1.0]], &opts)
-            .unwrap_err()
+            .expect_err("NaN")
             .to_string();
         assert!(e.contains("point"), "{e}");
     }
