@@ -559,6 +559,10 @@ class Mission:
         # ... and counts as reached only this much (m) inside the goal tolerance by the
         # estimate, which may be ~0.1 m off (else the truth often lies just outside).
         occupied_goal_margin = 0.1
+        # ... and DWA drives to within this (m) of the path's end (the free edge), not
+        # within its usual goal tolerance, which stops it up to 0.15 m further out.
+        occupied_goal_approach = 0.05
+        free_goal_approach = json.loads(dwa.config_json())["xy_goal_tolerance"]
         blocked_stop_short = 0.3
         segments: list[Segment] = []
         reference = shortest_paths(world, goals)
@@ -576,6 +580,8 @@ class Mission:
             path = None
             last_plan = -math.inf
             dwa.reset()
+            dwa_approach = free_goal_approach
+            dwa.reconfigure(json.dumps({"xy_goal_tolerance": dwa_approach}))
             recovery.reset()
             rec_active = False
             wait_since = None  # waiting next to an occupied goal since (s)
@@ -635,6 +641,15 @@ class Mission:
                 t3 = time.process_time()
                 cpu["planning"] += t3 - t2
                 if path is not None and len(path) > 0:
+                    approach = (
+                        occupied_goal_approach
+                        if math.dist(path[-1, :2], goal) > 1e-6
+                        else free_goal_approach
+                    )
+                    if approach != dwa_approach:
+                        dwa.reconfigure(json.dumps({"xy_goal_tolerance": approach}))
+                        dwa.reset()  # releases a goal latched with the old tolerance
+                        dwa_approach = approach
                     pts = scan_points(pose, amin, ainc, ranges, cfg.dwa_scan_range)
                     v, w, status = dwa.step(costmap, pose, vel, path, pts)
                 else:

@@ -502,3 +502,56 @@ fn rotates_onto_a_path_behind_it_before_driving() {
         "{without_total:.2} vs {with_total:.2}"
     );
 }
+
+#[test]
+fn a_reconfigured_goal_tolerance_takes_effect_at_the_next_step() {
+    // The mission tightens xy_goal_tolerance when the path ends short of an occupied goal,
+    // so the robot creeps up to the free edge instead of stopping 0.3 m out.
+    let map = room(8.0, 6.0, &[]);
+    let cm = Costmap::from_map(&map, CostmapConfig::default()).expect("costmap");
+    let goal = Pose2::new(5.0, 3.0, 0.0);
+    let mut robot = Robot::new(Pose2::new(1.0, 3.0, 0.0));
+    let path = plan(&cm, &robot.pose, &goal, PlannerAlgorithm::Astar)
+        .expect("plan")
+        .poses;
+    let loose = DwaConfig {
+        xy_goal_tolerance: 0.3,
+        yaw_goal_tolerance: std::f64::consts::PI,
+        ..DwaConfig::default()
+    };
+    let mut dwa = Dwa::new(loose.clone()).expect("dwa");
+    let run = |dwa: &mut Dwa, robot: &mut Robot| {
+        for _ in 0..1200 {
+            let cmd = dwa
+                .step(&cm, &robot.pose, (robot.v, robot.w), &path, &[])
+                .expect("step");
+            if cmd.status == DwaStatus::GoalReached {
+                return true;
+            }
+            robot.apply(cmd.v, cmd.w, DT, loose.acc_lim_x, loose.acc_lim_theta);
+        }
+        false
+    };
+    let gap = |r: &Robot| (r.pose.x - goal.x).hypot(r.pose.y - goal.y);
+    assert!(run(&mut dwa, &mut robot), "reached with 0.3 m");
+    let first = gap(&robot);
+    assert!(first > 0.1 && first <= 0.32, "stopped {first:.3} m out");
+    // A bad value is refused and changes nothing.
+    let bad = DwaConfig {
+        xy_goal_tolerance: -1.0,
+        ..loose.clone()
+    };
+    assert!(dwa.reconfigure(bad).is_err());
+    assert_eq!(dwa.config.xy_goal_tolerance, 0.3);
+    dwa.reconfigure(DwaConfig {
+        xy_goal_tolerance: 0.05,
+        ..loose.clone()
+    })
+    .expect("reconfigure");
+    // The latch on the old tolerance holds until the goal changes (as in ROS); a new plan
+    // to the same place releases it.
+    dwa.reset();
+    assert!(run(&mut dwa, &mut robot), "reached with 0.05 m");
+    let second = gap(&robot);
+    assert!(second <= 0.07, "now {second:.3} m out (was {first:.3})");
+}

@@ -477,6 +477,15 @@ impl PyDwa {
         Ok((cmd.v, cmd.w, status))
     }
 
+    /// Overlays `config` (JSON, as for the constructor) on the current configuration
+    /// between steps, keeping the goal latch and oscillation memory; a bad value raises
+    /// ValueError and changes nothing.
+    fn reconfigure(&mut self, config: &str) -> PyResult<()> {
+        let cfg: DwaConfig =
+            egm_core::overlay::overlay_json(&self.dwa.config, config).map_err(to_py)?;
+        self.dwa.reconfigure(cfg).map_err(to_py)
+    }
+
     /// Forgets the goal latch and oscillation memory.
     fn reset(&mut self) {
         self.dwa.reset();

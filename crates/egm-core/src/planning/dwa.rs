@@ -324,6 +324,14 @@ impl Dwa {
     }
 
     /// Forgets the goal latch and the oscillation flags (e.g. for a new goal).
+    /// Replaces the configuration between steps (ROS' dynamic reconfigure), keeping the
+    /// goal latch and oscillation memory; a bad config is an error and changes nothing.
+    pub fn reconfigure(&mut self, config: DwaConfig) -> Result<()> {
+        config.validate()?;
+        self.config = config;
+        Ok(())
+    }
+
     pub fn reset(&mut self) {
         self.latched_goal = None;
         self.turn_sign = 0.0;
