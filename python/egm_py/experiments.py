@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from egm_py import stats
+from egm_py.mission import REFERENCE_CLEARANCE
 from egm_py.sweep import Cell, run_sweep
 
 #: Bump when a change alters results: it goes into every cell's config hash.
@@ -445,6 +446,11 @@ def table_environments(rows: list[dict], out: Path) -> list[str]:
             for s in stats.summarize(e[m], [], list(metrics)):
                 csv_rows.append({"environment": env, "mapper": m, **s})
     lines += [
+        "",
+        "Shortest path: per leg, the shortest path along which the robot's disc keeps"
+        f" {REFERENCE_CLEARANCE * 100:.0f} cm from every true footprint present at the start"
+        " (egm_py.mission.shortest_paths); the robot also drives round people and the objects"
+        " that appear later.",
         "",
         "### Table 4: time (s), collisions, SLAM and localization error, CPU and energy",
         "",
