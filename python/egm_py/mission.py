@@ -81,9 +81,9 @@ class MissionConfig:
     #: Replan at least this often (s) even if the path is not blocked.
     replan_period: float = 3.0
     #: SLAM map cells keep about this many observations (the SLAM config's
-    #: `map_visit_limit`), so a person who stood still while the robot mapped, and left,
-    #: is forgotten once the cell has been seen free again about as often; 255 = GMapping.
-    map_visit_limit: int = 32
+    #: `map_visit_limit`); smaller forgets a person who stood still while the robot mapped
+    #: sooner. 255 = GMapping; 32 did no better over 30 complex seeds (docs/concepts.md).
+    map_visit_limit: int = 255
     #: Obstacle points for DWA: merged-scan returns within this range (m).
     dwa_scan_range: float = 3.0
     #: Run phase 2 (navigation) after mapping.
