@@ -202,7 +202,8 @@ def plot_trajectory(path: Path, grid, res, origin, phases, waypoints, home) -> N
                 label = "shortest collision-free path" if k == 0 else None
                 ax.plot(ref[:, 0], ref[:, 1], ":", color="black", lw=1.2, label=label)
     _draw_waypoints(ax, waypoints, home)
-    ax.legend(loc="upper right", fontsize=8)
+    # Below the map: inside, it covered the waypoints in the top right corner (P4).
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=4, fontsize=8)
     ax.set_title("Navigation: ground truth, AMCL estimate and the shortest collision-free path")
     fig.tight_layout()
     fig.savefig(path)
