@@ -570,6 +570,7 @@ class Mission:
         prev_odom = world.odom_pose
         prev_name = "home"
         vel = (0.0, 0.0)
+        dwa_approach = free_goal_approach
         for gi, goal in enumerate(goals):
             seg = Segment(phase, gi, f"{prev_name}→P{gi}", goal)
             seg.shortest, seg._reference = path_length(reference[gi]), reference[gi]
@@ -580,8 +581,6 @@ class Mission:
             path = None
             last_plan = -math.inf
             dwa.reset()
-            dwa_approach = free_goal_approach
-            dwa.reconfigure(json.dumps({"xy_goal_tolerance": dwa_approach}))
             recovery.reset()
             rec_active = False
             wait_since = None  # waiting next to an occupied goal since (s)
@@ -640,12 +639,12 @@ class Mission:
                     last_plan = now
                 t3 = time.process_time()
                 cpu["planning"] += t3 - t2
+                # The plan ends short of the goal: someone stands on it or in the way.
+                ends_short = (
+                    path is not None and len(path) > 0 and math.dist(path[-1, :2], goal) > 1e-6
+                )
                 if path is not None and len(path) > 0:
-                    approach = (
-                        occupied_goal_approach
-                        if math.dist(path[-1, :2], goal) > 1e-6
-                        else free_goal_approach
-                    )
+                    approach = occupied_goal_approach if ends_short else free_goal_approach
                     if approach != dwa_approach:
                         dwa.reconfigure(json.dumps({"xy_goal_tolerance": approach}))
                         dwa.reset()  # releases a goal latched with the old tolerance
@@ -658,13 +657,13 @@ class Mission:
                 cpu["dwa"] += t4 - t3
                 # Within the goal tolerance by the estimate, with room for its error.
                 near_goal = math.dist(pose[:2], goal) <= cfg.goal_tolerance - occupied_goal_margin
-                if status == "goal_reached" and math.dist(path[-1, :2], goal) > 1e-6 and near_goal:
+                if status == "goal_reached" and ends_short and near_goal:
                     # Someone stands on the goal and the robot is as close as they allow,
                     # well within the goal tolerance: the waypoint is reached (waiting would
                     # make a person who waits for the robot wait for ever).
                     seg.end = "goal_reached"
                     break
-                if status == "goal_reached" and math.dist(path[-1, :2], goal) > 1e-6:
+                if status == "goal_reached" and ends_short:
                     # At the edge of whoever stands on the goal or in the way (the path ends
                     # short of the goal): wait for them to leave (the
                     # segment timeout bounds it; recovery stays idle, this is no fault), and
