@@ -165,3 +165,59 @@ def test_the_reference_path_keeps_its_clearance_from_the_true_geometry():
     # robot that keeps 10 cm goes round the middle desk instead.
     assert path_length(paths[5]) < 10.0
     assert path_length(shortest_paths(w, goals[4:6], clearance=0.10)[1]) > 11.0
+
+
+@pytest.mark.parametrize("setup", ["AS", "FB_L"])
+def test_cameras_free_a_ghost_in_the_saved_map_and_nothing_real(setup):
+    from egm_py.mission import Fusion
+
+    cfg = MissionConfig(scenario="complex", setup=setup)
+    w = World.from_file(str(scenario_path("complex")), setup=setup, seed=1)
+    r, h = w.robot_size
+    # The saved map: the true footprints in the robot's band, and a ghost of a person who
+    # stood still at P1 while the map was built (0.2 m square).
+    grid, origin, res = w.occupancy(resolution=0.05, band=(0.05, h))
+    grid = np.array(grid)
+    real = grid > 0
+    ghost = np.zeros_like(real)
+    col, row = int((5.3 - origin[0]) / res), int((5.0 - origin[1]) / res)
+    ghost[row - 2 : row + 2, col - 2 : col + 2] = True
+    assert not (ghost & real).any()
+    cm = _egm.Costmap(grid + ghost, res, origin, Mission._costmap_config(r))
+    # Views of P1 from 3.5-4.3 m, and views along walls and past desks.
+    poses = [
+        (1.8, 5.0, 0.0),
+        (1.6, 4.2, 0.25),
+        (5.3, 8.6, -1.5),
+        (8.4, 5.0, math.pi),
+        (1.0, 1.0, 0.5),
+    ]
+    freed = 0
+    for pose in poses:
+        w.teleport(*pose)
+        fusion = Fusion((0.05, h + 0.05), cfg.camera_range, None, cfg.low_range, full_view=True)
+        for _ in range(3):
+            w.step(0.0, 0.0, 0.1)
+            fusion.odometry(w.time, w.odom_pose)
+            fusion.feed(w.read_sensors())
+        full = fusion.merge_full_view(w.time)
+        if setup == "FB_L":
+            assert full is None  # no camera: nothing may free the map
+            continue
+        amin, ainc, ranges = full
+        freed += cm.clear_static(
+            ranges,
+            amin,
+            ainc,
+            cfg.camera_range,
+            w.true_pose,
+            cfg.static_clear_from,
+            cfg.static_clear_margin,
+        )
+    costs = cm.costs()
+    assert (costs[real] == 254).all(), "a true footprint was freed"
+    if setup == "AS":
+        assert freed == ghost.sum()
+        assert (costs[ghost] < 254).all()
+    else:
+        assert (costs[ghost] == 254).all()

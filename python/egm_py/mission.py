@@ -78,6 +78,15 @@ class MissionConfig:
     #: tilted 20° down, ±22.5° vertical view) see the floor from 1.3 m out, so nearer than
     #: that they cannot tell that a lamp base they saw is gone.
     low_clear_from: float = 1.3
+    #: In phase 2 the cameras' main-band scan frees saved-map cells (a person who stood
+    #: still while the robot mapped) along its rays beyond this (m), where the cameras see
+    #: the robot's whole height: their top row looks 2.3° up, so 1.1 m is in view from
+    #: 2.75 m out at 24° off the axis (`Fusion.FULL_VIEW_HALF_ANGLE`), plus 0.2 m from
+    #: base_link. None = off.
+    static_clear_from: float | None = 3.1
+    #: ... freeing only cells that lie this far (m) from every return of that scan: AMCL's
+    #: error is about 5 cm, and a pose that far off would free a wall's edge cells.
+    static_clear_margin: float = 0.15
     #: Replan at least this often (s) even if the path is not blocked.
     replan_period: float = 3.0
     #: SLAM map cells keep about this many observations (the SLAM config's
@@ -122,6 +131,13 @@ class MissionConfig:
             bad("waypoints", self.waypoints, "must be >= 1")
         if not (isinstance(self.map_visit_limit, int) and 2 <= self.map_visit_limit <= 255):
             bad("map_visit_limit", self.map_visit_limit, "must be an integer in 2..255")
+        if self.static_clear_from is not None:
+            v = self.static_clear_from
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                bad("static_clear_from", v, "must be finite and > 0, or None")
+        v = self.static_clear_margin
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+            bad("static_clear_margin", v, "must be finite and >= 0")
         if self.height_band is not None:
             lo, hi = self.height_band
             if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
@@ -158,6 +174,7 @@ class Segment:
     overlap_mean: float = math.nan
     replans: int = 0
     recoveries: int = 0
+    static_freed: int = 0  # saved-map cells the cameras saw free (`static_clear_from`)
     end: str = ""  # goal_reached / timeout / exhausted
     _err: list = field(default_factory=list, repr=False)
     _ovl: list = field(default_factory=list, repr=False)
@@ -245,8 +262,21 @@ class Fusion:
     band's reach (source 1)."""
 
     RANGE_MAX = 25.0
+    #: Bearings (rad) off a camera's axis where its image spans every height, from the
+    #: floor to its top row: that row (2.3° up; pitch 20°, 58° × 45° view) reaches 27.2° off
+    #: the axis, the lower rows farther. Beyond it a bin holds only the floor nearby and
+    #: reads "nothing in the band" (+inf) without having looked at the band. 24° leaves a
+    #: bin and the 0.2 m between the camera and base_link.
+    FULL_VIEW_HALF_ANGLE = math.radians(24.0)
 
-    def __init__(self, band: tuple[float, float], camera_range: float, low_band, low_range):
+    def __init__(
+        self,
+        band: tuple[float, float],
+        camera_range: float,
+        low_band,
+        low_range,
+        full_view: bool = False,
+    ):
         cfg = {"range_min": 0.05, "range_max": self.RANGE_MAX}
         # A camera's "nothing within 4.5 m" where a LiDAR beam dropped out reads NaN in the
         # merged scan (the merger's default), not +inf: SLAM must not clear through walls.
@@ -255,6 +285,11 @@ class Fusion:
         # The cameras' main band alone: the costmap's camera source, whose marks (a torso
         # over legs, a desk top) the LiDARs' rays below them cannot clear.
         self.cams = _egm.ScanMerger({"range_min": 0.05, "range_max": camera_range})
+        # The cameras' main band where each sees every height (`FULL_VIEW_HALF_ANGLE`):
+        # the only scan that may free saved-map cells (`static_clear_from`).
+        self.full = (
+            _egm.ScanMerger({"range_min": 0.05, "range_max": camera_range}) if full_view else None
+        )
         self.has_camera = False
         self.has_lidar = False
         self.band = band
@@ -278,6 +313,10 @@ class Fusion:
             }
             self.merger.add_cloud_sensor(sid, dict(r["mount"]), proj, timeout=0.5)
             self.cams.add_cloud_sensor(sid, dict(r["mount"]), proj, timeout=0.5)
+            if self.full is not None:
+                yaw, half = r["mount"]["yaw"], self.FULL_VIEW_HALF_ANGLE
+                fan = dict(proj, angle_min=yaw - half, angle_max=yaw + half)
+                self.full.add_cloud_sensor(sid, dict(r["mount"]), fan, timeout=0.5)
             if self.low_band is not None:
                 low = {
                     "min_height": self.low_band[0],
@@ -292,6 +331,8 @@ class Fusion:
             self.merger.add_odometry(stamp, *pose)
             self.low.add_odometry(stamp, *pose)
             self.cams.add_odometry(stamp, *pose)
+            if self.full is not None:
+                self.full.add_odometry(stamp, *pose)
             self.last_odom = stamp
 
     def feed(self, readings: list[dict]) -> None:
@@ -312,6 +353,8 @@ class Fusion:
             else:
                 self.merger.add_cloud(r["sensor"], r["points"], r["stamp"])
                 self.cams.add_cloud(r["sensor"], r["points"], r["stamp"])
+                if self.full is not None:
+                    self.full.add_cloud(r["sensor"], r["points"], r["stamp"])
                 if self.low_band is not None:
                     self.low.add_cloud(r["sensor"], r["points"], r["stamp"])
 
@@ -325,6 +368,13 @@ class Fusion:
         if not (self.has_camera and self.has_lidar):
             return None
         return self.cams.merge(now)
+
+    def merge_full_view(self, now: float):
+        """The cameras' main band where each sees every height (same layout; NaN
+        elsewhere), or None without cameras or unless built with `full_view`."""
+        if self.full is None or not self.has_camera:
+            return None
+        return self.full.merge(now)
 
     #: A low-band return within this distance (m) of the main scan's return in its bin is
     #: something the main scan sees too (a leg, a wall): left to the main source.
@@ -537,15 +587,28 @@ class Mission:
 
     # ----- the control loop shared by both phases -----
     def _drive(
-        self, world: World, phase: str, locate, update_filter, costmap, goals, cpu, estimate=None
+        self,
+        world: World,
+        phase: str,
+        locate,
+        update_filter,
+        costmap,
+        goals,
+        cpu,
+        estimate=None,
+        clear_static: bool = False,
     ):
         """Drives through `goals`; `locate()` gives the pose the robot steers by,
         `update_filter(odom, scan, now)` runs SLAM or AMCL (and records errors), `estimate()`
-        the filter's pose for the logs (default: `locate`)."""
+        the filter's pose for the logs (default: `locate`). `clear_static`: the costmap's
+        static layer is a saved map, which the cameras may correct (`static_clear_from`)."""
         estimate = estimate or locate
         cfg = self.cfg
+        clear_static = clear_static and cfg.static_clear_from is not None
         r_robot = world.robot_size[0]
-        fusion = Fusion(self._band(world), cfg.camera_range, cfg.low_band, cfg.low_range)
+        fusion = Fusion(
+            self._band(world), cfg.camera_range, cfg.low_band, cfg.low_range, clear_static
+        )
         dwa = self._dwa(r_robot)
         recovery = _egm.Recovery(
             json.dumps({"progress_timeout": 8.0, "footprint_radius": r_robot + 0.02})
@@ -606,6 +669,17 @@ class Mission:
                 cams = fusion.merge_cameras(now)
                 if cams is not None:
                     costmap.update_scan(cams[2], cams[0], cams[1], cfg.camera_range, pose, source=2)
+                full = fusion.merge_full_view(now)
+                if full is not None:
+                    seg.static_freed += costmap.clear_static(
+                        full[2],
+                        full[0],
+                        full[1],
+                        cfg.camera_range,
+                        pose,
+                        cfg.static_clear_from,
+                        cfg.static_clear_margin,
+                    )
                 low = fusion.merge_low(now, ranges)
                 if low is not None:
                     costmap.update_scan(
@@ -723,6 +797,7 @@ class Mission:
                 f"[{phase}] {seg.name}: {'reached' if seg.reached else 'FAILED (' + seg.end + ')'}"
                 f" d={seg.distance:.2f} m t={seg.time:.1f} s err={seg.loc_error_mean:.3f} m"
                 f" overlap={seg.overlap_mean:.2f} collisions={seg.collisions} struck={seg.struck}"
+                + (f" freed={seg.static_freed}" if seg.static_freed else "")
             )
         return segments, np.asarray(truth_log), np.asarray(est_log)
 
@@ -861,7 +936,7 @@ class Mission:
             seg._err.append(math.hypot(p[0] - tp[0], p[1] - tp[1]))
 
         segments, truth, est = self._drive(
-            world, "navigation", locate, update, costmap, self._goals(world), cpu
+            world, "navigation", locate, update, costmap, self._goals(world), cpu, clear_static=True
         )
         res = PhaseResult("navigation", segments, cpu, truth, est)
         res.wall_time = time.perf_counter() - wall

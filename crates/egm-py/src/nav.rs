@@ -323,6 +323,41 @@ impl PyCostmap {
             .map_err(to_py)
     }
 
+    /// Frees static-layer (saved map) cells that a scan saw free over the robot's whole
+    /// height: cells from `clear_from` (m) out that lie, grown by `margin` (m), wholly
+    /// within the bins' returns (or `range_max` on no-return bins; NaN bins vouch for
+    /// nothing). Only for a camera-only scan, from where its view spans the band; returns
+    /// the cells freed.
+    #[pyo3(signature = (ranges, angle_min, angle_increment, range_max, robot_pose, clear_from, margin, sensor_pose=(0.0, 0.0, 0.0), range_min=0.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn clear_static(
+        &mut self,
+        py: Python<'_>,
+        ranges: PyReadonlyArray1<'_, f32>,
+        angle_min: f32,
+        angle_increment: f32,
+        range_max: f32,
+        robot_pose: (f64, f64, f64),
+        clear_from: f64,
+        margin: f64,
+        sensor_pose: (f64, f64, f64),
+        range_min: f32,
+    ) -> PyResult<usize> {
+        let scan = scan_of(
+            ranges,
+            angle_min,
+            angle_increment,
+            range_min,
+            range_max,
+            0.0,
+        )?;
+        let r = pose_of(robot_pose, "robot_pose")?;
+        let s = pose_of(sensor_pose, "sensor_pose")?;
+        let cm = &mut self.cm;
+        py.detach(|| cm.clear_static(&scan, &r, &s, clear_from, margin))
+            .map_err(to_py)
+    }
+
     /// Marks map points (N, 2) as obstacles.
     fn mark_points(&mut self, points: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
         let pts = points2(points)?;

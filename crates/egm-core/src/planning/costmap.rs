@@ -3,7 +3,7 @@
 //! inflation layer around every lethal cell. Cost values are costmap_2d's.
 
 use crate::error::{EgmError, Result};
-use crate::geometry::Pose2;
+use crate::geometry::{normalize_angle, Pose2};
 use crate::grid::OccupancyMap;
 use crate::localization::distance_transform::DistanceTransform;
 use crate::scan::LaserScan;
@@ -255,11 +255,28 @@ impl Costmap {
         };
         if self.obstacle_layer[i] != v {
             self.obstacle_layer[i] = v;
-            self.dirty = Some(match self.dirty {
-                None => (col, row, col, row),
-                Some((c0, r0, c1, r1)) => (c0.min(col), r0.min(row), c1.max(col), r1.max(row)),
-            });
+            self.grow_dirty(col, row);
         }
+    }
+
+    /// Frees a static-layer cell (lethal or unknown), growing the dirty box if it changes.
+    #[inline]
+    fn free_static(&mut self, col: usize, row: usize) -> bool {
+        let i = row * self.width + col;
+        let changed = self.static_layer[i] != FREE_SPACE;
+        if changed {
+            self.static_layer[i] = FREE_SPACE;
+            self.grow_dirty(col, row);
+        }
+        changed
+    }
+
+    #[inline]
+    fn grow_dirty(&mut self, col: usize, row: usize) {
+        self.dirty = Some(match self.dirty {
+            None => (col, row, col, row),
+            Some((c0, r0, c1, r1)) => (c0.min(col), r0.min(row), c1.max(col), r1.max(row)),
+        });
     }
 
     /// Re-inflates around the dirty box only. A cell's cost depends on the lethal cells within
@@ -464,6 +481,115 @@ impl Costmap {
         Ok(())
     }
 
+    /// Static-layer clearing from one scan that saw the robot's whole height band free
+    /// (a camera far enough out that its view spans the band: see the mission's
+    /// `static_clear_from`). A saved map keeps what stood still while it was built (a person
+    /// who stopped for the robot); where such a scan now sees nothing from the floor to the
+    /// robot's top, nothing is there. A bin vouches for its sector from `clear_from` (m) up
+    /// to its return, or to `range_max` on a no-return (+inf) bin, and for nothing when NaN
+    /// (no view). A static cell (lethal or unknown) is freed only when the cell grown by
+    /// `margin` (m, about the localization error) lies wholly in what the bins vouch for:
+    /// every bin it spans reaches past its far side. A ray grazing a wall thus frees none
+    /// of the wall's cells, which the wall's own returns in the neighbouring bins keep,
+    /// unless the pose is off by more than `margin`. Marks nothing; returns the number of
+    /// cells freed. Never give it a scan a LiDAR contributed to: a LiDAR ray passes under a
+    /// table top.
+    pub fn clear_static(
+        &mut self,
+        scan: &LaserScan,
+        robot: &Pose2,
+        sensor: &Pose2,
+        clear_from: f64,
+        margin: f64,
+    ) -> Result<usize> {
+        for (name, v) in [("clear_from", clear_from), ("margin", margin)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(EgmError::invalid(
+                    format!("costmap static clearing {name}"),
+                    v,
+                    "must be finite and ≥ 0",
+                ));
+            }
+        }
+        scan.validate()?;
+        for (name, p) in [("robot pose", robot), ("sensor pose", sensor)] {
+            if !p.is_finite() {
+                return Err(EgmError::invalid(name, format!("{p:?}"), "must be finite"));
+            }
+        }
+        let n = scan.ranges.len();
+        // How far each bin vouches for free space (-inf: not at all).
+        let reach: Vec<f64> = scan
+            .ranges
+            .iter()
+            .map(|&r| {
+                if scan.is_hit(r) {
+                    r as f64
+                } else if r == f32::INFINITY {
+                    scan.range_max as f64
+                } else {
+                    f64::NEG_INFINITY
+                }
+            })
+            .collect();
+        let far = reach.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        if n == 0 || far <= clear_from {
+            return Ok(0);
+        }
+        let (amin, inc) = (scan.angle_min as f64, scan.angle_increment as f64);
+        let full_circle = n as f64 * inc >= std::f64::consts::TAU - 0.5 * inc;
+        // The bin of a bearing relative to the scan frame, if the scan covers it.
+        let bin = |b: f64| -> Option<usize> {
+            let k = ((b - amin) / inc).round();
+            if full_circle {
+                Some(k.rem_euclid(n as f64) as usize)
+            } else if (0.0..n as f64).contains(&k) {
+                Some(k as usize)
+            } else {
+                None
+            }
+        };
+        let s = robot.compose(sensor);
+        let res = self.resolution;
+        let half_diag = res * std::f64::consts::FRAC_1_SQRT_2;
+        let (gx, gy) = self.world_to_grid(s.x, s.y);
+        let m = (far / res).ceil() + 1.0;
+        let clip = |v: f64, hi: usize| v.clamp(0.0, hi as f64 - 1.0) as usize;
+        let (c0, c1) = (clip(gx - m, self.width), clip(gx + m, self.width));
+        let (r0, r1) = (clip(gy - m, self.height), clip(gy + m, self.height));
+        let mut freed = 0;
+        for row in r0..=r1 {
+            for col in c0..=c1 {
+                if self.static_layer[row * self.width + col] == FREE_SPACE {
+                    continue;
+                }
+                let (cx, cy) = self.cell_to_world(col, row);
+                let d = (cx - s.x).hypot(cy - s.y);
+                let grown = half_diag + margin;
+                let (near, beyond) = (d - half_diag, d + grown);
+                if near < clear_from || beyond > far || grown >= d {
+                    continue;
+                }
+                // The grown cell's bearings, relative to the scan frame: centre ± asin(grown/d).
+                let centre = normalize_angle((cy - s.y).atan2(cx - s.x) - s.theta);
+                let spread = (grown / d).asin();
+                let (Some(k0), Some(k1)) = (bin(centre - spread), bin(centre + spread)) else {
+                    continue;
+                };
+                let bins = if k0 <= k1 {
+                    k1 - k0 + 1
+                } else {
+                    k1 + n - k0 + 1 // across the seam
+                };
+                if (0..bins).all(|j| reach[(k0 + j) % n] >= beyond) {
+                    freed += usize::from(self.free_static(col, row));
+                }
+            }
+        }
+        self.inflate_dirty();
+        Ok(freed)
+    }
+
     /// Bresenham from grid point 0 to 1, clearing the obstacle layer; stops at the map edge.
     fn clear_ray(&mut self, gx0: f64, gy0: f64, gx1: f64, gy1: f64, skip_last: bool, bit: u8) {
         let (mut x, mut y) = (gx0.floor() as i64, gy0.floor() as i64);
@@ -648,5 +774,130 @@ mod tests {
         assert_eq!(cm.cost(30, 20), LETHAL_OBSTACLE);
         assert_eq!(cm.cost_at(2.5, 0.3), Some(FREE_SPACE));
         assert_eq!(cm.cost_at(0.5, 1.8), Some(FREE_SPACE));
+    }
+
+    /// A 360° scan (0.5° bins) whose every bin reads `r`.
+    fn ring(r: f32, range_max: f32) -> LaserScan {
+        LaserScan {
+            stamp: 0.0,
+            angle_min: -std::f32::consts::PI,
+            angle_increment: std::f32::consts::PI / 360.0,
+            range_min: 0.05,
+            range_max,
+            ranges: vec![r; 720],
+        }
+    }
+
+    #[test]
+    fn static_clearing_frees_only_whole_cells_clear_of_the_returns_by_the_margin() {
+        // A row of static cells at y = 1.025 from x = 0.5 to 2.5 (a ghost of something that
+        // stood there while the map was built), seen along the row from x = 0.
+        let mut m = room();
+        m.data[20 * 60 + 30] = 0.0;
+        for col in 10..50 {
+            m.data[20 * 60 + col] = 1.0;
+        }
+        let mut cm = Costmap::from_map(&m, CostmapConfig::default()).expect("costmap");
+        let robot = Pose2::new(0.0, 1.025, 0.0);
+        let id = Pose2::IDENTITY;
+        let freed = cm.clear_static(&ring(2.0, 10.0), &robot, &id, 1.0, 0.3);
+        // Whole cells from 1.0 m out whose far side + 0.3 m stays within 2.0 m: centres
+        // 1.075 ... 1.625, cells 21..=32.
+        assert_eq!(freed.expect("clear"), 12);
+        for col in 10..50 {
+            let x = (col as f64 + 0.5) * 0.05;
+            let c = cm.cost(col, 20);
+            let free = (21..=32).contains(&col);
+            assert_eq!(c == LETHAL_OBSTACLE, !free, "x = {x:.3}: cost {c}");
+        }
+        // Re-inflated: the freed cells take the cost of their distance to cells 20 and 33.
+        assert_eq!(
+            cm.cost(26, 20),
+            INSCRIBED_INFLATED_OBSTACLE,
+            "0.30 m from both"
+        );
+        assert!(
+            cm.cost(26, 22) < INSCRIBED_INFLATED_OBSTACLE,
+            "0.32 m from cell (26, 20)"
+        );
+        // No view (NaN) frees nothing; a no-return bin vouches to range_max.
+        let none = cm.clear_static(&ring(f32::NAN, 10.0), &robot, &id, 0.0, 0.0);
+        assert_eq!(none.expect("clear"), 0);
+        // Whole cells whose far side + 0.33 m stays within 2.3 m: the rest of 10..=38.
+        let freed = cm.clear_static(&ring(f32::INFINITY, 2.3), &robot, &id, 0.0, 0.33);
+        assert_eq!(freed.expect("clear"), 17);
+        assert_eq!(cm.cost(39, 20), LETHAL_OBSTACLE);
+        // One return beside the row keeps what lies near it or behind it: a bin 1° off the
+        // row sees something at 2.4 m (4 cm aside). With a margin of 0.1 m the cells up to
+        // 2.25 m go; those whose grown cell reaches past 2.4 m within that bin stay.
+        let mut pole = ring(f32::INFINITY, 10.0);
+        pole.ranges[360 + 2] = 2.4;
+        let freed = cm.clear_static(&pole, &robot, &id, 0.0, 0.1);
+        assert_eq!(freed.expect("clear"), 6, "cells 39..=44");
+        for col in 45..50 {
+            assert_eq!(
+                cm.cost(col, 20),
+                LETHAL_OBSTACLE,
+                "col {col}, near the pole"
+            );
+        }
+        // The obstacle layer is another matter: a scan mark survives static clearing.
+        cm.mark_points(&[(2.3, 1.025)]);
+        cm.clear_static(&ring(f32::INFINITY, 10.0), &robot, &id, 0.0, 0.0)
+            .expect("clear");
+        assert_eq!(cm.cost_at(2.3, 1.025), Some(LETHAL_OBSTACLE));
+        let e = cm.clear_static(&ring(2.0, 10.0), &robot, &id, -1.0, 0.0);
+        assert!(e.expect_err("negative").to_string().contains("clear_from"));
+    }
+
+    #[test]
+    fn static_clearing_never_frees_a_wall_that_its_rays_graze() {
+        // A wall's cells (row 20: y 1.00..1.05, x 1..2.5) whose top surface is at y = 1.04;
+        // the sensor 5 mm above it, in the same row of cells, looks along it: the bins just
+        // below the horizontal hit the top, those above see nothing. A ray along y = 1.045
+        // crosses every cell of the row without a return, but each cell's lower part lies
+        // in bins that stop short of it.
+        let mut m = room();
+        m.data[20 * 60 + 30] = 0.0;
+        for col in 20..50 {
+            m.data[20 * 60 + col] = 1.0;
+        }
+        let mut cm = Costmap::from_map(&m, CostmapConfig::default()).expect("costmap");
+        let inc = std::f32::consts::PI / 360.0;
+        let ranges = (0..720)
+            .map(|i| {
+                let a = -std::f32::consts::PI + inc * i as f32;
+                let (dx, dy) = (a.cos(), a.sin());
+                // The wall [1, 2.5] x [1.0, 1.04], 5 mm below: a falling ray enters through
+                // the west face or the top.
+                if dx <= 0.0 || dy >= 0.0 {
+                    return f32::INFINITY;
+                }
+                let y_west = 1.045 + dy / dx;
+                if (1.0..=1.04).contains(&y_west) {
+                    return 1.0 / dx;
+                }
+                let t = 0.005 / -dy;
+                if (1.0..=2.5).contains(&(t * dx)) {
+                    t
+                } else {
+                    f32::INFINITY
+                }
+            })
+            .collect();
+        let scan = LaserScan {
+            stamp: 0.0,
+            angle_min: -std::f32::consts::PI,
+            angle_increment: inc,
+            range_min: 0.05,
+            range_max: 4.0,
+            ranges,
+        };
+        let robot = Pose2::new(0.0, 1.045, 0.0);
+        let freed = cm.clear_static(&scan, &robot, &Pose2::IDENTITY, 0.5, 0.1);
+        assert_eq!(freed.expect("clear"), 0);
+        for col in 20..50 {
+            assert_eq!(cm.cost(col, 20), LETHAL_OBSTACLE, "col {col}");
+        }
     }
 }
