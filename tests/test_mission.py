@@ -83,6 +83,8 @@ def test_navigation_trajectory_follows_the_truth(short_run):
         ("scenario", "no_such_scenario"),
         ("map_visit_limit", 1),
         ("map_visit_limit", 300),
+        ("static_clear_from", -1.0),
+        ("static_clear_margin", math.nan),
     ],
 )
 def test_bad_config_values_raise_value_error(field, value):

@@ -90,6 +90,14 @@ def phase_table(ph: PhaseResult) -> list[str]:
         " Collisions = contacts while the robot translated; struck = a walking person ran"
         " into the robot while it stood or turned in place.",
     ]
+    freed = sum(x.static_freed for x in ph.segments)
+    if freed:
+        lines += [
+            "",
+            f"The cameras freed {freed} cells of the saved map that they saw empty over the"
+            " robot's whole height (`static_clear_from`; e.g. where a person stood still"
+            " while the robot mapped).",
+        ]
     segs = [x for x in ph.segments if not math.isnan(x.v_mean)]
     if segs:
         lines.append("")

@@ -32,7 +32,7 @@ from egm_py.mission import REFERENCE_CLEARANCE
 from egm_py.sweep import Cell, run_sweep
 
 #: Bump when a change alters results: it goes into every cell's config hash.
-VERSION = "4"
+VERSION = "5"
 SETUPS = ("AS", "FB_CL", "LRFB_C", "FB_L")
 ENVIRONMENTS = ("simple", "moderate", "complex")
 MAPPERS = ("egm", "gm")
