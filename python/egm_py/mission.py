@@ -558,11 +558,16 @@ class Mission:
         return json.dumps(
             {
                 # The footprint plus a padding for the 5 cm cells (ROS footprint_padding);
-                # the inflation band keeps paths central, and DWA checks the raw scan with
-                # a wider margin. (+0.08 closed the east room's 0.85 m passage to 15 cm.)
+                # DWA checks the raw scan with a wider margin. (+0.08 closed the east
+                # room's 0.85 m passage to 15 cm.)
                 "robot_radius": robot_radius + 0.03,
-                "inflation_radius": robot_radius + 0.45,
-                "cost_scaling_factor": 6.0,
+                # costmap_2d's inflation (0.55 m for this base, factor 10): paths keep to
+                # the middle of a passage without bowing round furniture. The wider band
+                # used before (r + 0.45 m, factor 6) drove 0.95 m further in the complex
+                # office (median of 30 paired seeds), 0.5 m in the others, and kept no
+                # goal or collision more (docs/concepts.md).
+                "inflation_radius": robot_radius + 0.28,
+                "cost_scaling_factor": 10.0,
                 # See people early enough to replan around them.
                 "obstacle_range": 4.0,
                 "raytrace_range": 5.0,
