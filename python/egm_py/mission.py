@@ -758,6 +758,12 @@ class Mission:
                 else:
                     wait_since = None
                 kind, rv, rw, behavior = recovery.update(now, pose, status, costmap)
+                if kind == "command" and not rec_active and near_goal:
+                    # No progress for the recovery's timeout, within the goal tolerance by
+                    # the estimate (with room for its error): as near as the local planner
+                    # gets (a walker waiting beside the goal). The robot stands: reached.
+                    seg.end = "goal_reached"
+                    break
                 if kind == "command":
                     v, w = rv, rw
                     if not rec_active:
