@@ -192,21 +192,21 @@ def test_cameras_free_a_ghost_in_the_saved_map_and_nothing_real(setup):
         (1.6, 4.2, 0.25),
         (5.3, 8.6, -1.5),
         (8.4, 5.0, math.pi),
-        (1.0, 1.0, 0.5),
+        (1.0, 1.0, 0.0),
     ]
     freed = 0
     for pose in poses:
         w.teleport(*pose)
-        fusion = Fusion((0.05, h + 0.05), cfg.camera_range, None, cfg.low_range, full_view=True)
+        fusion = Fusion((0.05, h + 0.05), cfg.camera_range, None, cfg.low_range)
         for _ in range(3):
             w.step(0.0, 0.0, 0.1)
             fusion.odometry(w.time, w.odom_pose)
             fusion.feed(w.read_sensors())
-        full = fusion.merge_full_view(w.time)
+        cams = fusion.merge_cameras(w.time)
         if setup == "FB_L":
-            assert full is None  # no camera: nothing may free the map
+            assert cams is None  # no camera: nothing may free the map
             continue
-        amin, ainc, ranges = full
+        amin, ainc, ranges = fusion.full_view(cams)
         freed += cm.clear_static(
             ranges,
             amin,

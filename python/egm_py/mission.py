@@ -269,14 +269,7 @@ class Fusion:
     #: bin and the 0.2 m between the camera and base_link.
     FULL_VIEW_HALF_ANGLE = math.radians(24.0)
 
-    def __init__(
-        self,
-        band: tuple[float, float],
-        camera_range: float,
-        low_band,
-        low_range,
-        full_view: bool = False,
-    ):
+    def __init__(self, band: tuple[float, float], camera_range: float, low_band, low_range):
         cfg = {"range_min": 0.05, "range_max": self.RANGE_MAX}
         # A camera's "nothing within 4.5 m" where a LiDAR beam dropped out reads NaN in the
         # merged scan (the merger's default), not +inf: SLAM must not clear through walls.
@@ -285,11 +278,8 @@ class Fusion:
         # The cameras' main band alone: the costmap's camera source, whose marks (a torso
         # over legs, a desk top) the LiDARs' rays below them cannot clear.
         self.cams = _egm.ScanMerger({"range_min": 0.05, "range_max": camera_range})
-        # The cameras' main band where each sees every height (`FULL_VIEW_HALF_ANGLE`):
-        # the only scan that may free saved-map cells (`static_clear_from`).
-        self.full = (
-            _egm.ScanMerger({"range_min": 0.05, "range_max": camera_range}) if full_view else None
-        )
+        self.camera_yaws: list[float] = []
+        self._fan: tuple[tuple, np.ndarray] | None = None  # (scan layout, full-view bins)
         self.has_camera = False
         self.has_lidar = False
         self.band = band
@@ -313,10 +303,8 @@ class Fusion:
             }
             self.merger.add_cloud_sensor(sid, dict(r["mount"]), proj, timeout=0.5)
             self.cams.add_cloud_sensor(sid, dict(r["mount"]), proj, timeout=0.5)
-            if self.full is not None:
-                yaw, half = r["mount"]["yaw"], self.FULL_VIEW_HALF_ANGLE
-                fan = dict(proj, angle_min=yaw - half, angle_max=yaw + half)
-                self.full.add_cloud_sensor(sid, dict(r["mount"]), fan, timeout=0.5)
+            self.camera_yaws.append(r["mount"]["yaw"])
+            self._fan = None
             if self.low_band is not None:
                 low = {
                     "min_height": self.low_band[0],
@@ -331,8 +319,6 @@ class Fusion:
             self.merger.add_odometry(stamp, *pose)
             self.low.add_odometry(stamp, *pose)
             self.cams.add_odometry(stamp, *pose)
-            if self.full is not None:
-                self.full.add_odometry(stamp, *pose)
             self.last_odom = stamp
 
     def feed(self, readings: list[dict]) -> None:
@@ -353,8 +339,6 @@ class Fusion:
             else:
                 self.merger.add_cloud(r["sensor"], r["points"], r["stamp"])
                 self.cams.add_cloud(r["sensor"], r["points"], r["stamp"])
-                if self.full is not None:
-                    self.full.add_cloud(r["sensor"], r["points"], r["stamp"])
                 if self.low_band is not None:
                     self.low.add_cloud(r["sensor"], r["points"], r["stamp"])
 
@@ -363,18 +347,24 @@ class Fusion:
         return self.merger.merge(now)
 
     def merge_cameras(self, now: float):
-        """The cameras' main-band scan alone (same layout), or None unless the setup has
-        both cameras and LiDARs (with cameras only, the merged scan is this)."""
-        if not (self.has_camera and self.has_lidar):
-            return None
-        return self.cams.merge(now)
+        """The cameras' main-band scan alone (same layout), or None without cameras."""
+        return self.cams.merge(now) if self.has_camera else None
 
-    def merge_full_view(self, now: float):
-        """The cameras' main band where each sees every height (same layout; NaN
-        elsewhere), or None without cameras or unless built with `full_view`."""
-        if self.full is None or not self.has_camera:
-            return None
-        return self.full.merge(now)
+    def full_view(self, cams):
+        """`cams` (from `merge_cameras`) with NaN outside `FULL_VIEW_HALF_ANGLE` of every
+        camera's axis: the only scan that may free saved-map cells. Where fields of view
+        overlap, a bin holds the nearest return of all cameras, never farther than the
+        one whose full view it lies in."""
+        amin, ainc, ranges = cams
+        layout = (amin, ainc, len(ranges))
+        if self._fan is None or self._fan[0] != layout:
+            bearings = amin + ainc * np.arange(len(ranges))
+            inside = np.zeros(len(ranges), dtype=bool)
+            for yaw in self.camera_yaws:
+                off = (bearings - yaw + math.pi) % (2 * math.pi) - math.pi
+                inside |= np.abs(off) <= self.FULL_VIEW_HALF_ANGLE
+            self._fan = (layout, inside)
+        return amin, ainc, np.where(self._fan[1], ranges, np.float32(np.nan))
 
     #: A low-band return within this distance (m) of the main scan's return in its bin is
     #: something the main scan sees too (a leg, a wall): left to the main source.
@@ -611,9 +601,7 @@ class Mission:
         cfg = self.cfg
         clear_static = clear_static and cfg.static_clear_from is not None
         r_robot = world.robot_size[0]
-        fusion = Fusion(
-            self._band(world), cfg.camera_range, cfg.low_band, cfg.low_range, clear_static
-        )
+        fusion = Fusion(self._band(world), cfg.camera_range, cfg.low_band, cfg.low_range)
         dwa = self._dwa(r_robot)
         recovery = _egm.Recovery(
             json.dumps({"progress_timeout": 8.0, "footprint_radius": r_robot + 0.02})
@@ -672,10 +660,10 @@ class Mission:
                 t2 = time.process_time()
                 costmap.update_scan(ranges, amin, ainc, Fusion.RANGE_MAX, pose)
                 cams = fusion.merge_cameras(now)
-                if cams is not None:
+                if cams is not None and fusion.has_lidar:  # else the merged scan is this
                     costmap.update_scan(cams[2], cams[0], cams[1], cfg.camera_range, pose, source=2)
-                full = fusion.merge_full_view(now)
-                if full is not None:
+                if cams is not None and clear_static:
+                    full = fusion.full_view(cams)
                     seg.static_freed += costmap.clear_static(
                         full[2],
                         full[0],
