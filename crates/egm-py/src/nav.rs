@@ -308,16 +308,12 @@ impl PyCostmap {
         source: usize,
         clear_from: f64,
     ) -> PyResult<()> {
-        let scan = scan_of(
+        let (scan, r, s) = located_scan(
             ranges,
-            angle_min,
-            angle_increment,
-            range_min,
-            range_max,
-            0.0,
+            (angle_min, angle_increment, range_min, range_max),
+            robot_pose,
+            sensor_pose,
         )?;
-        let r = pose_of(robot_pose, "robot_pose")?;
-        let s = pose_of(sensor_pose, "sensor_pose")?;
         let cm = &mut self.cm;
         py.detach(|| cm.update_obstacles_from(source, &scan, &r, &s, clear_from))
             .map_err(to_py)
@@ -343,16 +339,12 @@ impl PyCostmap {
         sensor_pose: (f64, f64, f64),
         range_min: f32,
     ) -> PyResult<usize> {
-        let scan = scan_of(
+        let (scan, r, s) = located_scan(
             ranges,
-            angle_min,
-            angle_increment,
-            range_min,
-            range_max,
-            0.0,
+            (angle_min, angle_increment, range_min, range_max),
+            robot_pose,
+            sensor_pose,
         )?;
-        let r = pose_of(robot_pose, "robot_pose")?;
-        let s = pose_of(sensor_pose, "sensor_pose")?;
         let cm = &mut self.cm;
         py.detach(|| cm.clear_static(&scan, &r, &s, clear_from, margin))
             .map_err(to_py)
@@ -384,6 +376,29 @@ impl PyCostmap {
     fn shape(&self) -> (usize, usize) {
         (self.cm.height, self.cm.width)
     }
+}
+
+/// A costmap update's scan (header: angle_min, angle_increment, range_min, range_max), the
+/// robot's pose in `map` and the sensor's in `base_link`, checked.
+fn located_scan(
+    ranges: PyReadonlyArray1<'_, f32>,
+    (angle_min, angle_increment, range_min, range_max): (f32, f32, f32, f32),
+    robot_pose: (f64, f64, f64),
+    sensor_pose: (f64, f64, f64),
+) -> PyResult<(LaserScan, Pose2, Pose2)> {
+    let scan = scan_of(
+        ranges,
+        angle_min,
+        angle_increment,
+        range_min,
+        range_max,
+        0.0,
+    )?;
+    Ok((
+        scan,
+        pose_of(robot_pose, "robot_pose")?,
+        pose_of(sensor_pose, "sensor_pose")?,
+    ))
 }
 
 fn points2(points: PyReadonlyArray2<'_, f64>) -> PyResult<Vec<(f64, f64)>> {
