@@ -78,8 +78,8 @@ class MissionConfig:
     #: tilted 20° down, ±22.5° vertical view) see the floor from 1.3 m out, so nearer than
     #: that they cannot tell that a lamp base they saw is gone.
     low_clear_from: float = 1.3
-    #: In phase 2 the cameras' main-band scan frees saved-map cells (a person who stood
-    #: still while the robot mapped) along its rays beyond this (m), where the cameras see
+    #: In phase 2 the cameras' main-band scan frees saved-map cells it sees empty (a person
+    #: who stood still while the robot mapped) beyond this (m), where the cameras see
     #: the robot's whole height: their top row looks 2.3° up, so 1.1 m is in view from
     #: 2.75 m out at 24° off the axis (`Fusion.FULL_VIEW_HALF_ANGLE`), plus 0.2 m from
     #: base_link. None = off.
