@@ -63,12 +63,13 @@ def test_misspelt_config_key_is_an_error_not_ignored():
         Slam("gm", config='{"partcles": 5}')
 
 
-def test_mismatched_beam_counts_are_rejected():
+def test_scans_may_change_their_beam_count():
     slam = Slam("egm", particles=3)
     r = np.full(10, 2.0, dtype=np.float32)
     slam.update((0, 0, 0), r, -1.0, 0.2, 30.0, 0.0)
-    with pytest.raises(ValueError, match="expected 10, got 9"):
-        slam.update((0.1, 0, 0), r[:9], -1.0, 0.2, 30.0, 0.1)
+    slam.update((0.1, 0, 0), r[:9], -0.9, 0.2, 30.0, 0.1)
+    slam.update((1.2, 0, 0), np.full(31, 2.0, np.float32), -1.5, 0.1, 30.0, 0.2)
+    assert slam.scans_processed == 3
 
 
 def test_nan_and_inf_ranges_follow_rep117():
@@ -101,6 +102,56 @@ def test_from_arrays_checks_shapes():
         LaserLog.from_arrays(
             np.zeros(3), np.zeros((3, 3)), np.zeros((2, 5), np.float32), -1.0, 0.5, 0.0, 10.0
         )
+
+
+def test_from_arrays_takes_scans_of_different_layouts():
+    ranges = [np.full(n, 2.0, np.float32) for n in (180, 181, 361)]
+    amin = np.radians([-89.5, -90.0, -90.0])
+    log = LaserLog.from_arrays(
+        np.array([0.0, 0.1, 0.2]),
+        np.zeros((3, 3)),
+        ranges,
+        amin,
+        np.radians([1.0, 1.0, 0.5]),
+        0.0,
+        [30.0, 30.0, 20.0],
+    )
+    assert [len(log.scan(i)["ranges"]) for i in range(3)] == [180, 181, 361]
+    assert np.isclose(log.scan(2)["angle_increment"], np.radians(0.5))
+    assert log.scan(2)["range_max"] == 20.0
+    with pytest.raises(ValueError, match="angle_min: expected 3, got 2"):
+        LaserLog.from_arrays(np.zeros(3), np.zeros((3, 3)), ranges, [0.0, 0.1], 0.1, 0.0, 9.0)
+    with pytest.raises(ValueError, match="scan 1 angle_increment"):
+        LaserLog.from_arrays(np.zeros(3), np.zeros((3, 3)), ranges, 0.0, [0.1, 0.0, 0.1], 0, 9)
+
+
+def test_carmen_layouts_follow_beam_count_and_fov(tmp_path):
+    text = flaser(180, 0.0) + flaser(181, 0.1) + flaser(361, 0.2) + flaser(360, 0.3)
+    path = write(tmp_path, "mixed.clf", text)
+    log = egm_py.open_log(path)
+    got = [np.degrees([log.scan(i)["angle_min"], log.scan(i)["angle_increment"]]) for i in range(4)]
+    want = [(-89.5, 1.0), (-90.0, 1.0), (-90.0, 0.5), (-89.75, 0.5)]
+    assert np.allclose(got, want, atol=1e-4)
+    wide = egm_py.open_log(path, fov_deg=270.0)
+    assert np.isclose(np.degrees(wide.scan(1)["angle_min"]), -135.0)
+    slam = Slam("egm", particles=3)
+    slam.process_log(log)
+    assert slam.scans_processed == 4
+    for bad in (0.0, -10.0, 400.0, float("nan")):
+        with pytest.raises(ValueError, match="flaser_fov"):
+            LaserLog.read_carmen(str(path), fov_deg=bad)
+
+
+def test_cli_fov_option_checks_its_value(tmp_path, capsys):
+    log = write(tmp_path, "walk.clf", "".join(flaser(21, 0.1 * i, x=0.02 * i) for i in range(30)))
+    out = tmp_path / "run"
+    for bad, why in (("0", "must be > 0"), ("361", "<= 360"), ("wide", "not a number")):
+        with pytest.raises(SystemExit) as e:
+            main(["slam", str(log), "--fov", bad, "--out", str(out)])
+        assert e.value.code == 2
+        assert why in capsys.readouterr().err
+    assert main(["slam", str(log), "--fov", "240", "--particles", "3", "--out", str(out)]) == 0
+    assert json.loads((out / "run.json").read_text())["flaser_fov_deg"] == 240.0
 
 
 def test_api_exposes_particles_map_and_trajectory(tmp_path):

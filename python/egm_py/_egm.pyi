@@ -1,6 +1,7 @@
 """Type stubs for the compiled module `egm_py._egm` (SLAM part in full; the fusion and
 navigation classes are typed loosely below)."""
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -13,16 +14,18 @@ class EgmFormatError(ValueError): ...
 
 class LaserLog:
     @staticmethod
-    def read_carmen(path: str | Path, range_max: float | None = None) -> LaserLog: ...
+    def read_carmen(
+        path: str | Path, range_max: float | None = None, fov_deg: float = 180.0
+    ) -> LaserLog: ...
     @staticmethod
     def from_arrays(
         stamps: npt.NDArray[np.float64],
         odom: npt.NDArray[np.float64],
-        ranges: npt.NDArray[np.float32],
-        angle_min: float,
-        angle_increment: float,
-        range_min: float,
-        range_max: float,
+        ranges: npt.NDArray[np.float32] | Sequence[npt.NDArray[np.float32]],
+        angle_min: float | npt.ArrayLike,
+        angle_increment: float | npt.ArrayLike,
+        range_min: float | npt.ArrayLike,
+        range_max: float | npt.ArrayLike,
         mount: tuple[float, float, float] = (0.0, 0.0, 0.0),
     ) -> LaserLog: ...
     def __len__(self) -> int: ...

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import platform
 import resource
@@ -33,6 +34,14 @@ def register(sub) -> None:
         metavar=("ANGLE_MIN", "ANGLE_INCREMENT"),
         help="replace a bag's scan header angles (radians)",
     )
+    p.add_argument(
+        "--fov",
+        type=_fov_deg,
+        default=180.0,
+        metavar="DEG",
+        help="field of view of a CARMEN log's FLASER scans, which the log does not record"
+        " (degrees, default 180)",
+    )
     p.add_argument("--progress", action="store_true", help="force the progress bar")
     p.set_defaults(func=run_slam)
 
@@ -41,6 +50,19 @@ def register(sub) -> None:
     e.add_argument("relations")
     e.add_argument("--json", action="store_true", help="print the full result as JSON")
     e.set_defaults(func=run_eval)
+
+
+def _fov_deg(text: str) -> float:
+    """`--fov`: a field of view in degrees, in (0, 360]."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of degrees") from None
+    if not (0.0 < v <= 360.0):
+        raise argparse.ArgumentTypeError(
+            f"{text} degrees: the field of view must be > 0 and <= 360"
+        )
+    return v
 
 
 def map_log(log, slam: Slam, progress: Progress | None = None, chunk: int = 250) -> float:
@@ -69,7 +91,7 @@ def run_slam(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     t_read = time.perf_counter()
     layout = tuple(args.beam_layout) if args.beam_layout else None
-    log = open_log(args.log, args.scan_topic, args.odom_topic, layout)
+    log = open_log(args.log, args.scan_topic, args.odom_topic, layout, fov_deg=args.fov)
     t_read = time.perf_counter() - t_read
     slam = Slam(args.preset, config=args.config, particles=args.particles, seed=args.seed)
     progress = Progress(len(log), "egm slam", enabled=True if args.progress else None)
@@ -85,6 +107,7 @@ def run_slam(args) -> int:
         "log": str(args.log),
         "preset": args.preset,
         "seed": args.seed,
+        "flaser_fov_deg": args.fov,
         "config": json.loads(slam.config_json()),
         "scans": len(log),
         "updates": len(stats),

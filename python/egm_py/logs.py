@@ -15,16 +15,20 @@ def open_log(
     scan_topic: str = "/scan",
     odom_topic: str = "/odom",
     beam_layout: tuple[float, float] | None = None,
+    fov_deg: float = 180.0,
 ) -> LaserLog:
     """A CARMEN log (.clf/.log, optionally gzipped) or a ROS bag (.bag file, a ROS 2 bag
     folder or a bare ROS 2 .mcap file). `beam_layout` = (angle_min, angle_increment)
-    replaces a bag's scan header (for bags whose header is known to be wrong)."""
+    replaces a bag's scan headers (for bags whose header is known to be wrong). `fov_deg`
+    is the field of view of a CARMEN log's FLASER scans, which the log does not record
+    (ROBOTLASER1 lines and bags carry their own layout). Every scan keeps its own layout:
+    beam counts and angles may change within a log."""
     p = Path(path)
     if not p.exists():
         raise FileNotFoundError(f"{p}: no such file or directory")
     if p.suffix == ".bag" or p.is_dir() or p.suffix in (".db3", ".mcap"):
         return read_bag(p, scan_topic, odom_topic, beam_layout)
-    return LaserLog.read_carmen(str(p))
+    return LaserLog.read_carmen(str(p), fov_deg=fov_deg)
 
 
 def _yaw(q) -> float:
@@ -64,7 +68,8 @@ def read_bag(
     in which they were written (a bag reader yields them by stamp, and some logs have
     stamps that run backwards), for a ROS 2 bag folder by stamp. Each scan gets the pose of
     the latest odometry message before it in that order, as CARMEN's FLASER lines carry
-    it. The scan header is the bag's own unless `beam_layout` replaces it."""
+    it. Each scan keeps its own header (beam count, angles, range limits) unless
+    `beam_layout` replaces the angles of all of them."""
     path = Path(path)
     if path.is_file() and path.suffix in (".db3", ".mcap"):
         if (path.parent / "metadata.yaml").exists():
@@ -133,14 +138,13 @@ def _mcap_messages(path: Path, topics: tuple[str, str]):
 def _pair_scans(path: Path, messages, scan_topic, odom_topic, beam_layout) -> LaserLog:
     """Scans of `messages` ((topic, message) in acquisition order), each with the latest
     odometry pose before it (scans before the first odometry take that first pose)."""
-    scans, header = [], None
+    scans = []
     last_odom = None
     for topic, msg in messages:
         if topic == scan_topic:
-            if header is None:
-                header = (msg.angle_min, msg.angle_increment, msg.range_min, msg.range_max)
+            header = (msg.angle_min, msg.angle_increment, msg.range_min, msg.range_max)
             ranges = np.asarray(msg.ranges, dtype=np.float32)
-            scans.append([_stamp(msg.header), last_odom, ranges])
+            scans.append([_stamp(msg.header), last_odom, ranges, header])
         elif topic == odom_topic:
             p = msg.pose.pose
             last_odom = (p.position.x, p.position.y, _yaw(p.orientation))
@@ -151,15 +155,12 @@ def _pair_scans(path: Path, messages, scan_topic, odom_topic, beam_layout) -> La
         raise ValueError(f"{path}: no messages on {scan_topic!r}")
     if last_odom is None:
         raise ValueError(f"{path}: no messages on {odom_topic!r}")
-    beams = {len(r) for _, _, r in scans}
-    if len(beams) != 1:
-        raise ValueError(
-            f"{path}: scans on {scan_topic!r} have different beam counts {sorted(beams)}"
-        )
-    stamps = np.array([s for s, _, _ in scans])
-    pose = np.array([o for _, o, _ in scans], dtype=float)
-    ranges = np.stack([r for _, _, r in scans])
-    amin, ainc, rmin, rmax = header
+    stamps = np.array([s[0] for s in scans])
+    pose = np.array([s[1] for s in scans], dtype=float)
+    ranges = [s[2] for s in scans]
+    header = np.array([s[3] for s in scans], dtype=np.float32)
+    amin, ainc, rmin, rmax = header.T
     if beam_layout is not None:
-        amin, ainc = beam_layout
+        amin = np.full(len(scans), beam_layout[0], dtype=np.float32)
+        ainc = np.full(len(scans), beam_layout[1], dtype=np.float32)
     return LaserLog.from_arrays(stamps, pose, ranges, amin, ainc, rmin, rmax)

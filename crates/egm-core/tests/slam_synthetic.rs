@@ -1,10 +1,12 @@
 //! The filter on the synthetic world of `egm_core::synthetic`, whose truth is known.
 
 use egm_core::eval::absolute_trajectory_error;
+use egm_core::io::carmen::{flaser_layout, parse_carmen, CarmenOptions};
 use egm_core::io::tum::StampedPose;
 use egm_core::slam::{Slam, SlamConfig};
-use egm_core::synthetic::{drive, Drive};
+use egm_core::synthetic::{cast, drive, world, Drive};
 use egm_core::{LaserScan, Pose2};
+use std::fmt::Write as _;
 
 fn run(cfg: SlamConfig, odom: &[Pose2], scans: &[LaserScan]) -> Vec<StampedPose> {
     let mut slam = Slam::new(cfg).expect("config");
@@ -88,12 +90,11 @@ fn bad_scans_are_errors_not_panics() {
     let mut slam = Slam::new(SlamConfig::default()).expect("config");
     slam.process(odom[0], &scans[0], &Pose2::IDENTITY)
         .expect("first scan");
+    // A scan whose beam count differs from the first one's is a valid scan.
     let mut short = scans[1].clone();
     short.ranges.truncate(90);
-    let e = slam
-        .process(odom[1], &short, &Pose2::IDENTITY)
-        .expect_err("beam count changed");
-    assert!(e.to_string().contains("expected 180, got 90"), "{e}");
+    slam.process(odom[1], &short, &Pose2::IDENTITY)
+        .expect("a changed beam count is not an error");
     let mut bad = scans[1].clone();
     bad.angle_increment = 0.0;
     assert!(slam.process(odom[1], &bad, &Pose2::IDENTITY).is_err());
@@ -106,4 +107,92 @@ fn bad_scans_are_errors_not_panics() {
     odd.ranges[5] = f32::NEG_INFINITY;
     slam.process(odom[1], &odd, &Pose2::IDENTITY)
         .expect("NaN/inf readings are legal");
+}
+
+/// The synthetic drive written as a CARMEN log whose laser changes its layout from scan to
+/// scan: FLASER 180, 181 and 361 beams over 180°, and ROBOTLASER1 lines with their own
+/// start angle, resolution (0.6°, 401 beams over 240°) and a laser 0.2 m ahead of the axle.
+fn mixed_layout_log(seed: u64) -> String {
+    let Drive { truth, odom, .. } = drive(seed);
+    let w = world();
+    let mut out = String::new();
+    let fmt_ranges = |pose: &Pose2, a0: f64, inc: f64, n: usize| -> String {
+        (0..n)
+            .map(|k| format!("{:.3}", cast(&w, pose, a0 + k as f64 * inc, 20.0)))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let mount = Pose2::new(0.2, 0.0, 0.0);
+    for (i, (t, o)) in truth.iter().zip(&odom).enumerate() {
+        let stamp = i as f64 * 0.1;
+        if i % 4 == 3 {
+            let (a0, inc, n) = (-120f64.to_radians(), 0.6f64.to_radians(), 401);
+            let laser_true = t.compose(&mount);
+            let laser_odom = o.compose(&mount);
+            let r = fmt_ranges(&laser_true, a0, inc, n);
+            writeln!(
+                out,
+                "ROBOTLASER1 0 {a0} {} {inc} 20 0.01 0 {n} {r} 0 {} {} {} {} {} {} 0 0 0 0 0 {stamp} h {stamp}",
+                inc * (n - 1) as f64,
+                laser_odom.x,
+                laser_odom.y,
+                laser_odom.theta,
+                o.x,
+                o.y,
+                o.theta
+            )
+            .expect("write");
+        } else {
+            let n = [180, 181, 361][i % 4];
+            let (a0, inc) = flaser_layout(n, std::f64::consts::PI);
+            let r = fmt_ranges(t, a0 as f64, inc as f64, n);
+            writeln!(
+                out,
+                "FLASER {n} {r} {x} {y} {th} {x} {y} {th} {stamp} h {stamp}",
+                x = o.x,
+                y = o.y,
+                th = o.theta
+            )
+            .expect("write");
+        }
+    }
+    out
+}
+
+#[test]
+fn a_log_mixing_laser_layouts_maps() {
+    let text = mixed_layout_log(1);
+    let log = parse_carmen(
+        &text,
+        std::path::Path::new("mixed.clf"),
+        &CarmenOptions::default(),
+    )
+    .expect("a log mixing layouts is valid");
+    let counts: std::collections::BTreeSet<usize> =
+        log.lasers.iter().map(|l| l.scan.len()).collect();
+    assert_eq!(
+        counts.into_iter().collect::<Vec<_>>(),
+        vec![180, 181, 361, 401]
+    );
+    let Drive { truth, odom, .. } = drive(1);
+    let gt = stamped(&truth);
+    let odo_ate = absolute_trajectory_error(&stamped(&odom), &gt, 1e-3)
+        .expect("ate")
+        .rmse;
+    let mut cfg = SlamConfig::preset("egm").expect("preset");
+    cfg.particles = 15;
+    let mut slam = Slam::new(cfg).expect("config");
+    for r in &log.lasers {
+        slam.process(r.odom, &r.scan, &r.laser_mount)
+            .expect("every layout is accepted");
+    }
+    let est = slam.trajectory();
+    assert_eq!(est.len(), truth.len());
+    let ate = absolute_trajectory_error(&est, &gt, 1e-3)
+        .expect("ate")
+        .rmse;
+    assert!(
+        ate < 0.08 && ate < odo_ate / 3.0,
+        "mixed layouts: ATE {ate:.3} m (odometry {odo_ate:.3} m)"
+    );
 }

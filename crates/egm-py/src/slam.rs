@@ -23,39 +23,45 @@ pub struct LaserLog {
 #[pymethods]
 impl LaserLog {
     /// Reads a CARMEN log (`FLASER`, `ROBOTLASER1`, `ODOM`; gzip is detected).
+    /// `fov_deg`: the field of view of FLASER scans (which the lines do not record).
     #[staticmethod]
-    #[pyo3(signature = (path, range_max=None))]
-    fn read_carmen(py: Python<'_>, path: PathBuf, range_max: Option<f32>) -> PyResult<Self> {
+    #[pyo3(signature = (path, range_max=None, fov_deg=180.0))]
+    fn read_carmen(
+        py: Python<'_>,
+        path: PathBuf,
+        range_max: Option<f32>,
+        fov_deg: f64,
+    ) -> PyResult<Self> {
+        let options = CarmenOptions {
+            range_max,
+            flaser_fov: fov_deg.to_radians(),
+        };
         let log = py
-            .detach(|| carmen::read_carmen(&path, &CarmenOptions { range_max }))
+            .detach(|| carmen::read_carmen(&path, &options))
             .map_err(to_py)?;
         Ok(LaserLog {
             records: log.lasers,
         })
     }
 
-    /// Builds a log from arrays: `stamps` (n), `odom` (n, 3), `ranges` (n, beams).
+    /// Builds a log from arrays: `stamps` (n), `odom` (n, 3), `ranges` (n, beams) or a
+    /// sequence of n 1-D arrays (scans of different lengths). `angle_min`,
+    /// `angle_increment`, `range_min` and `range_max` are one number for every scan or n
+    /// numbers, one per scan.
     #[staticmethod]
     #[pyo3(signature = (stamps, odom, ranges, angle_min, angle_increment, range_min, range_max, mount=(0.0, 0.0, 0.0)))]
     #[allow(clippy::too_many_arguments)]
     fn from_arrays(
         stamps: PyReadonlyArray1<'_, f64>,
         odom: PyReadonlyArray2<'_, f64>,
-        ranges: PyReadonlyArray2<'_, f32>,
-        angle_min: f32,
-        angle_increment: f32,
-        range_min: f32,
-        range_max: f32,
+        ranges: &Bound<'_, PyAny>,
+        angle_min: &Bound<'_, PyAny>,
+        angle_increment: &Bound<'_, PyAny>,
+        range_min: &Bound<'_, PyAny>,
+        range_max: &Bound<'_, PyAny>,
         mount: (f64, f64, f64),
     ) -> PyResult<Self> {
         let n = stamps.len();
-        let shape_err = |what: &str, expected: usize, got: usize| {
-            to_py(EgmError::ShapeMismatch {
-                what: what.to_string(),
-                expected,
-                got,
-            })
-        };
         if odom.shape() != [n, 3] {
             return Err(shape_err(
                 "odom rows (shape must be (n, 3))",
@@ -63,25 +69,35 @@ impl LaserLog {
                 odom.shape()[0],
             ));
         }
-        if odom.shape()[1] != 3 {
-            return Err(shape_err("odom columns", 3, odom.shape()[1]));
-        }
-        if ranges.shape()[0] != n {
-            return Err(shape_err("ranges rows", n, ranges.shape()[0]));
-        }
+        let rows = scan_rows(ranges, n)?;
+        let amin = per_scan(angle_min, n, "angle_min")?;
+        let ainc = per_scan(angle_increment, n, "angle_increment")?;
+        let rmin = per_scan(range_min, n, "range_min")?;
+        let rmax = per_scan(range_max, n, "range_max")?;
         let mount = pose_of(mount, "mount")?;
-        let (st, od, rg) = (stamps.as_array(), odom.as_array(), ranges.as_array());
+        let (st, od) = (stamps.as_array(), odom.as_array());
         let mut records = Vec::with_capacity(n);
-        for i in 0..n {
+        for (i, ranges) in rows.into_iter().enumerate() {
             let scan = LaserScan {
                 stamp: st[i],
-                angle_min,
-                angle_increment,
-                range_min,
-                range_max,
-                ranges: rg.row(i).to_vec(),
+                angle_min: amin[i],
+                angle_increment: ainc[i],
+                range_min: rmin[i],
+                range_max: rmax[i],
+                ranges,
             };
-            scan.validate().map_err(to_py)?;
+            scan.validate().map_err(|e| match e {
+                EgmError::InvalidValue {
+                    field,
+                    value,
+                    reason,
+                } => to_py(EgmError::invalid(
+                    format!("scan {i} {field}"),
+                    value,
+                    reason,
+                )),
+                e => to_py(e),
+            })?;
             records.push(LaserRecord {
                 scan,
                 odom: pose_of((od[[i, 0]], od[[i, 1]], od[[i, 2]]), "odom")?,
@@ -130,6 +146,65 @@ impl LaserLog {
         d.set_item("odom", (r.odom.x, r.odom.y, r.odom.theta))?;
         Ok(d)
     }
+}
+
+fn shape_err(what: &str, expected: usize, got: usize) -> PyErr {
+    to_py(EgmError::ShapeMismatch {
+        what: what.to_string(),
+        expected,
+        got,
+    })
+}
+
+/// The ranges of `n` scans: an (n, beams) float32 array or a sequence of n 1-D arrays.
+fn scan_rows(ranges: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<Vec<f32>>> {
+    if let Ok(a) = ranges.extract::<PyReadonlyArray2<'_, f32>>() {
+        if a.shape()[0] != n {
+            return Err(shape_err("ranges rows", n, a.shape()[0]));
+        }
+        return Ok(a
+            .as_array()
+            .rows()
+            .into_iter()
+            .map(|r| r.to_vec())
+            .collect());
+    }
+    let items: Vec<Bound<'_, PyAny>> = ranges.try_iter()?.collect::<PyResult<_>>()?;
+    if items.len() != n {
+        return Err(shape_err("ranges rows", n, items.len()));
+    }
+    items
+        .iter()
+        .enumerate()
+        .map(|(i, r)| match r.extract::<PyReadonlyArray1<'_, f32>>() {
+            Ok(a) => Ok(a.as_array().to_vec()),
+            Err(_) => r.extract::<Vec<f32>>().map_err(|_| {
+                to_py(EgmError::invalid(
+                    format!("ranges[{i}]"),
+                    r.get_type().to_string(),
+                    "must be a 1-D array of numbers",
+                ))
+            }),
+        })
+        .collect()
+}
+
+/// One number for every scan, or `n` numbers (one per scan).
+fn per_scan(v: &Bound<'_, PyAny>, n: usize, what: &str) -> PyResult<Vec<f32>> {
+    if let Ok(x) = v.extract::<f32>() {
+        return Ok(vec![x; n]);
+    }
+    let list: Vec<f32> = v.extract().map_err(|_| {
+        to_py(EgmError::invalid(
+            what,
+            v.get_type().to_string(),
+            "must be a number or one number per scan",
+        ))
+    })?;
+    if list.len() != n {
+        return Err(shape_err(what, n, list.len()));
+    }
+    Ok(list)
 }
 
 /// (grid, resolution, origin) as returned by `Slam.map()`.

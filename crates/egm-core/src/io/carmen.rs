@@ -1,7 +1,12 @@
 //! CARMEN log reader: `FLASER`, `ROBOTLASER1` and `ODOM` lines; `#` comments; gzip.
 //!
-//! FLASER carries no field of view: `n` beams are taken to cover 180° evenly and centred
-//! (beam i at −π/2 + (i + ½)·π/n). No-return readings are the sensor's maximum: unless the
+//! FLASER carries no field of view: its `n` beams cover [`CarmenOptions::flaser_fov`]
+//! (180° unless told otherwise) as the lasers that write such logs lay them out (see
+//! [`flaser_layout`]): an even count is centred (180 beams at −89.5° + i·1°, 360 at
+//! −89.75° + i·0.5°), an odd count includes both ends (181 at −90° + i·1°, 361 at
+//! −90° + i·0.5°). ROBOTLASER1 lines carry their own start angle, angular resolution and
+//! laser pose, and every scan keeps its own layout: beam counts may change within a log.
+//! No-return readings are the sensor's maximum: unless the
 //! caller gives `range_max`, the largest reading of the log becomes `range_max` (so those
 //! readings are "no hit", REP 117) when it occurs on at least 1% of the scans; otherwise
 //! `range_max` is just above it.
@@ -38,10 +43,59 @@ pub struct CarmenLog {
     pub skipped: Vec<(String, usize)>,
 }
 
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct CarmenOptions {
     /// The sensor's no-return value; `None` derives it from the log (see module docs).
     pub range_max: Option<f32>,
+    /// Field of view of FLASER/RLASER scans (rad), which the lines do not record; in
+    /// (0, 2π]. ROBOTLASER1 lines use their own.
+    pub flaser_fov: f64,
+}
+
+impl Default for CarmenOptions {
+    fn default() -> Self {
+        CarmenOptions {
+            range_max: None,
+            flaser_fov: std::f64::consts::PI,
+        }
+    }
+}
+
+impl CarmenOptions {
+    pub fn validate(&self) -> Result<()> {
+        let fov = self.flaser_fov;
+        if !(fov.is_finite() && fov > 0.0 && fov <= std::f64::consts::TAU + 1e-9) {
+            return Err(EgmError::invalid(
+                "flaser_fov",
+                format!("{fov} rad ({} deg)", fov.to_degrees()),
+                "the field of view must be finite, > 0 and <= 360 degrees",
+            ));
+        }
+        if let Some(r) = self.range_max {
+            if !(r.is_finite() && r > 0.0) {
+                return Err(EgmError::invalid("range_max", r, "must be finite and > 0"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// `(angle_min, angle_increment)` of `n` beams over a field of view `fov` (rad), centred on
+/// the laser's x axis: an even count is centred in the field (beam i at
+/// −fov/2 + (i + ½)·fov/n, as 180- and 360-beam lasers lay out their readings), an odd
+/// count includes both ends (beam i at −fov/2 + i·fov/(n − 1), as 181- and 361-beam
+/// lasers do). One beam looks straight ahead.
+pub fn flaser_layout(n: usize, fov: f64) -> (f32, f32) {
+    if n <= 1 {
+        return (0.0, fov as f32);
+    }
+    if n.is_multiple_of(2) {
+        let inc = fov / n as f64;
+        ((-0.5 * fov + 0.5 * inc) as f32, inc as f32)
+    } else {
+        let inc = fov / (n - 1) as f64;
+        ((-0.5 * fov) as f32, inc as f32)
+    }
 }
 
 pub fn read_carmen(path: &Path, options: &CarmenOptions) -> Result<CarmenLog> {
@@ -122,6 +176,7 @@ fn check_count(t: &Tokens, n: usize, what: &str) -> Result<()> {
 }
 
 pub fn parse_carmen(text: &str, path: &Path, options: &CarmenOptions) -> Result<CarmenLog> {
+    options.validate()?;
     let mut log = CarmenLog::default();
     let mut skipped: std::collections::BTreeMap<String, usize> = Default::default();
     // Scans carry a placeholder range_max until the whole log has been read.
@@ -149,12 +204,12 @@ pub fn parse_carmen(text: &str, path: &Path, options: &CarmenOptions) -> Result<
                     t.finite("odom_theta")?,
                 );
                 let stamp = t.finite("ipc_timestamp")?;
-                let inc = std::f32::consts::PI / n as f32;
+                let (angle_min, angle_increment) = flaser_layout(n, options.flaser_fov);
                 log.lasers.push(LaserRecord {
                     scan: LaserScan {
                         stamp,
-                        angle_min: -std::f32::consts::FRAC_PI_2 + 0.5 * inc,
-                        angle_increment: inc,
+                        angle_min,
+                        angle_increment,
                         range_min: 0.0,
                         range_max: f32::INFINITY,
                         ranges,
@@ -199,14 +254,30 @@ pub fn parse_carmen(text: &str, path: &Path, options: &CarmenOptions) -> Result<
                     t.f64(what)?;
                 }
                 let stamp = t.finite("ipc_timestamp")?;
-                if !(res > 0.0) {
-                    return Err(t.err(&res.to_string(), "angular_resolution must be > 0"));
+                // The recorded resolution is the beams' spacing (the field of view divided
+                // by n − 1 is off when the laser rounds its own fov); a log without one
+                // (0) falls back to the field of view.
+                let inc = if res > 0.0 {
+                    res
+                } else if fov > 0.0 && n > 1 {
+                    fov / (n - 1) as f32
+                } else {
+                    return Err(t.err(
+                        &res.to_string(),
+                        "angular_resolution must be > 0 (or field_of_view > 0 with 2+ beams)",
+                    ));
+                };
+                if inc as f64 * (n - 1) as f64 > std::f64::consts::TAU + 1e-3 {
+                    return Err(t.err(
+                        &res.to_string(),
+                        format!("{n} beams at this angular_resolution span more than 360 degrees"),
+                    ));
                 }
                 log.lasers.push(LaserRecord {
                     scan: LaserScan {
                         stamp,
                         angle_min: start_angle,
-                        angle_increment: if n > 1 { fov / (n - 1) as f32 } else { res },
+                        angle_increment: inc,
                         range_min: 0.0,
                         range_max: max_range,
                         ranges,
@@ -239,8 +310,7 @@ pub fn parse_carmen(text: &str, path: &Path, options: &CarmenOptions) -> Result<
         });
     }
     let range_max = match options.range_max {
-        Some(r) if r > 0.0 => r,
-        Some(r) => return Err(EgmError::invalid("range_max", r, "must be > 0")),
+        Some(r) => r,
         None => derive_range_max(&log.lasers),
     };
     for (rec, own) in log.lasers.iter_mut().zip(&fov_of_scan) {
@@ -323,12 +393,113 @@ mod tests {
     }
 
     #[test]
-    fn robotlaser1_reads_mount_and_fov() {
+    fn robotlaser1_reads_mount_start_angle_and_recorded_resolution() {
+        // fov 3.0 over 3 beams would give 1.5 rad; the line records 0.01 rad per beam.
         let line = "ROBOTLASER1 0 -1.5 3.0 0.01 30 0.01 0 3 1 2 3 0 0.1 0 0 0 0 0 0 0 0.5 0.5 0 7.0 h 7.0\n";
         let log = parse(line).expect("parses");
         let r = &log.lasers[0];
-        assert!((r.scan.angle_increment - 1.5).abs() < 1e-6);
+        assert!((r.scan.angle_increment - 0.01).abs() < 1e-7);
+        assert!((r.scan.angle_min + 1.5).abs() < 1e-7);
         assert!((r.laser_mount.x - 0.1).abs() < 1e-9);
         assert_eq!(r.scan.range_max, 30.0);
+    }
+
+    #[test]
+    fn robotlaser1_without_resolution_falls_back_to_its_fov() {
+        let line =
+            "ROBOTLASER1 0 -1.5 3.0 0 30 0.01 0 3 1 2 3 0 0 0 0 0 0 0 0 0 0.5 0.5 0 7.0 h 7.0\n";
+        let log = parse(line).expect("parses");
+        assert!((log.lasers[0].scan.angle_increment - 1.5).abs() < 1e-6);
+        let bad =
+            "ROBOTLASER1 0 -1.5 0 0 30 0.01 0 3 1 2 3 0 0 0 0 0 0 0 0 0 0.5 0.5 0 7.0 h 7.0\n";
+        let e = parse(bad).expect_err("no resolution, no fov");
+        assert!(e.to_string().contains("angular_resolution"), "{e}");
+        let wide =
+            "ROBOTLASER1 0 -1.5 3.0 4.0 30 0.01 0 3 1 2 3 0 0 0 0 0 0 0 0 0 0.5 0.5 0 7.0 h 7.0\n";
+        let e = parse(wide).expect_err("3 beams 4 rad apart");
+        assert!(e.to_string().contains("360 degrees"), "{e}");
+    }
+
+    fn deg_layout(n: usize, fov_deg: f64) -> (f64, f64) {
+        let (a, i) = flaser_layout(n, fov_deg.to_radians());
+        ((a as f64).to_degrees(), (i as f64).to_degrees())
+    }
+
+    #[test]
+    fn flaser_layouts_even_centred_odd_with_both_ends() {
+        for (n, first, inc) in [
+            (180, -89.5, 1.0),
+            (360, -89.75, 0.5),
+            (181, -90.0, 1.0),
+            (361, -90.0, 0.5),
+            (720, -89.875, 0.25),
+        ] {
+            let (a, i) = deg_layout(n, 180.0);
+            assert!(
+                (a - first).abs() < 1e-4 && (i - inc).abs() < 1e-5,
+                "{n}: {a} {i}"
+            );
+            // Symmetric about the x axis.
+            let last = a + i * (n - 1) as f64;
+            assert!((last + a).abs() < 1e-3, "{n}: last beam {last}");
+        }
+        let (a, i) = deg_layout(270, 270.0);
+        assert!((a + 134.5).abs() < 1e-4 && (i - 1.0).abs() < 1e-5);
+        assert_eq!(deg_layout(1, 180.0).0, 0.0);
+    }
+
+    #[test]
+    fn mixed_layouts_keep_their_own_geometry() {
+        let flaser = |n: usize, k: usize| {
+            let r = vec!["2.0"; n].join(" ");
+            format!("FLASER {n} {r} 0 0 0 0 0 0 {k} h {k}\n")
+        };
+        let mut s = flaser(180, 1) + &flaser(181, 2) + &flaser(361, 3);
+        let r = vec!["2.0"; 91].join(" ");
+        s += &format!(
+            "ROBOTLASER1 0 -0.75 1.5708 0.0174533 30 0.01 0 91 {r} 0 0.2 0 0 0 0 0 0 0 0 0 0 4 h 4\n"
+        );
+        let log = parse(&s).expect("mixed layouts parse");
+        let got: Vec<(usize, f32, f32)> = log
+            .lasers
+            .iter()
+            .map(|l| (l.scan.len(), l.scan.angle_min, l.scan.angle_increment))
+            .collect();
+        let d = |x: f64| x.to_radians() as f32;
+        let want = [
+            (180, d(-89.5), d(1.0)),
+            (181, d(-90.0), d(1.0)),
+            (361, d(-90.0), d(0.5)),
+            (91, -0.75, 0.0174533),
+        ];
+        for (g, w) in got.iter().zip(&want) {
+            assert_eq!(g.0, w.0);
+            assert!(
+                (g.1 - w.1).abs() < 1e-6 && (g.2 - w.2).abs() < 1e-7,
+                "{g:?} vs {w:?}"
+            );
+        }
+        assert!((log.lasers[3].laser_mount.x - 0.2).abs() < 1e-9);
+    }
+
+    #[test]
+    fn fov_override_applies_to_flaser_and_bad_values_are_errors() {
+        let line = "FLASER 3 1 2 3 0 0 0 0 0 0 1 h 1\n";
+        let opts = CarmenOptions {
+            flaser_fov: 100f64.to_radians(),
+            ..Default::default()
+        };
+        let log = parse_carmen(line, Path::new("t.clf"), &opts).expect("parses");
+        let s = &log.lasers[0].scan;
+        assert!((s.angle_min.to_degrees() + 50.0).abs() < 1e-4);
+        assert!((s.angle_max().to_degrees() - 50.0).abs() < 1e-4);
+        for fov in [0.0, -1.0, f64::NAN, f64::INFINITY, 7.0] {
+            let opts = CarmenOptions {
+                flaser_fov: fov,
+                ..Default::default()
+            };
+            let e = parse_carmen(line, Path::new("t.clf"), &opts).expect_err("bad fov");
+            assert!(e.to_string().contains("flaser_fov"), "{e}");
+        }
     }
 }

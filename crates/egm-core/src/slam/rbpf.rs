@@ -64,7 +64,6 @@ pub struct Slam {
     keyframe_scans: Vec<usize>,
     stats: Vec<UpdateStats>,
     weights: Vec<f64>,
-    beams: Option<usize>,
 }
 
 impl Slam {
@@ -92,7 +91,6 @@ impl Slam {
             scans: Vec::new(),
             keyframe_scans: Vec::new(),
             stats: Vec::new(),
-            beams: None,
         })
     }
 
@@ -101,7 +99,8 @@ impl Slam {
     }
 
     /// Feeds one scan with the odometry pose at its time and the laser's mounting in
-    /// `base_link`. Returns whether the filter updated (matched and mapped) on it.
+    /// `base_link`. Each scan brings its own layout: beam count, start angle and
+    /// increment (and the mount) may change from one scan to the next. Returns whether the filter updated (matched and mapped) on it.
     pub fn process(&mut self, odom: Pose2, scan: &LaserScan, mount: &Pose2) -> Result<bool> {
         scan.validate()?;
         if !odom.is_finite() {
@@ -117,21 +116,6 @@ impl Slam {
                 format!("{mount:?}"),
                 "must be finite",
             ));
-        }
-        match self.beams {
-            None => self.beams = Some(scan.len()),
-            Some(n) if n != scan.len() => {
-                return Err(EgmError::ShapeMismatch {
-                    what: format!(
-                        "beam count of scan {} (stamp {})",
-                        self.scans.len(),
-                        scan.stamp
-                    ),
-                    expected: n,
-                    got: scan.len(),
-                })
-            }
-            _ => {}
         }
         let first = self.last_odom.is_none();
         if let Some(prev) = self.last_odom {
