@@ -1,8 +1,9 @@
 //! Maps a CARMEN log and scores it: the whole-log benchmark without Python.
 //!
 //! `cargo run --release --example map_log -- LOG [RELATIONS] [--preset egm] [--particles N]
-//!  [--seed S] [--set JSON] [--out DIR]` prints wall time, real-time factor, peak memory
-//! and, with RELATIONS, the relations metric.
+//!  [--seed S] [--set JSON] [--fov DEG] [--out DIR]` prints wall time, real-time factor, peak memory
+//! and, with RELATIONS, the relations metric; `--out` writes trajectory.tum, map.yaml/pgm/png
+//! and stats.json (the filter's per-update statistics).
 
 use egm_core::eval::relations_error;
 use egm_core::io::{carmen, map_files, relations, tum};
@@ -30,6 +31,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut pos = Vec::new();
     let (mut preset, mut particles, mut seed, mut set, mut out) =
         ("egm".to_string(), None, 0u64, None, None);
+    let mut options = carmen::CarmenOptions::default();
     while let Some(a) = args.next() {
         match a.as_str() {
             "--preset" => preset = args.next().ok_or("--preset needs a value")?,
@@ -42,6 +44,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
             "--seed" => seed = args.next().ok_or("--seed needs a value")?.parse()?,
             "--set" => set = Some(args.next().ok_or("--set needs JSON")?),
+            "--fov" => {
+                let deg: f64 = args.next().ok_or("--fov needs degrees")?.parse()?;
+                options.flaser_fov = deg.to_radians();
+            }
             "--out" => out = Some(PathBuf::from(args.next().ok_or("--out needs a dir")?)),
             _ => pos.push(PathBuf::from(a)),
         }
@@ -58,7 +64,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     cfg.seed = seed;
     let t0 = std::time::Instant::now();
-    let log = carmen::read_carmen(log_path, &Default::default())?;
+    let log = carmen::read_carmen(log_path, &options)?;
     let t_read = t0.elapsed().as_secs_f64();
     let mut slam = Slam::new(cfg)?;
     for rec in &log.lasers {
@@ -88,14 +94,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let map = slam.map();
         map_files::write_map(&map, &dir.join("map.yaml"))?;
         map_files::write_png(&map, &dir.join("map.png"))?;
+        std::fs::write(dir.join("stats.json"), serde_json::to_string(stats)?)?;
     }
     if let Some(rel) = pos.get(1) {
         let rels = relations::read_relations(rel)?;
-        let r = relations_error(&traj, &rels)?;
-        println!(
-            "relations {} matched {} missed | trans {:.4} ± {:.4} m | rot {:.3} ± {:.3} deg",
-            r.matched, r.missed, r.trans.mean, r.trans.std, r.rot_deg.mean, r.rot_deg.std
-        );
+        // Both trajectories of the one run: the matches between updates are output only.
+        for (what, t) in [
+            ("", traj.clone()),
+            (" (odometry between updates)", slam.trajectory_with(false)),
+        ] {
+            let r = relations_error(&t, &rels)?;
+            println!(
+                "relations{what} {} matched {} missed | trans {:.4} ± {:.4} m | rot {:.3} ± {:.3} deg",
+                r.matched, r.missed, r.trans.mean, r.trans.std, r.rot_deg.mean, r.rot_deg.std
+            );
+        }
     }
     Ok(())
 }

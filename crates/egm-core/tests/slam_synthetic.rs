@@ -196,3 +196,32 @@ fn a_log_mixing_laser_layouts_maps() {
         "mixed layouts: ATE {ate:.3} m (odometry {odo_ate:.3} m)"
     );
 }
+
+#[test]
+fn matching_every_scan_gives_an_accurate_pose_for_every_scan() {
+    let Drive { truth, odom, scans } = drive(5);
+    let gt = stamped(&truth);
+    let odo_ate = absolute_trajectory_error(&stamped(&odom), &gt, 1e-3)
+        .expect("ate")
+        .rmse;
+    let mut cfg = SlamConfig::preset("egm").expect("preset");
+    cfg.particles = 10;
+    assert!(
+        !cfg.match_every_scan,
+        "off by default (see docs/slam-benchmarks.md)"
+    );
+    cfg.match_every_scan = true;
+    let mut slam = Slam::new(cfg).expect("config");
+    for (o, s) in odom.iter().zip(&scans) {
+        slam.process(*o, s, &Pose2::IDENTITY).expect("process");
+    }
+    let ate = |t: &[StampedPose]| absolute_trajectory_error(t, &gt, 1e-3).expect("ate").rmse;
+    let (matched, filled) = (slam.trajectory(), slam.trajectory_with(false));
+    assert_eq!(matched.len(), truth.len());
+    assert_ne!(matched, filled, "the matches replace the odometry fill");
+    let a = ate(&matched);
+    assert!(
+        a < 0.08 && a < odo_ate / 3.0,
+        "ATE {a:.4} m (odometry {odo_ate:.4} m)"
+    );
+}

@@ -92,6 +92,12 @@ pub struct SlamConfig {
     /// Poses between two updates are blended from both neighbouring corrected poses
     /// (offline smoothing of the output trajectory); else chained from the previous one.
     pub interpolate_trajectory: bool,
+    /// Every scan between two updates is matched against the best particle's map (from
+    /// its keyframe pose moved by odometry), and that match is the scan's pose in the
+    /// trajectory, instead of odometry filled in. Output only: the filter is unchanged.
+    /// Off by default: on ACES it lowers the rotation error (0.95° → 0.63°) but raises
+    /// the translation error (0.045 → 0.057 m); see docs/slam-benchmarks.md.
+    pub match_every_scan: bool,
     pub seed: u64,
     /// Cells whose reflection probability exceeds this are occupied in the saved map
     /// (GMapping ROS `occ_thresh`).
@@ -123,6 +129,7 @@ impl Default for SlamConfig {
             resampling: ResamplingConfig::default(),
             jitter: JitterConfig::default(),
             interpolate_trajectory: true,
+            match_every_scan: false,
             seed: 0,
             map_occupied_threshold: 0.25,
             map_visit_limit: u8::MAX,

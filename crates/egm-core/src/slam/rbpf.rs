@@ -39,7 +39,36 @@ pub struct UpdateStats {
     pub jittered: usize,
     /// Mean score evaluations per particle spent by the matcher.
     pub mean_evaluations: f64,
+    /// Spread of the particles before matching (the proposal's prior): RMS distance of
+    /// the positions from their mean (m) and RMS heading deviation (rad).
+    pub spread_xy: f64,
+    pub spread_theta: f64,
+    /// The same after matching.
+    pub matched_spread_xy: f64,
+    pub matched_spread_theta: f64,
+    /// Mean over particles of the fraction of matched beams that found a map point.
+    pub matched_fraction: f64,
     pub seconds: f64,
+}
+
+/// RMS distance of the poses from their mean position, and RMS heading deviation from
+/// their circular mean.
+fn spread(poses: impl Iterator<Item = Pose2> + Clone) -> (f64, f64) {
+    let n = poses.clone().count().max(1) as f64;
+    let (mut sx, mut sy, mut ss, mut sc) = (0.0, 0.0, 0.0, 0.0);
+    for p in poses.clone() {
+        sx += p.x;
+        sy += p.y;
+        ss += p.theta.sin();
+        sc += p.theta.cos();
+    }
+    let (mx, my, mt) = (sx / n, sy / n, ss.atan2(sc));
+    let (mut dxy, mut dt) = (0.0, 0.0);
+    for p in poses {
+        dxy += (p.x - mx).powi(2) + (p.y - my).powi(2);
+        dt += normalize_angle(p.theta - mt).powi(2);
+    }
+    ((dxy / n).sqrt(), (dt / n).sqrt())
 }
 
 #[derive(Clone)]
@@ -48,6 +77,9 @@ struct ScanRecord {
     odom: Pose2,
     /// Updates done up to and including this scan (the scan's keyframe is `updates - 1`).
     updates: usize,
+    /// Between updates (with `match_every_scan`): the scan's pose matched against the
+    /// best particle's map, relative to that particle's pose at the keyframe.
+    refined: Option<Pose2>,
 }
 
 /// Cloning is cheap: particle maps share their tiles.
@@ -133,18 +165,44 @@ impl Slam {
             || self.since_update.1 >= self.cfg.angular_update
             || (self.cfg.temporal_update >= 0.0
                 && scan.stamp - self.last_update_stamp >= self.cfg.temporal_update);
+        let mut refined = None;
         if due {
             self.update(scan, mount, first);
             self.since_update = (0.0, 0.0);
             self.last_update_stamp = scan.stamp;
             self.keyframe_scans.push(self.scans.len());
+        } else if self.cfg.match_every_scan {
+            refined = self.match_between_updates(odom, scan, mount);
         }
         self.scans.push(ScanRecord {
             stamp: scan.stamp,
             odom,
             updates: self.keyframe_scans.len(),
+            refined,
         });
         Ok(due)
+    }
+
+    /// The pose of a scan between updates, matched against the best particle's map from
+    /// that particle's keyframe pose moved by odometry, relative to the keyframe pose (so
+    /// that [`Slam::trajectory`] can hang it on whichever particle is best at the end).
+    /// `None` when the match scores below `minimum_score`.
+    fn match_between_updates(&self, odom: Pose2, scan: &LaserScan, mount: &Pose2) -> Option<Pose2> {
+        let kf_odom = self.scans.get(*self.keyframe_scans.last()?)?.odom;
+        let best = &self.particles[self.best_index()];
+        let kf_pose = best.node.pose;
+        let guess = kf_pose.compose(&odom.relative_to(&kf_odom));
+        let cfg = &self.cfg;
+        let prepared = PreparedScan::new(
+            scan,
+            mount,
+            cfg.usable_range,
+            cfg.resolution,
+            cfg.beam_skip,
+            cfg.no_return_range.min(cfg.usable_range),
+        );
+        let m = cfg.matcher.matcher().refine(&best.map, &prepared, guess);
+        (m.score >= cfg.minimum_score && m.score > 0.0).then(|| m.pose.relative_to(&kf_pose))
     }
 
     fn update(&mut self, scan: &LaserScan, mount: &Pose2, first: bool) {
@@ -160,9 +218,11 @@ impl Slam {
         );
         let matcher = cfg.matcher.matcher();
         let min_score = cfg.minimum_score;
+        let prior_spread = spread(self.particles.iter().map(|p| p.pose));
+        let n_hits = prepared.hits.len().max(1) as f64;
         // Proposal + weights, one particle per task (no shared mutable state).
-        let results: Vec<(f64, bool, u32)> = if first {
-            vec![(0.0, false, 0); self.particles.len()]
+        let results: Vec<(f64, bool, u32, f64)> = if first {
+            vec![(0.0, false, 0, 0.0); self.particles.len()]
         } else {
             self.particles
                 .par_iter_mut()
@@ -172,18 +232,15 @@ impl Slam {
                     if !fallback {
                         p.pose = m.pose;
                     }
-                    let ll = if fallback {
-                        crate::matching::evaluate(&p.map, &prepared, &p.pose, &score_config(cfg))
-                            .log_likelihood
-                    } else {
-                        m.log_likelihood
-                    };
-                    p.log_weight += ll;
-                    (m.score, fallback, m.evaluations)
+                    let ev =
+                        crate::matching::evaluate(&p.map, &prepared, &p.pose, &score_config(cfg));
+                    p.log_weight += ev.log_likelihood;
+                    (m.score, fallback, m.evaluations, ev.matched as f64 / n_hits)
                 })
                 .collect()
         };
         let n = self.particles.len();
+        let matched_spread = spread(self.particles.iter().map(|p| p.pose));
         let log_w: Vec<f64> = self.particles.iter().map(|p| p.log_weight).collect();
         let gain_n = cfg.obs_gain_particles.unwrap_or(n) as f64;
         normalize_log_weights(&log_w, 1.0 / (cfg.obs_gain * gain_n), &mut self.weights);
@@ -235,6 +292,11 @@ impl Slam {
             fallbacks: results.iter().filter(|r| r.1).count(),
             jittered,
             mean_evaluations: results.iter().map(|r| r.2 as f64).sum::<f64>() / n as f64,
+            spread_xy: prior_spread.0,
+            spread_theta: prior_spread.1,
+            matched_spread_xy: matched_spread.0,
+            matched_spread_theta: matched_spread.1,
+            matched_fraction: results.iter().map(|r| r.3).sum::<f64>() / n as f64,
             seconds: t0.elapsed().as_secs_f64(),
         });
     }
@@ -294,9 +356,17 @@ impl Slam {
     }
 
     /// The best particle's pose at every scan processed so far. Between two updates the
-    /// pose follows odometry from the update before (or, with `interpolate_trajectory`, is
-    /// blended between the corrections of the updates on either side).
+    /// pose is the scan's own match (with `match_every_scan`, relative to the keyframe
+    /// before it); where there is none it follows odometry from the update before (or,
+    /// with `interpolate_trajectory`, is blended between the corrections of the updates on
+    /// either side).
     pub fn trajectory(&self) -> Vec<StampedPose> {
+        self.trajectory_with(self.cfg.match_every_scan)
+    }
+
+    /// [`Slam::trajectory`] with or without the matches between updates (to compare both
+    /// on one run: the matches do not change the filter).
+    pub fn trajectory_with(&self, use_matches: bool) -> Vec<StampedPose> {
         let kf = self.particles[self.best_index()].node.path();
         let kf_odom = |k: usize| self.scans.get(self.keyframe_scans[k]).map(|s| s.odom);
         let mut out = Vec::with_capacity(self.scans.len());
@@ -304,6 +374,9 @@ impl Slam {
             let k = s.updates.saturating_sub(1).min(kf.len() - 1);
             let from_prev = kf[k].compose(&s.odom.relative_to(&kf_odom(k).unwrap_or(s.odom)));
             let pose = match (self.cfg.interpolate_trajectory, kf.get(k + 1)) {
+                _ if use_matches && s.refined.is_some() => {
+                    kf[k].compose(&s.refined.unwrap_or_default())
+                }
                 (true, Some(next)) if self.keyframe_scans[k] != i => {
                     let (a, b) = (self.keyframe_scans[k], self.keyframe_scans[k + 1]);
                     let next_odom = kf_odom(k + 1).unwrap_or(s.odom);
