@@ -15,6 +15,8 @@ if [ ! -f "$stamp" ] || [ requirements-dev.txt -nt "$stamp" ]; then
   python -m pip install --quiet -r requirements-dev.txt
   touch "$stamp"
 fi
+# The optional ROS 2 part (Python 3.11 only; skipped with a message otherwise or with EGM_ROS2=0).
+bash scripts/setup_ros2.sh .venv
 # One profile (release) for the extension, the Rust tests and the benchmarks.
 maturin develop --release --quiet 2>&1 | grep -v "^📦\|^🔗\|^🐍" || true
 python -c "import egm_py._egm" # fails loudly if the build did not land
