@@ -26,6 +26,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     cli_view.register(sub)
     cli_export.register(sub)
+    from egm_py import cli_ros2
+
+    cli_ros2.register(sub)
     return parser
 
 

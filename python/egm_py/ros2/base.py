@@ -1,0 +1,180 @@
+"""What every egm node shares: QoS profiles, parameter declaration, the off-executor worker
+that drops (and counts) what it cannot take, diagnostics, and `run_node`."""
+
+from __future__ import annotations
+
+import signal
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+    qos_profile_sensor_data,
+)
+from rclpy.signals import SignalHandlerOptions
+
+from egm_py.ros2.msgs import to_stamp
+
+try:
+    from rclpy.experimental import EventsExecutor
+except ImportError:  # an rclpy without it
+    EventsExecutor = None
+
+#: map, map_metadata, /tf_static: the last message kept for late subscribers.
+LATCHED = QoSProfile(
+    depth=1,
+    history=HistoryPolicy.KEEP_LAST,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+#: Sensor inputs: best effort, matches reliable and best-effort publishers.
+SENSOR = qos_profile_sensor_data
+#: /tf (as tf2_ros): reliable, a deep queue.
+TF = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def declare(node: Node, defaults: dict) -> dict:
+    """Declares every parameter of `defaults` (name → default) and returns their values."""
+    out = {}
+    for name, default in defaults.items():
+        out[name] = node.declare_parameter(name, default).value
+    return out
+
+
+class Worker:
+    """One thread doing the heavy work off the executor, with a queue of `depth` items: an
+    item that arrives while the thread is busy waits there if there is room, else it is
+    dropped (counted). The executor never blocks, and nothing queues without bound."""
+
+    def __init__(
+        self, name: str, work: Callable, on_error: Callable[[Exception], None], depth: int = 1
+    ):
+        if depth < 1:
+            raise ValueError(f"{name}: queue depth = {depth}: must be >= 1")
+        self._work = work
+        self._on_error = on_error
+        self._cv = threading.Condition()
+        self._queue: deque = deque()
+        self._depth = depth
+        self._busy = False
+        self._stop = False
+        self.received = 0
+        self.dropped = 0
+        self.done = 0
+        self.busy_s = 0.0
+        self._thread = threading.Thread(target=self._loop, name=name, daemon=True)
+        self._thread.start()
+
+    def submit(self, item) -> bool:
+        with self._cv:
+            self.received += 1
+            if len(self._queue) >= self._depth:
+                self.dropped += 1
+                return False
+            self._queue.append(item)
+            self._cv.notify()
+            return True
+
+    def _loop(self) -> None:
+        while True:
+            with self._cv:
+                self._cv.wait_for(lambda: self._queue or self._stop)
+                if self._stop and not self._queue:
+                    return
+                item = self._queue.popleft()
+                self._busy = True
+            t = time.perf_counter()
+            try:
+                self._work(item)
+            except Exception as e:  # a bad message must not kill the node
+                self._on_error(e)
+            self.busy_s += time.perf_counter() - t
+            with self._cv:
+                self._busy = False
+                self.done += 1
+                self._cv.notify_all()
+
+    def drain(self, timeout: float = 10.0) -> None:
+        """Waits until the queue is empty and the thread idle."""
+        with self._cv:
+            self._cv.wait_for(lambda: not self._queue and not self._busy, timeout)
+
+    def stop(self) -> None:
+        self.drain()
+        with self._cv:
+            self._stop = True
+            self._cv.notify_all()
+        self._thread.join(timeout=5.0)
+
+
+def diagnostic(name: str, level: int, message: str, hardware_id: str = "", **values):
+    s = DiagnosticStatus()
+    s.level = level
+    s.name = name
+    s.message = message
+    s.hardware_id = hardware_id
+    s.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+    return s
+
+
+def diagnostics(statuses, t: float) -> DiagnosticArray:
+    a = DiagnosticArray()
+    a.header.stamp = to_stamp(t)
+    a.status = list(statuses)
+    return a
+
+
+OK, WARN, ERROR, STALE = (
+    DiagnosticStatus.OK,
+    DiagnosticStatus.WARN,
+    DiagnosticStatus.ERROR,
+    DiagnosticStatus.STALE,
+)
+
+
+def now_s(node: Node) -> float:
+    """The node's clock (sim time under use_sim_time) in seconds."""
+    return node.get_clock().now().nanoseconds * 1e-9
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def run_node(make: Callable[[], Node], argv: list[str] | None) -> int:
+    """rclpy.init with `argv` (the --ros-args part), spins the node made by `make` until
+    Ctrl-C / SIGTERM, then calls its `close()` (if any) and shuts down."""
+    # Ctrl-C / SIGTERM end the spin with KeyboardInterrupt while the context is still valid,
+    # so `close()` can still log and publish (rclpy's own handlers shut the context first).
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    signal.signal(signal.SIGTERM, _interrupt)
+    signal.signal(signal.SIGINT, _interrupt)
+    node = None
+    try:
+        node = make()
+        # rclpy's EventsExecutor (C++ event queue) files several hundred messages a second
+        # that the SingleThreadedExecutor, rebuilding its wait set per callback, cannot.
+        ex = EventsExecutor() if EventsExecutor is not None else SingleThreadedExecutor()
+        ex.add_node(node)
+        try:
+            while rclpy.ok():
+                ex.spin_once(timeout_sec=0.1)  # back in Python often: signals are handled
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+    finally:
+        if node is not None:
+            close = getattr(node, "close", None)
+            if close is not None:
+                close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
