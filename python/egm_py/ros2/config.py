@@ -51,10 +51,12 @@ SLAM = {
     "scan_queue": 5,  # scans that may wait while the filter is busy (gmapping's filter: 5)
     "no_return_range": 8.0,
     "tf_wait": 0.2,
-    # "before": a scan's odometry is the latest odom → base transform at or before its
-    # stamp, as `egm slam` pairs a log (and CARMEN logs carry it); "interpolate": tf2's
-    # lookup at the stamp. On the Intel bag, interpolating doubles the relation error.
-    "odom_lookup": "before",
+    # a scan's odometry (odom → base_frame): "latest" = the transform received last when
+    # the scan arrives, as `egm slam` pairs a log's messages in acquisition order; "before"
+    # = the latest at or before the scan's stamp; "interpolate" = tf2's lookup at the stamp.
+    # On the Intel bag (whose stamps run backwards in places), "before" and "interpolate"
+    # raise the relation error from 0.024 m to about 0.038 and 0.045-0.050 m.
+    "odom_lookup": "latest",
 }
 
 #: gmapping parameters egm accepts (so launch files carry over) but does not use: its map

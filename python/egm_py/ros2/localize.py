@@ -98,6 +98,8 @@ class LocalizeNode(Node):
     # worker thread
     def _build(self, frame: str) -> None:
         base_f = self.p["base_frame_id"]
+        if frame and frame != base_f and not self.tf.has(frame):
+            self.tf.wait_for(frame, 0.0, 1.0)  # a static transform may still be coming
         mount = self.tf.lookup(base_f, frame) if frame and frame != base_f else (0.0, 0.0, 0.0)
         if mount is None:
             mount = (0.0, 0.0, 0.0)

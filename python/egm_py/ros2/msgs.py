@@ -254,7 +254,8 @@ class TfBuffer:
         self._parent: dict[str, str] = {}
         self._static: dict[str, tuple] = {}  # child -> pose
         self._static3: dict[str, np.ndarray] = {}  # child -> 4×4 in the parent
-        self._dynamic: dict[str, deque] = {}  # child -> deque[(t, pose)]
+        self._dynamic: dict[str, deque] = {}  # child -> deque[(t, pose)], by stamp
+        self._last: dict[str, tuple] = {}  # child -> the pose received last
         self._cond = threading.Condition()
 
     def add(self, msg, static: bool = False) -> None:
@@ -268,6 +269,7 @@ class TfBuffer:
                     self._static3[child] = matrix(tr.transform)
                     continue
                 t = to_sec(tr.header.stamp)
+                self._last[child] = pose
                 q = self._dynamic.setdefault(child, deque())
                 if q and t < q[-1][0]:
                     if t < q[0][0]:
@@ -292,7 +294,7 @@ class TfBuffer:
         if not q:
             return None
         if t is None:
-            return q[-1][1]
+            return self._last[child]
         if t < q[0][0]:
             return None
         if before:
@@ -307,7 +309,7 @@ class TfBuffer:
         return interpolate(p0, p1, (t - t0) / (t1 - t0))
 
     def lookup(self, target: str, source: str, t: float | None = None, before: bool = False):
-        """Pose of `source` in `target` at t (None: the latest), or None if unknown there;
+        """Pose of `source` in `target` at t (None: as last received), or None if unknown;
         each transform interpolated at t, or with `before` the latest at or before t.
         `target` must be an ancestor of `source` (or equal)."""
         target, source = target.lstrip("/"), source.lstrip("/")

@@ -54,14 +54,14 @@ class SlamNode(Node):
         self.updates = 0
         self.no_tf = 0
         self.update_ms: list[float] = []
-        if p["odom_lookup"] not in ("before", "interpolate"):
-            raise ValueError(f"odom_lookup = {p['odom_lookup']!r}: expected before or interpolate")
-        self.before = p["odom_lookup"] == "before"
+        if p["odom_lookup"] not in ("latest", "before", "interpolate"):
+            raise ValueError(
+                f"odom_lookup = {p['odom_lookup']!r}: expected latest, before or interpolate"
+            )
+        self.mode = p["odom_lookup"]
         self.held = 0  # scans paired with the latest odometry, older than they are
         self.waiting: deque = deque()  # scans waiting for odometry TF at their stamp
 
-        self.odom_log: list[tuple[float, tuple]] = []  # odom → base, for trajectory_out
-        self.unprocessed: list[float] = []  # stamps of scans dropped while busy
         self.create_subscription(TFMessage, "/tf", self._on_tf, base.TF)
         self.create_subscription(
             TFMessage, "/tf_static", lambda m: self.tf.add(m, static=True), base.LATCHED
@@ -90,24 +90,23 @@ class SlamNode(Node):
     # executor thread: file the message, never block
     def _on_tf(self, msg: TFMessage) -> None:
         self.tf.add(msg)
-        if self.p["trajectory_out"]:
-            odom_f, base_f = self.p["odom_frame"], self.p["base_frame"]
-            for tr in msg.transforms:
-                if tr.header.frame_id == odom_f and tr.child_frame_id == base_f:
-                    self.odom_log.append((msgs.to_sec(tr.header.stamp), msgs.planar(tr.transform)))
-
-        self._release()
+        if self.waiting:
+            self._release()
 
     def _on_scan(self, msg: LaserScan) -> None:
         self.scans_seen += 1
         if (self.scans_seen - 1) % max(int(self.p["throttle_scans"]), 1):
+            return
+        if self.mode == "latest":  # the odometry received last, now
+            odom = self.tf.lookup(self.p["odom_frame"], self.p["base_frame"])
+            self.worker.submit((msg, odom))
             return
         # as tf2's message filter: a scan waits (here, not in the worker) until odometry
         # TF covers its stamp; at most WAITING scans wait, the oldest giving way
         self.waiting.append(msg)
         if len(self.waiting) > WAITING:
             self.no_tf += 1
-            self._unprocessed(self.waiting.popleft())
+            self.waiting.popleft()
         self._release()
 
     def _release(self) -> None:
@@ -119,13 +118,18 @@ class SlamNode(Node):
             t = msgs.to_sec(self.waiting[0].header.stamp)
             if (newest is None or newest < t) and now - t < limit:
                 break
-            msg = self.waiting.popleft()
-            if not self.worker.submit(msg):
-                self._unprocessed(msg)
+            self.worker.submit((self.waiting.popleft(), None))
 
-    def _unprocessed(self, msg) -> None:
-        if self.p["trajectory_out"]:
-            self.unprocessed.append(msgs.to_sec(msg.header.stamp))
+    def _odometry(self, t: float):
+        odom_f, base_f = self.p["odom_frame"], self.p["base_frame"]
+        odom = self.tf.lookup(odom_f, base_f, t, before=self.mode == "before")
+        newest = self.tf.latest(base_f)
+        if odom is None and newest is not None and t > newest:
+            # no odometry since (its publisher is silent while the robot stands, or late):
+            # the latest pose holds
+            odom = self.tf.lookup(odom_f, base_f)
+            self.held += 1
+        return odom
 
     def _error(self, e: Exception) -> None:
         self.get_logger().error(f"scan skipped: {e}")
@@ -151,19 +155,15 @@ class SlamNode(Node):
         return m
 
     # worker thread
-    def _process(self, msg: LaserScan) -> None:
+    def _process(self, item) -> None:
+        msg, odom = item
         scan = msgs.scan_of(msg)
         if self.p["maxRange"] > 0:
             scan.range_max = min(scan.range_max, float(self.p["maxRange"]))
         mount = self._mount(scan.frame)
         odom_f, base_f = self.p["odom_frame"], self.p["base_frame"]
-        odom = self.tf.lookup(odom_f, base_f, scan.stamp, before=self.before)
-        newest = self.tf.latest(base_f)
-        if odom is None and newest is not None and scan.stamp > newest:
-            # no odometry since (its publisher is silent while the robot stands, or late):
-            # the latest pose holds
-            odom = self.tf.lookup(odom_f, base_f)
-            self.held += 1
+        if odom is None:
+            odom = self._odometry(scan.stamp)
         if odom is None:
             self.no_tf += 1
             if self.no_tf in (1, 10, 100, 1000):
@@ -241,69 +241,12 @@ class SlamNode(Node):
         out = self.p["trajectory_out"]
         if out:
             Path(out).parent.mkdir(parents=True, exist_ok=True)
-            traj = full_trajectory(
-                self.filter.trajectory(), self.odom_log, self.unprocessed, not self.before
-            )
-            core.write_tum(out, traj)
-            self.get_logger().info(
-                f"trajectory written to {out} ({len(traj)} poses, of which"
-                f" {len(traj) - len(self.filter.trajectory())} of scans dropped while busy)"
-            )
+            self.filter.save_trajectory(out)
+            self.get_logger().info(f"trajectory written to {out} (the processed scans')")
         if self.p["map_out"]:
             Path(self.p["map_out"]).parent.mkdir(parents=True, exist_ok=True)
             self.filter.save_map(self.p["map_out"])
             self.get_logger().info(f"map written to {self.p['map_out']}")
-
-
-def _odom_at(times: np.ndarray, poses: list, t: float, interpolate: bool = False):
-    """Odometry at t in the log: the latest at or before t (or interpolated), None beyond
-    0.5 s outside it."""
-    if t < times[0] - 0.5 or t > times[-1] + 0.5:
-        return None
-    k = int(np.searchsorted(times, t, side="right"))  # times[k - 1] <= t < times[k]
-    if k == 0:
-        return poses[0]
-    if not interpolate or k >= len(times):
-        return poses[k - 1]
-    t0, t1 = times[k - 1], times[k]
-    return core.interpolate(poses[k - 1], poses[k], (t - t0) / (t1 - t0) if t1 > t0 else 0.0)
-
-
-def full_trajectory(
-    traj: np.ndarray, odom_log: list, unprocessed: list[float], interpolate: bool = False
-) -> np.ndarray:
-    """The filter's trajectory (N, 4) plus a pose for every scan dropped while busy: its
-    odometry at its stamp corrected by map → odom interpolated between the neighbouring
-    processed scans' (what a TF listener would have seen), in stamp order."""
-    if not len(traj) or not unprocessed or not odom_log:
-        return traj
-    odom_log = sorted(odom_log, key=lambda e: e[0])
-    times = np.array([t for t, _ in odom_log])
-    poses = [p for _, p in odom_log]
-    corr_t, corr = [], []
-    for t, x, y, th in traj:
-        o = _odom_at(times, poses, t, interpolate)
-        if o is not None:
-            corr_t.append(t)
-            corr.append(core.compose((x, y, th), core.inverse(o)))
-    if not corr:
-        return traj
-    corr_t = np.asarray(corr_t)
-    rows = [tuple(r) for r in traj]
-    for t in unprocessed:
-        o = _odom_at(times, poses, t, interpolate)
-        if o is None:
-            continue
-        k = int(np.searchsorted(corr_t, t))
-        if k == 0 or k >= len(corr_t):
-            c = corr[min(k, len(corr) - 1)]
-        else:
-            c = core.interpolate(
-                corr[k - 1], corr[k], (t - corr_t[k - 1]) / (corr_t[k] - corr_t[k - 1])
-            )
-        rows.append((t, *core.compose(c, o)))
-    rows.sort(key=lambda r: r[0])
-    return np.asarray(rows, dtype=np.float64)
 
 
 def main(argv: list[str] | None = None) -> int:

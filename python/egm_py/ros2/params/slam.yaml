@@ -55,4 +55,4 @@ slam_gmapping:
     map_out: ""                     # map_server YAML (+ PGM) written at shutdown ("" = none)
     no_return_range: 8.0            # no-return beams clear free space up to this (m)
     tf_wait: 0.2                    # s a scan may wait for odometry TF to reach its stamp
-    odom_lookup: before             # a scan's odometry: latest at/before its stamp, or interpolate
+    odom_lookup: latest             # a scan's odometry: latest received, before its stamp, interpolate
