@@ -93,12 +93,14 @@ class SimNode(Node):
         self._run = True
         self.done = False
         self.steps = 0
-        self._thread = threading.Thread(target=self._loop, name="egm-sim", daemon=True)
-        self._thread.start()
+        self.sim_time = 0.0
         self.get_logger().info(
             f"egm sim: {self.world.name} with setup {p['setup']} (seed {p['seed']})"
             + (", autopilot" if self.autopilot else ", driven by cmd_vel")
         )
+        # from here on only the loop thread touches the world (it is not shareable)
+        self._thread = threading.Thread(target=self._loop, name="egm-sim", daemon=True)
+        self._thread.start()
 
     def _on_cmd(self, msg: Twist) -> None:
         self.cmd = (msg.linear.x, msg.angular.z)
@@ -168,7 +170,7 @@ class SimNode(Node):
                 v, w = 0.0, 0.0
             self.world.step(v, w, dt)
             self.steps += 1
-            t = self.world.time
+            t = self.sim_time = self.world.time
             self.clock_pub.publish(Clock(clock=msgs.to_stamp(t)))
             odom = self.world.odom_pose
             self.tf_pub.publish(
@@ -190,7 +192,7 @@ class SimNode(Node):
     def close(self) -> None:
         self._run = False
         self._thread.join(timeout=5.0)
-        self.get_logger().info(f"{self.steps} steps, t = {self.world.time:.1f} s")
+        self.get_logger().info(f"{self.steps} steps, t = {self.sim_time:.1f} s")
 
 
 def main(argv: list[str] | None = None) -> int:
