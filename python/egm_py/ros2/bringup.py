@@ -105,6 +105,17 @@ def map_quality(slam_map, truth, anchor, tol: float = 0.1) -> dict:
     return {"precision": precision, "recall": recall, "occupied_cells": int(len(rows))}
 
 
+def pose_at(odometry: list, t: float):
+    """The (x, y, yaw) of the Odometry message (as (time, msg) pairs) stamped nearest t."""
+    from egm_py.ros2.msgs import to_sec, yaw_of
+
+    if not odometry:
+        return None
+    _, m = min(odometry, key=lambda e: abs(to_sec(e[1].header.stamp) - t))
+    p = m.pose.pose
+    return (p.position.x, p.position.y, yaw_of(p.orientation))
+
+
 def in_process_map(scenario: str, setup: str, seed: int, waypoints: int):
     """The in-process mission's phase-1 map (grid, res, origin in the world frame)."""
     from egm_py.mission import Mission, MissionConfig
@@ -118,7 +129,7 @@ def in_process_map(scenario: str, setup: str, seed: int, waypoints: int):
 
 
 def run(args, log=print) -> dict:
-    from nav_msgs.msg import OccupancyGrid
+    from nav_msgs.msg import OccupancyGrid, Odometry
     from std_msgs.msg import Bool
 
     from egm_py.ros2 import harness
@@ -139,6 +150,7 @@ def run(args, log=print) -> dict:
         "autopilot": True,
         "autopilot_waypoints": args.waypoints,
         "real_time_factor": args.rtf,
+        "autopilot_delay": 3.0,  # the consumers see the robot stand at home first
     }
     fuse_p = {
         "use_sim_time": True,
@@ -152,6 +164,9 @@ def run(args, log=print) -> dict:
     slam_p = {
         "use_sim_time": True,
         "maxUrange": 30.0,  # egm's default usable range, as the mission maps
+        # the merged scan is stamped with its newest input, up to a merge period before the
+        # odometry received last: take the odometry at its stamp
+        "odom_lookup": "interpolate",
         "seed": args.seed,
         "trajectory_out": str(out / "trajectory.tum"),
         "map_out": str(out / "map.yaml"),
@@ -164,6 +179,7 @@ def run(args, log=print) -> dict:
         with harness.Session("egm_bringup", domain) as s:
             done = s.listen(Bool, "/egm_sim/done", LATCHED)
             maps = s.listen(OccupancyGrid, "/map", LATCHED)
+            truth = s.listen(Odometry, "/egm_sim/ground_truth", 100)
             procs["slam"] = harness.spawn("slam", slam_p, env, out / "slam.log")
             procs["fuse"] = harness.spawn("fuse", fuse_p, env, out / "fuse.log")
             time.sleep(2.0)  # the consumers subscribe before the world starts moving
@@ -179,8 +195,11 @@ def run(args, log=print) -> dict:
             harness.stop(p)
     wall = time.monotonic() - t0
     slam_map = core.read_map(out / "map.yaml")
-    truth = core.world_occupancy(world)
-    quality = map_quality(slam_map, truth, world.home)
+    occupancy = core.world_occupancy(world)
+    # SLAM's frame starts at the robot's pose at its first scan: place it at the truth then
+    t_first = float(np.loadtxt(out / "trajectory.tum", ndmin=2)[0, 0])
+    anchor = pose_at(truth, t_first) or world.home
+    quality = map_quality(slam_map, occupancy, anchor)
     result = {
         "scenario": args.scenario,
         "setup": args.setup,
@@ -191,7 +210,7 @@ def run(args, log=print) -> dict:
     }
     if args.compare:
         ref = in_process_map(args.scenario, args.setup, args.seed, args.waypoints)
-        result["in_process_map"] = map_quality(ref, truth, (0.0, 0.0, 0.0))
+        result["in_process_map"] = map_quality(ref, occupancy, (0.0, 0.0, 0.0))
     (out / "bringup.json").write_text(json.dumps(result, indent=1))
     if args.compare:
         q = result["in_process_map"]

@@ -232,6 +232,7 @@ SIM = {
     "autopilot": False,
     "autopilot_speed": 0.4,
     "autopilot_waypoints": 0,  # 0: all
+    "autopilot_delay": 0.0,  # s of simulated time standing still before the tour
     "odom_frame": "odom",
     "base_frame": "base_link",
     "map_frame": "map",

@@ -158,7 +158,9 @@ class SimNode(Node):
             t = self.world.time
             if p["duration"] > 0 and t - sim0 >= p["duration"]:
                 break
-            if self.autopilot is not None:
+            if self.autopilot is not None and t - sim0 < float(p["autopilot_delay"]):
+                v, w = 0.0, 0.0
+            elif self.autopilot is not None:
                 v, w = self.autopilot.command(self.world.true_pose)
                 if self.autopilot.done and not self.done:
                     self.done = True

@@ -11,6 +11,7 @@ egm_sim:
     autopilot: false                # drive the reference tour through the waypoints
     autopilot_speed: 0.4
     autopilot_waypoints: 0          # 0: all
+    autopilot_delay: 0.0            # s standing still before the tour
     odom_frame: odom
     base_frame: base_link
     map_frame: map
