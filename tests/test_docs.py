@@ -77,6 +77,39 @@ def test_there_are_examples_to_run():
     assert {"README.md", "python.md"} <= pages, pages
 
 
+def private_imports(code: str) -> list[str]:
+    """The private modules or names an example imports (`_egm`, `from x import _name`)."""
+    import ast
+
+    out = []
+    for node in ast.walk(ast.parse(code)):
+        if isinstance(node, ast.Import):
+            out += [a.name for a in node.names if any(p.startswith("_") for p in a.name.split("."))]
+        elif isinstance(node, ast.ImportFrom):
+            mod = node.module or ""
+            if any(p.startswith("_") for p in mod.split(".")):
+                out.append(mod)
+            out += [f"{mod}.{a.name}" for a in node.names if a.name.startswith("_")]
+    return out
+
+
+def test_private_imports_are_found():
+    assert private_imports("from egm_py import _egm\nimport egm_py.nav\n") == ["egm_py._egm"]
+    assert private_imports("from egm_py._egm import Slam\n") == ["egm_py._egm"]
+    assert private_imports("from egm_py.mission import _free_prefix\n") == [
+        "egm_py.mission._free_prefix"
+    ]
+
+
+@pytest.mark.parametrize(
+    "page, line, code",
+    EXAMPLES,
+    ids=[f"{page.name}:{line}" for page, line, _ in EXAMPLES],
+)
+def test_example_uses_only_public_modules(page: Path, line: int, code: str):
+    assert private_imports(code) == [], f"{page.name}:{line}"
+
+
 @pytest.mark.parametrize(
     "page, line, code",
     EXAMPLES,

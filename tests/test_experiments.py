@@ -73,7 +73,7 @@ def test_overhang_recall_is_one_on_the_truth_and_zero_on_an_empty_map():
     from egm_py.sim import World, scenario_path
 
     world = World.from_file(str(scenario_path("complex")), "AS", 0)
-    grid, origin, res = world.occupancy(resolution=0.05)
+    grid, res, origin = world.occupancy(resolution=0.05)
     assert experiments.overhang_recall("complex", grid, res, origin) == pytest.approx(1.0)
     assert experiments.overhang_recall("complex", np.zeros_like(grid), res, origin) == 0.0
     # Only the legs (what a LiDAR at 0.2 m sees): the tops' edges stay unseen.
@@ -88,15 +88,17 @@ def test_overhang_recall_is_one_on_the_truth_and_zero_on_an_empty_map():
 def test_overhang_collisions_count_driving_hits_on_parts_above_the_lidar_plane():
     from types import SimpleNamespace
 
-    contacts = "; ".join(
-        [
-            "22.9:aisle_desk:top(driving: cmd v=0.50, odom v=0.49)",  # the paper's failure
-            "30.1:aisle_desk:leg0(driving: cmd v=0.20, odom v=0.21)",  # a leg: the LiDAR sees it
-            "41.0:aisle_desk:top(standing)",  # pushed into it while standing
-            "50.0:walker1:torso(driving: cmd v=0.30, odom v=0.30)",  # people move: not static
-        ]
-    )
-    segs = [SimpleNamespace(contacts=contacts), SimpleNamespace(contacts="")]
+    from egm_py.mission import SegmentContact as C
+
+    contacts = [
+        C(22.9, "aisle_desk", "top", True, 0.50, 0.49),  # the paper's failure
+        C(30.1, "aisle_desk", "leg0", True, 0.20, 0.21),  # a leg: the LiDAR sees it
+        C(41.0, "aisle_desk", "top", False),  # pushed into it while standing
+        C(50.0, "walker1", "torso", True, 0.30, 0.30),  # people move: not static
+    ]
+    assert str(contacts[0]) == "22.9:aisle_desk:top(driving: cmd v=0.50, odom v=0.49)"
+    assert str(contacts[2]) == "41.0:aisle_desk:top(standing)"
+    segs = [SimpleNamespace(contacts=contacts), SimpleNamespace(contacts=[])]
     assert experiments.overhang_collisions("complex", segs) == 1
     # Where: the truth pose at each collision's time, flagged when under an overhang.
     truth = np.array([[t, t / 10.0, 5.0, 0.0] for t in np.arange(0.0, 60.0, 0.05)])

@@ -4,7 +4,8 @@ import math
 
 import numpy as np
 import pytest
-from egm_py.fusion import ScanMerger, filter_scan, project_cloud, scan_angles
+from egm_py.fusion import LaserScan, ScanMerger, filter_scan, project_cloud
+from egm_py.geometry import Pose2
 
 INC = math.pi / 360
 
@@ -18,9 +19,10 @@ def wall_cloud(d=2.0, n=2000, z=0.5):
 def test_project_cloud_wall_distance_and_dtypes():
     for dtype in (np.float32, np.float64):
         out = project_cloud(wall_cloud().astype(dtype), (0.0, 0.0, 0.0))
-        r = out["ranges"]
-        assert r.dtype == np.float32 and r.shape == (720,)
-        a = scan_angles(out["angle_min"], out["angle_increment"], len(r))
+        r = out.ranges
+        assert r.dtype == np.float32 and r.shape == (720,) and len(out) == 720
+        a = out.angles()
+        assert a[1] - a[0] == pytest.approx(out.angle_increment)
         hit = np.isfinite(r)
         assert hit.sum() > 50
         # The nearest point in each bin is near the bin's bearing on the wall.
@@ -31,13 +33,13 @@ def test_project_cloud_height_band_and_mount():
     pts = np.array([[2.0, 0.0, -0.49], [3.0, 0.0, -0.3]], dtype=np.float32)
     # Sensor 0.5 m up: the first point is the floor (z = 0.01), the second at z = 0.2.
     out = project_cloud(pts, {"z": 0.5}, {"min_height": 0.05, "max_height": 1.0})
-    finite = out["ranges"][np.isfinite(out["ranges"])]
+    finite = out.ranges[np.isfinite(out.ranges)]
     assert finite.tolist() == [pytest.approx(3.0)]
     # Non-contiguous input is accepted (copied).
     big = np.zeros((2, 6), dtype=np.float64)
     big[:, ::2] = pts
     out2 = project_cloud(big[:, ::2], {"z": 0.5}, {"min_height": 0.05, "max_height": 1.0})
-    np.testing.assert_array_equal(out["ranges"], out2["ranges"])
+    np.testing.assert_array_equal(out.ranges, out2.ranges)
 
 
 @pytest.mark.parametrize(
@@ -95,16 +97,20 @@ def test_bad_merger_config_and_scan_header():
     m = ScanMerger()
     m.add_laser_sensor("l", (0.0, 0.0, 0.0))
     with pytest.raises(ValueError, match="sensor id"):
-        m.add_scan("nope", np.ones(10, np.float32), 0.0, -1.0, 0.1)
+        m.add_scan("nope", LaserScan(np.ones(10, np.float32), -1.0, 0.1))
     with pytest.raises(ValueError, match="ranges"):
-        m.add_scan("l", np.ones((10, 2), np.float32), 0.0, -1.0, 0.1)
+        LaserScan(np.ones((10, 2), np.float32), -1.0, 0.1)
     with pytest.raises(ValueError, match="add_scan"):
         m.add_cloud("l", wall_cloud(), 0.0)
     with pytest.raises(ValueError, match="already registered"):
         m.add_laser_sensor("l", (0.0, 0.0, 0.0))
-    # A zero increment in a scan's header is garbage data, not an exception.
-    verdict = m.add_scan("l", np.ones(10, np.float32), 0.0, -1.0, 0.0)
+    # A zero increment in a scan's header is garbage data for the merger, not an
+    # exception; every other consumer raises.
+    bad = LaserScan(np.ones(10, np.float32), -1.0, 0.0)
+    verdict = m.add_scan("l", bad)
     assert verdict.startswith("garbage") and "angle_increment" in verdict
+    with pytest.raises(ValueError, match="angle_increment"):
+        bad.validate()
 
 
 def test_basic_merge_two_lidars_and_a_camera():
@@ -115,11 +121,13 @@ def test_basic_merge_two_lidars_and_a_camera():
     n = 541
     ranges = np.full(n, 3.0, dtype=np.float32)
     amin, ainc = -0.75 * math.pi, 1.5 * math.pi / (n - 1)
-    assert m.add_scan("front", ranges, 1.0, amin, ainc, 0.05, 25.0) == "accepted"
-    assert m.add_scan("rear", ranges, 1.0, amin, ainc, 0.05, 25.0) == "accepted"
+    assert m.add_scan("front", LaserScan(ranges, amin, ainc, 0.05, 25.0, 1.0)) == "accepted"
+    assert m.add_scan("rear", LaserScan(ranges, amin, ainc, 0.05, 25.0, 1.0)) == "accepted"
     # A wall 1.5 m ahead, seen by the camera 1 m up (points 0.5 m below it).
     assert m.add_cloud("cam", wall_cloud(1.5, z=-0.5), 0.98) == "accepted"
-    angle_min, inc, out = m.merge(1.0)
+    merged = m.merge(1.0)
+    assert isinstance(merged, LaserScan) and merged.stamp == 1.0
+    angle_min, inc, out = merged.angle_min, merged.angle_increment, merged.ranges
     assert out.dtype == np.float32 and out.shape == (720,) == (m.beams,)
     assert angle_min == pytest.approx(-math.pi) and inc == pytest.approx(INC)
     assert m.last_stamp == 1.0
@@ -138,10 +146,10 @@ def test_dead_sensor_is_reported_and_recovers():
     r = np.full(400, 2.0, dtype=np.float32)
     for k in range(20):
         t = k * 0.1
-        m.add_scan("a", r, t, -1.5, 0.0075, 0.05, 20.0)
+        m.add_scan("a", LaserScan(r, -1.5, 0.0075, 0.05, 20.0, t))
         if not 0.5 <= t < 1.5:
-            m.add_scan("b", r, t, -1.5, 0.0075, 0.05, 20.0)
-        _, _, out = m.merge(t)
+            m.add_scan("b", LaserScan(r, -1.5, 0.0075, 0.05, 20.0, t))
+        out = m.merge(t).ranges
         assert np.isfinite(out).sum() >= 340  # a alone (3 rad of 2π) still publishes
         st = {s["id"]: s for s in m.status()}
         if 0.9 <= t < 1.5:
@@ -150,7 +158,10 @@ def test_dead_sensor_is_reported_and_recovers():
         if t >= 1.5:
             assert st["b"]["state"] == "ok"
     nan = np.full(400, np.nan, dtype=np.float32)
-    assert m.add_scan("b", nan, 2.0, -1.5, 0.0075, 0.05, 20.0) == "garbage: all readings NaN"
+    assert (
+        m.add_scan("b", LaserScan(nan, -1.5, 0.0075, 0.05, 20.0, 2.0))
+        == "garbage: all readings NaN"
+    )
     m.merge(2.0)
     st = {s["id"]: s for s in m.status()}
     assert st["b"]["state"] == "garbage" and st["b"]["reason_kind"] == "all_nan"
@@ -162,23 +173,26 @@ def test_motion_compensation_with_odometry():
     m.add_laser_sensor("b", (0.0, 0.0, 0.0))
     ranges = np.full(720, np.inf, dtype=np.float32)
     ranges[360] = 3.0
-    m.add_scan("a", ranges, 0.0, -math.pi, INC, 0.05, 20.0)
-    m.add_scan("b", np.full(720, np.inf, np.float32), 0.5, -math.pi, INC, 0.05, 20.0)
+    m.add_scan("a", LaserScan(ranges, -math.pi, INC, 0.05, 20.0, 0.0))
+    m.add_scan("b", LaserScan(np.full(720, np.inf, np.float32), -math.pi, INC, 0.05, 20.0, 0.5))
     for t in (0.0, 0.25, 0.5):
-        m.add_odometry(t, 2.0 * t, 0.0, 0.0)  # 2 m/s forward
-    _, _, out = m.merge(0.5)
+        m.add_odometry(t, Pose2(2.0 * t, 0.0, 0.0))  # 2 m/s forward
+    out = m.merge(0.5).ranges
     assert out[360] == pytest.approx(2.0, abs=1e-4)
     with pytest.raises(ValueError, match="odometry"):
-        m.add_odometry(0.1, 0.0, 0.0, 0.0)
+        m.add_odometry(0.1, (0.0, 0.0, 0.0))
 
 
 def test_filter_scan_and_bad_filters():
     r = np.array([2.0, 2.0, 0.5, 2.0, 2.0, 4.0, 4.0], dtype=np.float32)
-    out = filter_scan(r, [{"type": "median", "half_window": 1}], -0.1, 0.01, 0.05, 20.0)
-    assert out.tolist() == [2.0, 2.0, 2.0, 2.0, 2.0, 4.0, 4.0]
+    scan = LaserScan(r, -0.1, 0.01, 0.05, 20.0, stamp=3.0)
+    out = filter_scan(scan, [{"type": "median", "half_window": 1}])
+    assert out.ranges.tolist() == [2.0, 2.0, 2.0, 2.0, 2.0, 4.0, 4.0]
+    assert (out.angle_min, out.stamp) == (scan.angle_min, 3.0)
+    assert scan.ranges.tolist() == r.tolist()  # the input is left alone
     with pytest.raises(ValueError, match="filters"):
-        filter_scan(r, [{"type": "blur"}], -0.1, 0.01)
+        filter_scan(scan, [{"type": "blur"}])
     with pytest.raises(ValueError, match="half_window"):
-        filter_scan(r, [{"type": "spatial_average", "half_window": 0}], -0.1, 0.01)
+        filter_scan(scan, [{"type": "spatial_average", "half_window": 0}])
     with pytest.raises(ValueError, match="angle_increment"):
-        filter_scan(r, [], -0.1, 0.0)
+        filter_scan(LaserScan(r, -0.1, 0.0), [])

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from egm_py import _egm, open_log
+from egm_py import open_log, synthetic_drive
 from egm_py.cli import main
 from egm_py.recording import Recording, phase_offsets
 from synthetic_run import expected_counts
@@ -92,15 +92,15 @@ def test_export_has_the_topics_schemas_and_counts_of_the_run(run_dir, tmp_path):
 
 def _synthetic_messages(n=120):
     """The synthetic drive's first n scans and odometry (odometry written before its scan)."""
-    log, _ = _egm.synthetic_drive(0)
+    log, _ = synthetic_drive(0)
     msgs = Ros2Messages()
     out = []
     for i in range(n):
         s = log.scan(i)
-        t = s["stamp"]
-        out.append(("/odom", t, msgs.odometry(t, s["odom"])))
+        t = s.stamp
+        out.append(("/odom", t, msgs.odometry(t, tuple(log.odom[i]))))
         scan = msgs.laser_scan(
-            t, s["angle_min"], s["angle_increment"], s["range_min"], s["range_max"], s["ranges"]
+            t, s.angle_min, s.angle_increment, s.range_min, s.range_max, s.ranges
         )
         out.append(("/scan", t, scan))
     return log, msgs, out
@@ -112,9 +112,9 @@ def _same_as_log(got, log, n):
     assert np.allclose(got.odom, log.odom[:n], atol=1e-9)
     for i in (0, n // 2, n - 1):
         a, b = got.scan(i), log.scan(i)
-        assert np.array_equal(a["ranges"], b["ranges"], equal_nan=True)
+        assert np.array_equal(a.ranges, b.ranges, equal_nan=True)
         for k in ("angle_min", "angle_increment", "range_min", "range_max"):
-            assert np.isclose(a[k], b[k]), k
+            assert np.isclose(getattr(a, k), getattr(b, k)), k
 
 
 def test_bare_mcap_round_trip_gives_the_logs_arrays(tmp_path):

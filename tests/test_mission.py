@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from egm_py import _egm
+from egm_py import read_map
 from egm_py.cli import main
 from egm_py.mission import (
     REFERENCE_CLEARANCE,
@@ -16,6 +16,7 @@ from egm_py.mission import (
     path_length,
     shortest_paths,
 )
+from egm_py.nav import Costmap, path_blocked
 from egm_py.sim import World, scenario_path
 
 
@@ -57,7 +58,7 @@ def test_short_mission_reaches_its_goals_without_collisions(short_run):
         assert nav.cpu[module] > 0.0
     assert mapping.cpu["slam"] > 0.0
     # The saved SLAM map reads back and marks walls around the room.
-    grid, res, _origin = _egm.read_map(str(out / "map.yaml"))
+    grid, res, _origin = read_map(str(out / "map.yaml"))
     assert res == pytest.approx(0.05) and (grid == 1.0).sum() > 200
 
 
@@ -120,14 +121,14 @@ def test_free_prefix_stops_short_of_a_blockage():
     res = 0.05
     grid = np.zeros((60, 100), dtype=np.float32)  # 5 × 3 m, free
     grid[25:35, 60:64] = 1.0  # a person-sized blob at x 3.0–3.2, y 1.25–1.75
-    cm = _egm.Costmap(grid, res)
+    cm = Costmap(grid, res)
     xs = np.arange(0.5, 4.5, res)
     path = np.column_stack([xs, np.full_like(xs, 1.5), np.zeros_like(xs)])
     first = next(i for i, x in enumerate(xs) if cm.cost_at(x, 1.5) >= 253)
     kept = _free_prefix(cm, path, 0.3)
     assert kept is not None and 2 <= len(kept) < first
     assert xs[first] - kept[-1, 0] >= 0.3 - 1e-9
-    assert not _egm.path_blocked(cm, kept)
+    assert not path_blocked(cm, kept)
     assert np.array_equal(_free_prefix(cm, path[:first], 0.3), path[:first])  # free: whole
     assert _free_prefix(cm, path[first - 2 :], 0.3) is None  # too close: nothing left
 
@@ -178,14 +179,14 @@ def test_cameras_free_a_ghost_in_the_saved_map_and_nothing_real(setup):
     r, h = w.robot_size
     # The saved map: the true footprints in the robot's band, and a ghost of a person who
     # stood still at P1 while the map was built (0.2 m square).
-    grid, origin, res = w.occupancy(resolution=0.05, band=(0.05, h))
+    grid, res, origin = w.occupancy(resolution=0.05, band=(0.05, h))
     grid = np.array(grid)
     real = grid > 0
     ghost = np.zeros_like(real)
     col, row = int((5.3 - origin[0]) / res), int((5.0 - origin[1]) / res)
     ghost[row - 2 : row + 2, col - 2 : col + 2] = True
     assert not (ghost & real).any()
-    cm = _egm.Costmap(grid + ghost, res, origin, Mission._costmap_config(r))
+    cm = Costmap(grid + ghost, res, origin, Mission._costmap_config(r))
     # Views of P1 from 3.5-4.3 m, and views along walls and past desks.
     poses = [
         (1.8, 5.0, 0.0),
@@ -196,7 +197,7 @@ def test_cameras_free_a_ghost_in_the_saved_map_and_nothing_real(setup):
     ]
     freed = 0
     for pose in poses:
-        w.teleport(*pose)
+        w.teleport(pose)
         fusion = Fusion((0.05, h + 0.05), cfg.camera_range, None, cfg.low_range)
         for _ in range(3):
             w.step(0.0, 0.0, 0.1)
@@ -206,16 +207,8 @@ def test_cameras_free_a_ghost_in_the_saved_map_and_nothing_real(setup):
         if setup == "FB_L":
             assert cams is None  # no camera: nothing may free the map
             continue
-        amin, ainc, ranges = fusion.full_view(cams)
-        freed += cm.clear_static(
-            ranges,
-            amin,
-            ainc,
-            cfg.camera_range,
-            w.true_pose,
-            cfg.static_clear_from,
-            cfg.static_clear_margin,
-        )
+        full = fusion.full_view(cams)
+        freed += cm.clear_static(full, w.true_pose, cfg.static_clear_from, cfg.static_clear_margin)
     costs = cm.costs()
     assert (costs[real] == 254).all(), "a true footprint was freed"
     if setup == "AS":

@@ -1,11 +1,11 @@
 """The navigation face: AMCL, costmap, global planning and DWA from Python, with bad input."""
 
-import json
 import math
 
 import numpy as np
 import pytest
-from egm_py import _egm
+from egm_py import LaserScan, nav
+from egm_py.geometry import Pose2
 
 RES = 0.05
 
@@ -38,12 +38,12 @@ def cast(grid, pose, beams=180, range_max=8.0):
         )[0]
         if hits.size and inside[hits[0]]:
             ranges[i] = ts[hits[0]]
-    return ranges, -math.pi, 2 * math.pi / beams
+    return LaserScan(ranges, -math.pi, 2 * math.pi / beams, range_max=range_max)
 
 
 def test_amcl_tracks_a_short_drive():
     grid = room()
-    amcl = _egm.Amcl(grid, RES, max_particles=800, seed=1, config=json.dumps({"odom_alpha1": 0.05}))
+    amcl = nav.Amcl(grid, RES, max_particles=800, seed=1, config={"odom_alpha1": 0.05})
     start = (1.5, 1.5, 0.0)
     amcl.set_initial_pose((1.8, 1.3, 0.15), np.diag([0.1, 0.1, 0.05]))
     assert len(amcl) == 800
@@ -52,8 +52,7 @@ def test_amcl_tracks_a_short_drive():
     updates = 0
     for k in range(40):
         truth = (start[0] + 0.05 * k, start[1], 0.0)
-        ranges, amin, ainc = cast(grid, truth)
-        updates += amcl.update((0.05 * k, 0.0, 0.0), ranges, amin, ainc, 8.0)
+        updates += amcl.update((0.05 * k, 0.0, 0.0), cast(grid, truth))
     assert 5 <= updates <= 12, "updates every update_min_d (0.2 m)"
     pose, cov = amcl.estimate()
     assert math.hypot(pose[0] - truth[0], pose[1] - truth[1]) < 0.15
@@ -61,11 +60,14 @@ def test_amcl_tracks_a_short_drive():
     assert amcl.overlap_ratio(truth) > 0.8
     assert amcl.overlap_ratio((6.0, 5.0, 0.0)) == 0.0
     assert len(amcl.mean_pose()) == 3
-    assert json.loads(amcl.config_json())["odom_alpha1"] == 0.05
+    assert amcl.config()["odom_alpha1"] == 0.05
+    assert amcl.overlap_ratio(Pose2(*truth)) == amcl.overlap_ratio(truth)
+    # The free function counts the same for any cloud (AMCL's own code).
+    assert nav.overlap_ratio(amcl.particles(), truth, 0.5) == amcl.overlap_ratio(truth, 0.5)
 
 
 def test_global_localization_spreads_particles():
-    amcl = _egm.Amcl(room(), RES, max_particles=2000, seed=2)
+    amcl = nav.Amcl(room(), RES, max_particles=2000, seed=2)
     amcl.global_localization()
     p = amcl.particles()
     assert p[:, 0].min() < 2.0 and p[:, 0].max() > 6.0
@@ -73,16 +75,19 @@ def test_global_localization_spreads_particles():
 
 
 def test_plan_and_dwa_step():
-    cm = _egm.Costmap(room(), RES)
+    cm = nav.Costmap(room(), RES)
     assert cm.shape == (120, 160)
+    view = cm.map()
+    assert view.resolution == RES and view.origin == (0.0, 0.0, 0.0)
     costs = cm.costs()
+    assert np.array_equal(view.grid, costs)
     assert costs.dtype == np.uint8 and costs.max() == 254
-    a = _egm.plan(cm, (1.0, 1.0, 0.0), (6.5, 4.5, 1.57))
-    d = _egm.plan(cm, (1.0, 1.0, 0.0), (6.5, 4.5, 1.57), algorithm="dijkstra")
+    a = nav.plan(cm, (1.0, 1.0, 0.0), (6.5, 4.5, 1.57))
+    d = nav.plan(cm, (1.0, 1.0, 0.0), (6.5, 4.5, 1.57), algorithm="dijkstra")
     assert a.shape[1] == 3 and tuple(a[-1]) == (6.5, 4.5, 1.57)
     for x, y, _ in a:
         assert cm.cost_at(x, y) < 253
-    assert not _egm.path_blocked(cm, a)
+    assert not nav.path_blocked(cm, a)
     assert (
         abs(
             np.linalg.norm(np.diff(a[:, :2], axis=0), axis=1).sum()
@@ -91,13 +96,12 @@ def test_plan_and_dwa_step():
         < 0.2
     )
     cm.mark_points(a[len(a) // 2 : len(a) // 2 + 1, :2].copy())
-    assert _egm.path_blocked(cm, a)
+    assert nav.path_blocked(cm, a)
     cm.clear_obstacles()
-    dwa = _egm.Dwa()
+    dwa = nav.Dwa()
     v, w, status = dwa.step(cm, (1.0, 1.0, 0.0), (0.0, 0.0), a)
     assert status == "moving" and 0.0 <= v <= 0.13 and abs(w) <= 0.17
-    ranges, amin, ainc = cast(room(), (1.0, 1.0, 0.0))
-    cm.update_scan(ranges, amin, ainc, 8.0, (1.0, 1.0, 0.0))
+    cm.update_scan(cast(room(), (1.0, 1.0, 0.0)), Pose2(1.0, 1.0, 0.0))
     v, w, status = dwa.step(cm, (6.5, 4.5, 1.57), (0.0, 0.0), a, np.zeros((0, 2)))
     assert status == "goal_reached" and v == 0.0 and w == 0.0
 
@@ -105,57 +109,61 @@ def test_plan_and_dwa_step():
 def test_bad_inputs_raise_value_error():
     grid = room()
     with pytest.raises(ValueError, match="max_particles"):
-        _egm.Amcl(grid, RES, max_particles=-5)
+        nav.Amcl(grid, RES, max_particles=-5)
     with pytest.raises(ValueError, match="min_particles"):
-        _egm.Amcl(grid, RES, min_particles=0)
+        nav.Amcl(grid, RES, min_particles=0)
     with pytest.raises(ValueError, match="max_particles"):
-        _egm.Amcl(grid, RES, config=json.dumps({"min_particles": 500, "max_particles": 100}))
+        nav.Amcl(grid, RES, config={"min_particles": 500, "max_particles": 100})
     with pytest.raises(ValueError, match="no_such_field"):
-        _egm.Amcl(grid, RES, config=json.dumps({"no_such_field": 1}))
+        nav.Amcl(grid, RES, config={"no_such_field": 1})
     with pytest.raises(ValueError, match="resolution"):
-        _egm.Amcl(grid, -0.05)
-    amcl = _egm.Amcl(grid, RES, max_particles=100)
+        nav.Amcl(grid, -0.05)
+    amcl = nav.Amcl(grid, RES, max_particles=100)
     with pytest.raises(ValueError, match="pose"):
         amcl.set_initial_pose((math.nan, 1.0, 0.0))
     with pytest.raises(ValueError, match="cov"):
         amcl.set_initial_pose((1.0, 1.0, 0.0), np.eye(2))
-    ranges, amin, ainc = cast(grid, (1.0, 1.0, 0.0), beams=36)
+    scan = cast(grid, (1.0, 1.0, 0.0), beams=36)
     with pytest.raises(ValueError, match="odom"):
-        amcl.update((math.nan, 0.0, 0.0), ranges, amin, ainc, 8.0)
-    with pytest.raises(ValueError, match="angle_increment"):
-        amcl.update((0.0, 0.0, 0.0), ranges, amin, -0.1, 8.0)
+        amcl.update((math.nan, 0.0, 0.0), scan)
+    with pytest.raises(ValueError, match="mount"):
+        amcl.update((0.0, 0.0, 0.0), scan, mount=(0.0, math.inf, 0.0))
+    with pytest.raises(TypeError, match="Pose2"):
+        amcl.update((0.0, 0.0), scan)
+    with pytest.raises(ValueError, match="config"):
+        nav.Amcl(grid, RES, config='{"odom_alpha1": 0.05}')  # a JSON string is no dict
     with pytest.raises(ValueError, match="true_pose"):
         amcl.overlap_ratio((math.inf, 0.0, 0.0))
-    cm = _egm.Costmap(grid, RES)
+    cm = nav.Costmap(grid, RES)
     with pytest.raises(ValueError, match="goal.*outside"):
-        _egm.plan(cm, (1.0, 1.0, 0.0), (50.0, 1.0, 0.0))
+        nav.plan(cm, (1.0, 1.0, 0.0), (50.0, 1.0, 0.0))
     with pytest.raises(ValueError, match="start.*lethal"):
-        _egm.plan(cm, (4.0, 2.5, 0.0), (1.0, 1.0, 0.0))
+        nav.plan(cm, (4.0, 2.5, 0.0), (1.0, 1.0, 0.0))
     with pytest.raises(ValueError, match="start"):
-        _egm.plan(cm, (math.nan, 1.0, 0.0), (1.0, 1.0, 0.0))
+        nav.plan(cm, (math.nan, 1.0, 0.0), (1.0, 1.0, 0.0))
     with pytest.raises(ValueError, match="algorithm"):
-        _egm.plan(cm, (1.0, 1.0, 0.0), (2.0, 1.0, 0.0), algorithm="bfs")
+        nav.plan(cm, (1.0, 1.0, 0.0), (2.0, 1.0, 0.0), algorithm="bfs")
     with pytest.raises(ValueError, match="inflation_radius"):
-        _egm.Costmap(grid, RES, config=json.dumps({"inflation_radius": 0.1}))
-    dwa = _egm.Dwa()
+        nav.Costmap(grid, RES, config={"inflation_radius": 0.1})
+    dwa = nav.Dwa()
     path = np.array([[2.0, 1.0, 0.0]])
     with pytest.raises(ValueError, match="pose"):
         dwa.step(cm, (math.nan, 1.0, 0.0), (0.0, 0.0), path)
     with pytest.raises(ValueError, match="path"):
         dwa.step(cm, (1.0, 1.0, 0.0), (0.0, 0.0), np.zeros((0, 3)))
     with pytest.raises(ValueError, match="vx_samples"):
-        _egm.Dwa(config=json.dumps({"vx_samples": -1}))
+        nav.Dwa(config={"vx_samples": -1})
 
 
 def test_same_seed_same_particles():
     grid = room()
-    ranges, amin, ainc = cast(grid, (2.0, 2.0, 0.0))
+    scan = cast(grid, (2.0, 2.0, 0.0))
 
     def run(seed):
-        a = _egm.Amcl(grid, RES, max_particles=300, seed=seed)
+        a = nav.Amcl(grid, RES, max_particles=300, seed=seed)
         a.set_initial_pose((2.0, 2.0, 0.0))
-        a.update((0.0, 0.0, 0.0), ranges, amin, ainc, 8.0)
-        a.update((0.3, 0.0, 0.0), ranges, amin, ainc, 8.0)
+        a.update((0.0, 0.0, 0.0), scan)
+        a.update(Pose2(0.3, 0.0, 0.0), scan)
         return a.particles()
 
     assert np.array_equal(run(7), run(7))
@@ -163,8 +171,8 @@ def test_same_seed_same_particles():
 
 
 def test_recovery_runs_its_behaviours_in_order():
-    cm = _egm.Costmap(room(), RES)
-    rec = _egm.Recovery(config=json.dumps({"no_trajectory_patience": 0.5}))
+    cm = nav.Costmap(room(), RES)
+    rec = nav.Recovery(config={"no_trajectory_patience": 0.5})
     pose = (1.0, 1.0, 0.0)
     kinds = []
     t = 0.0
@@ -186,9 +194,9 @@ def test_recovery_runs_its_behaviours_in_order():
 
 
 def test_dwa_exposes_its_trajectory():
-    cm = _egm.Costmap(room(), RES)
-    path = _egm.plan(cm, (1.0, 1.0, 0.0), (3.0, 1.0, 0.0))
-    dwa = _egm.Dwa(config=json.dumps({"sim_time": 1.0}))
+    cm = nav.Costmap(room(), RES)
+    path = nav.plan(cm, (1.0, 1.0, 0.0), (3.0, 1.0, 0.0))
+    dwa = nav.Dwa(config={"sim_time": 1.0})
     v, w, status = dwa.step(cm, (1.0, 1.0, 0.0), (0.3, 0.0), path)
     traj = dwa.last_trajectory()
     assert status == "moving" and traj.shape[1] == 3 and len(traj) > 3
@@ -198,15 +206,34 @@ def test_dwa_exposes_its_trajectory():
 def test_plan_to_an_occupied_goal_stops_at_its_edge():
     """A goal inside an obstacle (a person standing on the waypoint) fails by default; with
     `goal_tolerance` the path ends at a free cell near the obstacle, facing the goal."""
-    cm = _egm.Costmap(room(), RES)
+    cm = nav.Costmap(room(), RES)
     start, goal = (1.0, 2.5, 0.0), (4.0, 2.5, 0.0)  # the goal is in the box 3.5..4.5
     with pytest.raises(ValueError, match="goal.*inscribed|goal.*lethal"):
-        _egm.plan(cm, start, goal)
-    path = _egm.plan(cm, start, goal, goal_tolerance=1.5)
+        nav.plan(cm, start, goal)
+    path = nav.plan(cm, start, goal, goal_tolerance=1.5)
     end = path[-1]
     assert 3.0 < end[0] < 3.5, end  # west of the box, beyond its inscribed ring
     assert math.dist(end[:2], goal[:2]) <= 1.5
     assert abs(end[2] - math.atan2(goal[1] - end[1], goal[0] - end[0])) < 1e-9
-    assert not _egm.path_blocked(cm, path)
+    assert not nav.path_blocked(cm, path)
     with pytest.raises(ValueError, match="goal_tolerance"):
-        _egm.plan(cm, start, goal, goal_tolerance=-1.0)
+        nav.plan(cm, start, goal, goal_tolerance=-1.0)
+
+
+def test_amcl_update_takes_the_lasers_mount():
+    """`mount` sets the laser's pose in base_link for this and later updates: a scan taken
+    0.3 m ahead of base_link, read as such, puts the robot 0.3 m behind the scan's origin."""
+    grid = room()
+    truth = (2.0, 2.5, 0.0)
+    laser_at = (truth[0] + 0.3, truth[1], 0.0)
+    scan = cast(grid, laser_at)
+    est = {}
+    for mount in (None, (0.3, 0.0, 0.0)):
+        amcl = nav.Amcl(grid, RES, max_particles=500, seed=4, config={"update_min_d": 0.0})
+        amcl.set_initial_pose(truth, np.diag([0.05, 0.05, 0.01]))
+        for k in range(6):
+            amcl.update((0.01 * k, 0.0, 0.0), scan, mount=mount if k == 0 else None)
+        est[mount] = amcl.estimate()[0]
+    assert amcl.config()["laser_pose"]["x"] == 0.3  # kept for the later updates
+    assert abs(est[(0.3, 0.0, 0.0)][0] - truth[0]) < 0.1
+    assert abs(est[None][0] - laser_at[0]) < 0.1  # without the mount: the laser's place

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import re
 
+import egm_py
 import numpy as np
 import pytest
-from egm_py import _egm
+from egm_py import LaserScan
 from egm_py.cli import main
 from egm_py.recording import Recorder, Recording, decode_grid, encode_grid, phase_offsets
 from egm_py.view import map_quad, map_texture
@@ -14,7 +15,7 @@ from synthetic_run import MAPPING, NAVIGATION
 
 
 def test_recording_round_trips_ticks_particles_and_maps(run_dir):
-    log, truth = _egm.synthetic_drive(0)
+    log, truth = egm_py.synthetic_drive(0)
     rec = Recording.load(run_dir)
     assert list(rec.phases) == ["mapping", "navigation"]
     assert rec.meta["robot_radius"] == 0.3 and rec.meta["scenario"] == "synthetic"
@@ -24,8 +25,8 @@ def test_recording_round_trips_ticks_particles_and_maps(run_dir):
     assert np.allclose(n.odom, log.odom[MAPPING : MAPPING + NAVIGATION])
     # Ranges are kept exactly (float32), +inf and NaN included.
     assert m.ranges.dtype == np.float32
-    assert np.array_equal(m.ranges[7], log.scan(7)["ranges"], equal_nan=True)
-    assert np.isclose(n.scan_angles[0, 1], log.scan(MAPPING)["angle_increment"])
+    assert np.array_equal(m.ranges[7], log.scan(7).ranges, equal_nan=True)
+    assert np.isclose(n.scan_angles[0, 1], log.scan(MAPPING).angle_increment)
     # The navigation clock starts again at 0; on the common clock it follows mapping.
     assert n.t[0] == 0.0
     off = phase_offsets(rec)
@@ -63,7 +64,7 @@ def test_grid_encoding_keeps_unknown_and_percent():
 
 def test_recorder_rejects_bad_input_naming_the_field():
     rec = Recorder()
-    scan = (-1.0, 0.1, np.ones(10, np.float32))
+    scan = LaserScan(np.ones(10, np.float32), -1.0, 0.1)
     with pytest.raises(ValueError, match="phase = 'mappin'"):
         rec.tick("mappin", 0.0, (0, 0, 0), (0, 0, 0), (0, 0, 0), scan)
     with pytest.raises(ValueError, match="estimate"):
@@ -72,7 +73,9 @@ def test_recorder_rejects_bad_input_naming_the_field():
     with pytest.raises(ValueError, match="runs backwards"):
         rec.tick("mapping", 0.5, (0, 0, 0), (0, 0, 0), (0, 0, 0), scan)
     with pytest.raises(ValueError, match="12 beams"):
-        rec.tick("mapping", 2.0, (0, 0, 0), (0, 0, 0), (0, 0, 0), (-1, 0.1, np.ones(12)))
+        rec.tick("mapping", 2.0, (0, 0, 0), (0, 0, 0), (0, 0, 0), LaserScan(np.ones(12), -1, 0.1))
+    with pytest.raises(ValueError, match="expected a LaserScan"):
+        rec.tick("mapping", 3.0, (0, 0, 0), (0, 0, 0), (0, 0, 0), (-1, 0.1, np.ones(10)))
     with pytest.raises(ValueError, match=r"particles shape \(5, 3\)"):
         rec.particles("mapping", 1.0, np.zeros((5, 3)))
     with pytest.raises(ValueError, match="resolution"):
@@ -93,8 +96,8 @@ def test_recording_load_errors_name_the_file(tmp_path):
 def test_recorder_copies_the_callers_buffers(tmp_path):
     rec = Recorder()
     r = np.full(4, 2.0, np.float32)
-    rec.tick("mapping", 0.0, (0, 0, 0), (0, 0, 0), (0, 0, 0), (0.0, 0.1, r))
-    r[:] = 9.0  # the caller reuses its buffer
+    rec.tick("mapping", 0.0, (0, 0, 0), (0, 0, 0), (0, 0, 0), LaserScan(r, 0.0, 0.1))
+    r[:] = 9.0  # the caller reuses its buffer: the scan holds its own copy
     back = Recording.load(rec.save(tmp_path / "x.npz"))
     assert back["mapping"].ranges[0].tolist() == [2.0] * 4
 
@@ -147,7 +150,7 @@ def test_view_writes_a_rerun_recording_that_loads_back(run_dir, tmp_path):
     schema = RrdReader(out).store().schema()
     assert "/world/mapping/map" in schema.entity_paths()
     # KITTI and TUM trajectories beside it.
-    kitti = _egm.read_kitti(str(tmp_path / "view" / "navigation_truth.kitti"))
+    kitti = egm_py.read_kitti(str(tmp_path / "view" / "navigation_truth.kitti"))
     assert np.allclose(kitti, rec["navigation"].truth, atol=1e-6)
 
 
@@ -179,20 +182,20 @@ def test_view_without_a_recording_is_a_clear_error(tmp_path, capsys):
 def test_kitti_round_trip_and_errors(tmp_path):
     poses = np.array([[0.0, 1.0, 2.0, 0.5], [0.1, -1.0, 3.5, -3.0], [0.2, 0.0, 0.0, 3.1]])
     path = tmp_path / "t.kitti"
-    _egm.write_kitti(str(path), poses)  # (N, 4): the stamp column is dropped
-    back = _egm.read_kitti(str(path))
+    egm_py.write_kitti(str(path), poses)  # (N, 4): the stamp column is dropped
+    back = egm_py.read_kitti(str(path))
     assert back.shape == (3, 3) and np.allclose(back, poses[:, 1:], atol=1e-8)
-    _egm.write_kitti(str(path), poses[:, 1:])
-    assert np.allclose(_egm.read_kitti(str(path)), poses[:, 1:], atol=1e-8)
+    egm_py.write_kitti(str(path), poses[:, 1:])
+    assert np.allclose(egm_py.read_kitti(str(path)), poses[:, 1:], atol=1e-8)
     rows = [line.split() for line in path.read_text().splitlines()]
     assert all(len(r) == 12 for r in rows)
     with pytest.raises(ValueError, match="columns"):
-        _egm.write_kitti(str(path), np.zeros((2, 5)))
+        egm_py.write_kitti(str(path), np.zeros((2, 5)))
     with pytest.raises(ValueError, match="poses row 1"):
-        _egm.write_kitti(str(path), np.array([[0.0, 0, 0], [np.nan, 0, 0]]))
+        egm_py.write_kitti(str(path), np.array([[0.0, 0, 0], [np.nan, 0, 0]]))
     bad = tmp_path / "bad.kitti"
     bad.write_text("1 0 0 0 0 1 0 0 0 0 1 0\n1 0 0 0 0 0 -1 0 0 1 0 0\n")
-    with pytest.raises(_egm.EgmFormatError, match=r"bad.kitti:2: .*not a planar pose"):
-        _egm.read_kitti(str(bad))
+    with pytest.raises(egm_py.EgmFormatError, match=r"bad.kitti:2: .*not a planar pose"):
+        egm_py.read_kitti(str(bad))
     with pytest.raises(OSError, match="missing.kitti"):
-        _egm.read_kitti(str(tmp_path / "missing.kitti"))
+        egm_py.read_kitti(str(tmp_path / "missing.kitti"))

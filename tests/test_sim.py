@@ -5,9 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from egm_py import EgmFormatError
+from egm_py import EgmFormatError, LaserScan
 from egm_py.cli import main
-from egm_py.sim import SENSOR_SETUPS, World, scenario_path
+from egm_py.geometry import GridMap
+from egm_py.sim import SENSOR_SETUPS, Contact, World, scenario_path
 
 SIMPLE = str(scenario_path("simple"))
 
@@ -32,11 +33,12 @@ def test_step_and_read_sensors_as_numpy():
     assert np.median(np.diff(front)) == pytest.approx(1 / 15, abs=0.011)
     cam_front = [r["stamp"] for r in cams if r["sensor"] == "camera_front"]
     assert np.median(np.diff(cam_front)) == pytest.approx(0.1, abs=0.011)
-    scan = lidars[0]
-    assert scan["ranges"].dtype == np.float32 and scan["ranges"].shape == (811,)
-    assert scan["angle_increment"] > 0 and scan["range_max"] == pytest.approx(25.0)
-    assert np.isfinite(scan["ranges"]).sum() > 400
-    assert {"x", "y", "z", "roll", "pitch", "yaw"} <= set(scan["mount"])
+    scan = lidars[0]["scan"]
+    assert isinstance(scan, LaserScan) and scan.stamp == lidars[0]["stamp"]
+    assert scan.ranges.dtype == np.float32 and scan.ranges.shape == (811,) and len(scan) == 811
+    assert scan.angle_increment > 0 and scan.range_max == pytest.approx(25.0)
+    assert np.isfinite(scan.ranges).sum() > 400
+    assert {"x", "y", "z", "roll", "pitch", "yaw"} <= set(lidars[0]["mount"])
     pts = cams[0]["points"]
     assert pts.dtype == np.float32 and pts.ndim == 2 and pts.shape[1] == 3
     assert pts.shape[0] > 5000
@@ -55,7 +57,7 @@ def test_same_seed_same_run():
         w = World.from_file(SIMPLE, setup="FB_L", seed=seed)
         for k in range(30):
             w.step(0.5, 0.2 * np.sin(k / 5), 0.1)
-        return w.odom_pose, w.read_sensors()[-1]["ranges"]
+        return w.odom_pose, w.read_sensors()[-1]["scan"].ranges
 
     (o1, r1), (o2, r2), (o3, _) = run(3), run(3), run(4)
     assert o1 == o2
@@ -65,23 +67,29 @@ def test_same_seed_same_run():
 
 def test_contact_with_a_wall_is_reported():
     w = World.from_file(SIMPLE, setup="none", seed=0)
-    w.teleport(1.0, 1.0, np.pi)  # facing the west wall, 0.73 m away
+    w.teleport((1.0, 1.0, np.pi))  # facing the west wall, 0.73 m away
     for _ in range(30):
         w.step(0.5, 0.0, 0.1)
     assert w.contacts, "drove into the wall"
-    t, obj, kind, part = w.contacts[0]
-    assert kind == "wall" and t > 0
+    c = w.contacts[0]
+    assert isinstance(c, Contact) and c.kind == "wall" and c.time > 0
+    t, obj, kind, part = c  # a record that unpacks like a tuple
+    assert (t, obj, kind, part) == (c.time, c.object, c.kind, c.part)
     assert w.true_pose[0] == pytest.approx(0.27, abs=0.03)
 
 
 def test_occupancy_of_the_true_world():
     w = World.from_file(SIMPLE, setup="none", seed=0)
-    data, origin, res = w.occupancy(resolution=0.1)
+    m = w.occupancy(resolution=0.1)
+    assert isinstance(m, GridMap)
+    data, res, origin = m
     assert data.dtype == np.float32 and res == pytest.approx(0.1)
     col = int((w.home[0] - origin[0]) / res)
     row = int((w.home[1] - origin[1]) / res)
     assert data[row, col] == 0.0
     assert 0.02 < data.mean() < 0.5
+    inflated = w.occupancy(resolution=0.1, inflation=0.3).grid
+    assert inflated.shape == data.shape
     inflated, _, _ = w.occupancy(resolution=0.1, inflation=0.3)
     assert inflated.sum() > data.sum()
     with pytest.raises(ValueError, match="inflation"):
@@ -90,7 +98,7 @@ def test_occupancy_of_the_true_world():
 
 def test_clearance_is_the_distance_to_what_occupancy_rasterizes():
     w = World.from_file(SIMPLE, setup="none", seed=0)
-    data, origin, res = w.occupancy(resolution=0.05)
+    data, res, origin = w.occupancy(resolution=0.05)
     rows, cols = np.mgrid[0 : data.shape[0] : 7, 0 : data.shape[1] : 7]
     pts = np.column_stack(
         [origin[0] + (cols.ravel() + 0.5) * res, origin[1] + (rows.ravel() + 0.5) * res]
@@ -109,7 +117,7 @@ def test_clearance_is_the_distance_to_what_occupancy_rasterizes():
 
 def test_occupancy_in_a_height_band_sees_what_a_lidar_plane_cuts():
     w = World.from_file(str(scenario_path("complex")), setup="none", seed=0)
-    body, origin, res = w.occupancy(resolution=0.05)
+    body, res, origin = w.occupancy(resolution=0.05)
     lidar, _, _ = w.occupancy(resolution=0.05, band=(0.2, 0.2))
     # The aisle desk's middle: its top blocks the robot's body, the LiDAR plane passes below.
     row, col = int((5.0 - origin[1]) / res), int((6.6 - origin[0]) / res)

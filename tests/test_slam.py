@@ -5,7 +5,7 @@ import json
 import egm_py
 import numpy as np
 import pytest
-from egm_py import EgmFormatError, LaserLog, Slam
+from egm_py import EgmFormatError, LaserLog, LaserScan, Slam
 from egm_py.cli import main
 
 
@@ -52,34 +52,37 @@ def test_negative_or_zero_particles_are_rejected():
     with pytest.raises(ValueError, match="preset"):
         Slam("nonsense")
     with pytest.raises(ValueError, match="resolution"):
-        Slam("egm", config='{"resolution": -1}')
+        Slam("egm", config={"resolution": -1})
+    with pytest.raises(ValueError, match="config.*dict"):
+        Slam("egm", config='{"resolution": 0.1}')  # JSON text: configs are dicts
 
 
 def test_misspelt_config_key_is_an_error_not_ignored():
     # Regression: SlamConfig took unknown keys silently, so a typo ran the preset unchanged.
     with pytest.raises(ValueError, match="unknown field `jitter.fracton`"):
-        Slam("egm", config='{"jitter": {"fracton": 0.2}}')
+        Slam("egm", config={"jitter": {"fracton": 0.2}})
     with pytest.raises(ValueError, match="unknown field `partcles`"):
-        Slam("gm", config='{"partcles": 5}')
+        Slam("gm", config={"partcles": 5})
 
 
 def test_mismatched_beam_counts_are_rejected():
     slam = Slam("egm", particles=3)
     r = np.full(10, 2.0, dtype=np.float32)
-    slam.update((0, 0, 0), r, -1.0, 0.2, 30.0, 0.0)
+    slam.update((0, 0, 0), LaserScan(r, -1.0, 0.2, range_max=30.0))
     with pytest.raises(ValueError, match="expected 10, got 9"):
-        slam.update((0.1, 0, 0), r[:9], -1.0, 0.2, 30.0, 0.1)
+        slam.update((0.1, 0, 0), LaserScan(r[:9], -1.0, 0.2, range_max=30.0, stamp=0.1))
 
 
 def test_nan_and_inf_ranges_follow_rep117():
     slam = Slam("egm", particles=3)
     r = np.full(10, 2.0, dtype=np.float32)
     r[2], r[3] = np.nan, np.inf
-    assert slam.update((0, 0, 0), r, -1.0, 0.2, 30.0, 0.0)
+    scan = LaserScan(r, -1.0, 0.2, range_max=30.0)
+    assert slam.update((0, 0, 0), scan)
     with pytest.raises(ValueError, match="angle_increment"):
-        slam.update((0, 0, 0), r, -1.0, 0.0, 30.0, 0.1)
+        slam.update((0, 0, 0), LaserScan(r, -1.0, 0.0, range_max=30.0, stamp=0.1))
     with pytest.raises(ValueError, match="odom"):
-        slam.update((np.nan, 0, 0), r, -1.0, 0.2, 30.0, 0.1)
+        slam.update((np.nan, 0, 0), scan.replace(stamp=0.1))
 
 
 def test_relations_without_matching_stamps_is_an_error(tmp_path):
@@ -135,7 +138,7 @@ def test_cli_slam_writes_outputs(tmp_path):
     assert main(["slam", str(log), "--particles", "5", "--out", str(out)]) == 0
     for f in ("map.pgm", "map.yaml", "map.png", "trajectory.tum", "trajectory.kitti", "run.json"):
         assert (out / f).stat().st_size > 0, f
-    kitti = egm_py._egm.read_kitti(str(out / "trajectory.kitti"))
+    kitti = egm_py.read_kitti(str(out / "trajectory.kitti"))
     assert kitti.shape == (60, 3)
     run = json.loads((out / "run.json").read_text())
     assert run["scans"] == 60 and run["config"]["particles"] == 5
@@ -166,7 +169,7 @@ def test_gzipped_log_reads_like_the_plain_one(tmp_path):
     a, b = LaserLog.read_carmen(str(plain)), LaserLog.read_carmen(str(gz))
     assert len(a) == len(b) == 5
     assert np.array_equal(a.odom, b.odom)
-    assert np.array_equal(a.scan(4)["ranges"], b.scan(4)["ranges"])
+    assert np.array_equal(a.scan(4).ranges, b.scan(4).ranges)
 
 
 def test_bag_gives_the_same_scans_as_the_log(datasets):
@@ -176,13 +179,13 @@ def test_bag_gives_the_same_scans_as_the_log(datasets):
     assert len(bag) == len(log)
     # Acquisition order (the log's file order), not stamp order: stamps match one to one.
     assert np.array_equal(bag.stamps, log.stamps)
-    assert np.array_equal(bag.scan(5000)["ranges"], log.scan(5000)["ranges"])
+    assert np.array_equal(bag.scan(5000).ranges, log.scan(5000).ranges)
     # Each scan carries the latest odometry written before it, as the log's lines do.
     assert np.allclose(bag.odom, log.odom, atol=1e-9)
     # The bag's header spreads 180 beams over [-90°, 90°]; the log's layout is centred.
     s = log.scan(0)
     fixed = egm_py.read_bag(
-        datasets / "intel" / "intel.bag", beam_layout=(s["angle_min"], s["angle_increment"])
+        datasets / "intel" / "intel.bag", beam_layout=(s.angle_min, s.angle_increment)
     )
-    assert np.isclose(fixed.scan(0)["angle_increment"], s["angle_increment"])
-    assert np.isclose(fixed.scan(0)["angle_min"], s["angle_min"])
+    assert np.isclose(fixed.scan(0).angle_increment, s.angle_increment)
+    assert np.isclose(fixed.scan(0).angle_min, s.angle_min)

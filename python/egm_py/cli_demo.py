@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from egm_py._egm import Slam, synthetic_drive
+from egm_py import Slam, synthetic_drive
 from egm_py.cli_slam import map_log
 from egm_py.progress import Progress
 

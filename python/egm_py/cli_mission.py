@@ -219,7 +219,7 @@ def plot_trajectory(path: Path, grid, res, origin, phases, waypoints, home) -> N
 
 
 def run_mission(args) -> int:
-    from egm_py import _egm
+    from egm_py import read_map
 
     cfg = MissionConfig(
         scenario=args.scenario,
@@ -265,7 +265,7 @@ def run_mission(args) -> int:
     write_csv(out / "segments.csv", phases)
     cmd = "egm mission " + " ".join(sys.argv[2:] if sys.argv[1:2] == ["mission"] else [])
     write_summary(out / "summary.md", cfg, phases, cmd.strip())
-    grid, res, origin = _egm.read_map(str(out / "map.yaml"))
+    grid, res, origin = read_map(str(out / "map.yaml"))
     world_wps = [s.goal for s in nav.segments]
     home = tuple(nav.truth[0, 1:3])
     plot_map(out / "map.png", grid, res, origin, world_wps, home)

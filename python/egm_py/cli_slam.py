@@ -8,7 +8,7 @@ import resource
 import time
 from pathlib import Path
 
-from egm_py._egm import Slam, evaluate_relations, slam_presets, write_kitti
+from egm_py import Slam, evaluate_relations, slam_presets, write_kitti
 from egm_py.logs import open_log
 from egm_py.progress import Progress
 
@@ -71,7 +71,11 @@ def run_slam(args) -> int:
     layout = tuple(args.beam_layout) if args.beam_layout else None
     log = open_log(args.log, args.scan_topic, args.odom_topic, layout)
     t_read = time.perf_counter() - t_read
-    slam = Slam(args.preset, config=args.config, particles=args.particles, seed=args.seed)
+    try:
+        config = json.loads(args.config) if args.config else None
+    except json.JSONDecodeError as e:
+        raise ValueError(f"--config {args.config!r}: not a JSON object ({e})") from e
+    slam = Slam(args.preset, config=config, particles=args.particles, seed=args.seed)
     progress = Progress(len(log), "egm slam", enabled=True if args.progress else None)
     wall = map_log(log, slam, progress)
     slam.save_map(str(out / "map.yaml"), str(out / "map.png"))
@@ -85,7 +89,7 @@ def run_slam(args) -> int:
         "log": str(args.log),
         "preset": args.preset,
         "seed": args.seed,
-        "config": json.loads(slam.config_json()),
+        "config": slam.config(),
         "scans": len(log),
         "updates": len(stats),
         "resamples": sum(s["resampled"] for s in stats),

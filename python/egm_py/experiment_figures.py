@@ -43,7 +43,7 @@ def _world_background(ax, scenario: str) -> None:
     from egm_py.sim import World, scenario_path
 
     w = World.from_file(str(scenario_path(scenario)), "AS", 0)
-    grid, origin, res = w.occupancy(resolution=0.05)
+    grid, res, origin = w.occupancy(resolution=0.05)
     h, wd = grid.shape
     ext = (origin[0], origin[0] + wd * res, origin[1], origin[1] + h * res)
     ax.imshow(1.0 - 0.6 * grid, origin="lower", extent=ext, cmap="gray", vmin=0, vmax=1)

@@ -144,11 +144,9 @@ def _overhangs(scenario: str) -> tuple[list, list]:
 def _collisions(segments):
     """(time, object, part) of each collision (a contact while driving) in `segments`."""
     for seg in segments:
-        for item in filter(None, seg.contacts.split("; ")):
-            t, obj, rest = item.split(":", 2)
-            part, _, how = rest.partition("(")
-            if how.startswith("driving"):
-                yield float(t), obj, part
+        for c in seg.contacts:
+            if c.driving:
+                yield c.time, c.object, c.part
 
 
 def overhang_collisions(scenario: str, segments) -> int:

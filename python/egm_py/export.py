@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from egm_py.geometry import Pose2
 from egm_py.recording import Recording, phase_offsets
 
 #: Topic -> ROS 2 message type of an exported run.
@@ -200,16 +201,6 @@ class Ros2McapWriter:
         self.close()
 
 
-def _compose(a, b):
-    c, s = math.cos(a[2]), math.sin(a[2])
-    return (a[0] + c * b[0] - s * b[1], a[1] + s * b[0] + c * b[1], a[2] + b[2])
-
-
-def _inverse(a):
-    c, s = math.cos(a[2]), math.sin(a[2])
-    return (-c * a[0] - s * a[1], s * a[0] - c * a[1], -a[2])
-
-
 def _twists(t: np.ndarray, odom: np.ndarray) -> np.ndarray:
     """(vx, vy, ω) in base_link from successive odometry poses (backward differences)."""
     out = np.zeros((len(t), 3))
@@ -244,7 +235,7 @@ def export_mcap(rec: Recording, path: str | Path) -> dict[str, int]:
             for i, t in enumerate(ph.t + off):
                 amin, ainc = ph.scan_angles[i]
                 odom = tuple(ph.odom[i])
-                map_odom = _compose(tuple(ph.estimate[i]), _inverse(odom))
+                map_odom = tuple(Pose2(*ph.estimate[i]) * Pose2(*odom).inverse())
                 w.write(
                     "/scan",
                     t,

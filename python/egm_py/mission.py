@@ -21,7 +21,6 @@ ratio (fraction of AMCL particles within 0.5 m of the truth) and CPU time per mo
 
 from __future__ import annotations
 
-import json
 import math
 import re
 import time
@@ -30,8 +29,10 @@ from pathlib import Path
 
 import numpy as np
 
-from egm_py import _egm
-from egm_py.sim import World, scenario_path
+from egm_py import LaserScan, Slam, read_map
+from egm_py.fusion import ScanMerger
+from egm_py.nav import Amcl, Costmap, Dwa, Recovery, path_blocked, plan
+from egm_py.sim import SENSOR_SETUPS, World, scenario_path
 
 MODULES = ("fusion", "slam", "amcl", "planning", "dwa", "sim")
 
@@ -102,8 +103,8 @@ class MissionConfig:
         def bad(name: str, value, why: str):
             raise ValueError(f"mission config: {name} = {value!r}: {why}")
 
-        if self.setup not in _egm.SENSOR_SETUPS:
-            bad("setup", self.setup, f"expected one of {', '.join(_egm.SENSOR_SETUPS)}")
+        if self.setup not in SENSOR_SETUPS:
+            bad("setup", self.setup, f"expected one of {', '.join(SENSOR_SETUPS)}")
         if self.mapper not in ("egm", "gm"):
             bad("mapper", self.mapper, 'expected "egm" or "gm"')
         if self.particles is not None and self.particles < 1:
@@ -150,6 +151,27 @@ class MissionConfig:
             bad("scenario", self.scenario, "no such scenario name or file")
 
 
+@dataclass(frozen=True)
+class SegmentContact:
+    """A contact of the robot (`egm_py.sim.Contact`) classified: `driving` when the robot
+    was translating (a collision; `cmd_v`, `odom_v` the commanded and measured speeds),
+    else a walking person struck the standing robot."""
+
+    time: float
+    object: str
+    part: str
+    driving: bool
+    cmd_v: float = 0.0
+    odom_v: float = 0.0
+
+    def __str__(self) -> str:
+        if self.driving:
+            how = f"driving: cmd v={self.cmd_v:.2f}, odom v={self.odom_v:.2f}"
+        else:
+            how = "standing"
+        return f"{self.time:.1f}:{self.object}:{self.part}({how})"
+
+
 @dataclass
 class Segment:
     """One leg of the tour (start -> goal) with its figures."""
@@ -165,7 +187,8 @@ class Segment:
     collisions: int = 0  # contacts while the robot was driving (translating)
     struck: int = 0  # contacts of a walking person with the robot standing still
     shortest: float = math.nan  # shortest collision-free path on the true world (m)
-    contacts: str = ""  # "t:object:part(kind)" of each contact, for the CSV
+    #: Each contact, classified (the CSV writes them as "t:object:part(how); ...").
+    contacts: list[SegmentContact] = field(default_factory=list)
     v_mean: float = math.nan  # commanded linear velocity: mean and standard deviation (m/s)
     v_std: float = math.nan
     w_std: float = math.nan  # commanded angular velocity: standard deviation (rad/s)
@@ -191,6 +214,7 @@ class Segment:
     def row(self) -> dict:
         d = {k: v for k, v in asdict(self).items() if not k.startswith("_")}
         d["goal"] = f"{self.goal[0]:.2f} {self.goal[1]:.2f}"
+        d["contacts"] = "; ".join(str(c) for c in self.contacts)
         return d
 
 
@@ -273,11 +297,11 @@ class Fusion:
         cfg = {"range_min": 0.05, "range_max": self.RANGE_MAX}
         # A camera's "nothing within 4.5 m" where a LiDAR beam dropped out reads NaN in the
         # merged scan (the merger's default), not +inf: SLAM must not clear through walls.
-        self.merger = _egm.ScanMerger(cfg)
-        self.low = _egm.ScanMerger({"range_min": 0.05, "range_max": low_range})
+        self.merger = ScanMerger(cfg)
+        self.low = ScanMerger({"range_min": 0.05, "range_max": low_range})
         # The cameras' main band alone: the costmap's camera source, whose marks (a torso
         # over legs, a desk top) the LiDARs' rays below them cannot clear.
-        self.cams = _egm.ScanMerger({"range_min": 0.05, "range_max": camera_range})
+        self.cams = ScanMerger({"range_min": 0.05, "range_max": camera_range})
         self.camera_yaws: list[float] = []
         self._fan: tuple[tuple, np.ndarray] | None = None  # (scan layout, full-view bins)
         self.has_camera = False
@@ -316,9 +340,9 @@ class Fusion:
 
     def odometry(self, stamp: float, pose) -> None:
         if stamp > self.last_odom:
-            self.merger.add_odometry(stamp, *pose)
-            self.low.add_odometry(stamp, *pose)
-            self.cams.add_odometry(stamp, *pose)
+            self.merger.add_odometry(stamp, pose)
+            self.low.add_odometry(stamp, pose)
+            self.cams.add_odometry(stamp, pose)
             self.last_odom = stamp
 
     def feed(self, readings: list[dict]) -> None:
@@ -327,60 +351,51 @@ class Fusion:
                 self._register(r)
             self.odometry(r["stamp"], r["odom_pose"])
             if r["type"] == "lidar":
-                self.merger.add_scan(
-                    r["sensor"],
-                    r["ranges"],
-                    r["stamp"],
-                    r["angle_min"],
-                    r["angle_increment"],
-                    r["range_min"],
-                    r["range_max"],
-                )
+                self.merger.add_scan(r["sensor"], r["scan"])
             else:
                 self.merger.add_cloud(r["sensor"], r["points"], r["stamp"])
                 self.cams.add_cloud(r["sensor"], r["points"], r["stamp"])
                 if self.low_band is not None:
                     self.low.add_cloud(r["sensor"], r["points"], r["stamp"])
 
-    def merge(self, now: float):
-        """The merged 360° scan: (angle_min, angle_increment, ranges)."""
-        return self.merger.merge(now)
+    def merge(self, now: float) -> LaserScan:
+        """The merged 360° scan, stamped `now` (the control tick)."""
+        return self.merger.merge(now).replace(stamp=now)
 
-    def merge_cameras(self, now: float):
+    def merge_cameras(self, now: float) -> LaserScan | None:
         """The cameras' main-band scan alone (same layout), or None without cameras."""
         return self.cams.merge(now) if self.has_camera else None
 
-    def full_view(self, cams):
+    def full_view(self, cams: LaserScan) -> LaserScan:
         """`cams` (from `merge_cameras`) with NaN outside `FULL_VIEW_HALF_ANGLE` of every
         camera's axis: the only scan that may free saved-map cells. Where fields of view
         overlap, a bin holds the nearest return of all cameras, never farther than the
         one whose full view it lies in."""
-        amin, ainc, ranges = cams
-        layout = (amin, ainc, len(ranges))
+        layout = (cams.angle_min, cams.angle_increment, len(cams))
         if self._fan is None or self._fan[0] != layout:
-            bearings = amin + ainc * np.arange(len(ranges))
-            inside = np.zeros(len(ranges), dtype=bool)
+            bearings = cams.angles()
+            inside = np.zeros(len(cams), dtype=bool)
             for yaw in self.camera_yaws:
                 off = (bearings - yaw + math.pi) % (2 * math.pi) - math.pi
                 inside |= np.abs(off) <= self.FULL_VIEW_HALF_ANGLE
             self._fan = (layout, inside)
-        return amin, ainc, np.where(self._fan[1], ranges, np.float32(np.nan))
+        return cams.replace(ranges=np.where(self._fan[1], cams.ranges, np.float32(np.nan)))
 
     #: A low-band return within this distance (m) of the main scan's return in its bin is
     #: something the main scan sees too (a leg, a wall): left to the main source.
     LOW_SEEN_BY_MAIN = 0.08
 
-    def merge_low(self, now: float, main_ranges=None):
+    def merge_low(self, now: float, main: LaserScan | None = None) -> LaserScan | None:
         """The cameras' low-band scan (same layout), or None without cameras. With the main
-        merged scan's `main_ranges`, only what the main scan misses stays (a lamp base under
-        its pole's reading, not a person's feet): the low source cannot clear near the
-        robot, so marks there would outlive people who walk on."""
+        merged scan `main`, only what the main scan misses stays (a lamp base under its
+        pole's reading, not a person's feet): the low source cannot clear near the robot,
+        so marks there would outlive people who walk on."""
         if not (self.has_camera and self.low_band is not None):
             return None
-        amin, ainc, low = self.low.merge(now)
-        if main_ranges is not None:
-            low = unseen_by_main(low, main_ranges, self.LOW_SEEN_BY_MAIN)
-        return amin, ainc, low
+        low = self.low.merge(now)
+        if main is not None:
+            low = low.replace(ranges=unseen_by_main(low.ranges, main.ranges, self.LOW_SEEN_BY_MAIN))
+        return low
 
 
 def unseen_by_main(low: np.ndarray, main: np.ndarray, tol: float) -> np.ndarray:
@@ -390,9 +405,10 @@ def unseen_by_main(low: np.ndarray, main: np.ndarray, tol: float) -> np.ndarray:
     return np.where(seen, np.float32(np.nan), low).astype(low.dtype)
 
 
-def scan_points(pose, angle_min, angle_inc, ranges, max_range) -> np.ndarray:
-    """Finite returns within `max_range` as map points (M, 2)."""
-    a = angle_min + angle_inc * np.arange(len(ranges))
+def scan_points(pose, scan: LaserScan, max_range: float) -> np.ndarray:
+    """Finite returns of `scan` (in base_link, the robot at `pose`) within `max_range` as
+    map points (M, 2)."""
+    a, ranges = scan.angles(), scan.ranges
     ok = np.isfinite(ranges) & (ranges < max_range)
     r = ranges[ok].astype(np.float64)
     a = a[ok] + pose[2]
@@ -456,18 +472,16 @@ def shortest_paths(
     # `occupancy` blocks cells whose centre lies within inflation + res/2 of a footprint;
     # growing by half the cell's diagonal less half its edge covers the whole cell.
     grow = r + clearance + resolution * (math.sqrt(2.0) - 1.0) / 2.0
-    grid, origin, res = world.occupancy(resolution=resolution, inflation=grow)
+    grid, res, origin = world.occupancy(resolution=resolution, inflation=grow)
     tiny = res / 4  # the blocked cells themselves, nothing around them
-    cm = _egm.Costmap(
-        grid, res, origin, json.dumps({"robot_radius": tiny, "inflation_radius": tiny})
-    )
+    cm = Costmap(grid, res, origin, {"robot_radius": tiny, "inflation_radius": tiny})
     costs = cm.costs()
     out: list[np.ndarray | None] = []
     start = world.home
     for g in goals:
         goal = (g[0], g[1], 0.0)
         try:
-            path = _egm.plan(cm, start, goal, "astar")[:, :2]
+            path = plan(cm, start, goal, "astar")[:, :2]
         except ValueError:
             out.append(None)
             start = goal
@@ -520,65 +534,60 @@ class Mission:
         wps = list(world.waypoints)
         return wps[: self.cfg.waypoints] if self.cfg.waypoints else wps
 
-    def _dwa(self, robot_radius: float) -> _egm.Dwa:
-        return _egm.Dwa(
-            json.dumps(
-                {
-                    "max_vel_x": self.cfg.max_speed,
-                    "acc_lim_x": 1.0,  # the simulated base's limits
-                    "acc_lim_theta": 2.0,
-                    "max_vel_theta": 1.0,
-                    "sim_period": self.dt,
-                    "xy_goal_tolerance": min(0.15, self.cfg.goal_tolerance),
-                    "yaw_goal_tolerance": math.pi,  # waypoints have no heading
-                    # The raw scan check: keep 4 cm beyond the footprint; a robot found
-                    # inside that margin (a localization jump beside a corner) may drive
-                    # out of it, never nearer than 1 cm (the mask's cells).
-                    "robot_radius": robot_radius + 0.04,
-                    "footprint_radius": robot_radius + 0.01,
-                    # Turn on the spot onto a path that starts behind or beside the robot
-                    # (after a waypoint, a wait or a recovery) instead of driving a loop.
-                    "rotate_to_path": math.pi / 4,
-                }
-            )
+    def _dwa(self, robot_radius: float) -> Dwa:
+        return Dwa(
+            {
+                "max_vel_x": self.cfg.max_speed,
+                "acc_lim_x": 1.0,  # the simulated base's limits
+                "acc_lim_theta": 2.0,
+                "max_vel_theta": 1.0,
+                "sim_period": self.dt,
+                "xy_goal_tolerance": min(0.15, self.cfg.goal_tolerance),
+                "yaw_goal_tolerance": math.pi,  # waypoints have no heading
+                # The raw scan check: keep 4 cm beyond the footprint; a robot found
+                # inside that margin (a localization jump beside a corner) may drive
+                # out of it, never nearer than 1 cm (the mask's cells).
+                "robot_radius": robot_radius + 0.04,
+                "footprint_radius": robot_radius + 0.01,
+                # Turn on the spot onto a path that starts behind or beside the robot
+                # (after a waypoint, a wait or a recovery) instead of driving a loop.
+                "rotate_to_path": math.pi / 4,
+            }
         )
 
     @staticmethod
-    def _costmap_config(robot_radius: float) -> str:
-        return json.dumps(
-            {
-                # The footprint plus a padding for the 5 cm cells (ROS footprint_padding);
-                # DWA checks the raw scan with a wider margin. (+0.08 closed the east
-                # room's 0.85 m passage to 15 cm.)
-                "robot_radius": robot_radius + 0.03,
-                # costmap_2d's inflation (0.55 m for this base, factor 10): paths keep to
-                # the middle of a passage without bowing round furniture. The wider band
-                # used before (r + 0.45 m, factor 6) drove 0.95 m further in the complex
-                # office (median of 30 paired seeds), 0.5 m in the others, and kept no
-                # goal or collision more (docs/concepts.md).
-                "inflation_radius": robot_radius + 0.28,
-                "cost_scaling_factor": 10.0,
-                # See people early enough to replan around them.
-                "obstacle_range": 4.0,
-                "raytrace_range": 5.0,
-            }
-        )
+    def _costmap_config(robot_radius: float) -> dict:
+        return {
+            # The footprint plus a padding for the 5 cm cells (ROS footprint_padding);
+            # DWA checks the raw scan with a wider margin. (+0.08 closed the east
+            # room's 0.85 m passage to 15 cm.)
+            "robot_radius": robot_radius + 0.03,
+            # costmap_2d's inflation (0.55 m for this base, factor 10): paths keep to
+            # the middle of a passage without bowing round furniture. The wider band
+            # used before (r + 0.45 m, factor 6) drove 0.95 m further in the complex
+            # office (median of 30 paired seeds), 0.5 m in the others, and kept no
+            # goal or collision more (docs/concepts.md).
+            "inflation_radius": robot_radius + 0.28,
+            "cost_scaling_factor": 10.0,
+            # See people early enough to replan around them.
+            "obstacle_range": 4.0,
+            "raytrace_range": 5.0,
+        }
 
     def _classify_contacts(self, seg: Segment, contacts) -> None:
         """A contact counts as a collision when the robot was translating (commanded or
         measured); a person walking into a standing (or turning) robot is `struck`."""
         cmds = np.asarray(self.cmd_log)
-        items = []
-        for tc, obj, _kind, part in contacts:
-            k = int(np.searchsorted(cmds[:, 0], tc, side="right")) - 1 if len(cmds) else -1
-            v, vm = (cmds[k, 1], cmds[k, 3]) if k >= 0 else (0.0, 0.0)
-            if abs(v) > 0.02 or abs(vm) > 0.05:
+        for c in contacts:
+            k = int(np.searchsorted(cmds[:, 0], c.time, side="right")) - 1 if len(cmds) else -1
+            v, vm = (float(cmds[k, 1]), float(cmds[k, 3])) if k >= 0 else (0.0, 0.0)
+            driving = abs(v) > 0.02 or abs(vm) > 0.05
+            if driving:
                 seg.collisions += 1
-                items.append(f"{tc:.1f}:{obj}:{part}(driving: cmd v={v:.2f}, odom v={vm:.2f})")
+                seg.contacts.append(SegmentContact(c.time, c.object, c.part, True, v, vm))
             else:
                 seg.struck += 1
-                items.append(f"{tc:.1f}:{obj}:{part}(standing)")
-        seg.contacts = "; ".join(items)
+                seg.contacts.append(SegmentContact(c.time, c.object, c.part, False))
 
     # ----- the control loop shared by both phases -----
     def _drive(
@@ -603,9 +612,7 @@ class Mission:
         r_robot = world.robot_size[0]
         fusion = Fusion(self._band(world), cfg.camera_range, cfg.low_band, cfg.low_range)
         dwa = self._dwa(r_robot)
-        recovery = _egm.Recovery(
-            json.dumps({"progress_timeout": 8.0, "footprint_radius": r_robot + 0.02})
-        )
+        recovery = Recovery({"progress_timeout": 8.0, "footprint_radius": r_robot + 0.02})
         # A person standing on the waypoint makes the goal cell inscribed: plan to the free
         # cell nearest the goal within this distance (m; navfn's default_tolerance) and wait
         # there, replanning every tick, until the goal is free. The segment still needs the
@@ -618,7 +625,7 @@ class Mission:
         # ... and DWA drives to within this (m) of the path's end (the free edge), not
         # within its usual goal tolerance, which stops it up to 0.15 m further out.
         occupied_goal_approach = 0.05
-        free_goal_approach = json.loads(dwa.config_json())["xy_goal_tolerance"]
+        free_goal_approach = dwa.config()["xy_goal_tolerance"]
         blocked_stop_short = 0.3
         segments: list[Segment] = []
         reference = shortest_paths(world, goals)
@@ -645,55 +652,41 @@ class Mission:
                 t0 = time.process_time()
                 fusion.odometry(now, world.odom_pose)
                 fusion.feed(world.read_sensors())
-                amin, ainc, ranges = fusion.merge(now)
+                scan = fusion.merge(now)
                 t1 = time.process_time()
                 cpu["fusion"] += t1 - t0
-                update_filter(world, ranges, amin, ainc, now, seg)
+                update_filter(world, scan, now, seg)
                 pose = locate(world)
                 est = estimate(world)
                 truth_log.append((now, *world.true_pose))
                 est_log.append((now, *est))
                 if self.rec is not None:
-                    self.rec.tick(
-                        phase, now, world.true_pose, est, world.odom_pose, (amin, ainc, ranges)
-                    )
+                    self.rec.tick(phase, now, world.true_pose, est, world.odom_pose, scan)
                 t2 = time.process_time()
-                costmap.update_scan(ranges, amin, ainc, Fusion.RANGE_MAX, pose)
+                costmap.update_scan(scan, pose)
                 cams = fusion.merge_cameras(now)
                 if cams is not None and fusion.has_lidar:  # else the merged scan is this
-                    costmap.update_scan(cams[2], cams[0], cams[1], cfg.camera_range, pose, source=2)
+                    costmap.update_scan(cams, pose, source=2)
                 if cams is not None and clear_static:
-                    full = fusion.full_view(cams)
                     seg.static_freed += costmap.clear_static(
-                        full[2],
-                        full[0],
-                        full[1],
-                        cfg.camera_range,
+                        fusion.full_view(cams),
                         pose,
                         cfg.static_clear_from,
                         cfg.static_clear_margin,
                     )
-                low = fusion.merge_low(now, ranges)
+                low = fusion.merge_low(now, scan)
                 if low is not None:
-                    costmap.update_scan(
-                        low[2],
-                        low[0],
-                        low[1],
-                        cfg.low_range,
-                        pose,
-                        source=1,
-                        clear_from=cfg.low_clear_from,
-                    )
+                    costmap.update_scan(low, pose, source=1, clear_from=cfg.low_clear_from)
                 gpose = (goal[0], goal[1], math.atan2(goal[1] - pose[1], goal[0] - pose[0]))
                 short = path is not None and math.dist(path[-1, :2], goal) > 1e-6
                 need = path is None or short or now - last_plan >= cfg.replan_period
                 if not need:
                     k = int(np.argmin(np.hypot(path[:, 0] - pose[0], path[:, 1] - pose[1])))
                     path = path[k:]
-                    need = _egm.path_blocked(costmap, path)
+                    need = path_blocked(costmap, path)
                 if need:
                     try:
-                        path = _egm.plan(
+                        path = plan(
                             costmap, pose, gpose, "astar", goal_tolerance=occupied_goal_tolerance
                         )
                         seg.replans += 1
@@ -713,10 +706,10 @@ class Mission:
                 if path is not None and len(path) > 0:
                     approach = occupied_goal_approach if ends_short else free_goal_approach
                     if approach != dwa_approach:
-                        dwa.reconfigure(json.dumps({"xy_goal_tolerance": approach}))
+                        dwa.reconfigure({"xy_goal_tolerance": approach})
                         dwa.reset()  # releases a goal latched with the old tolerance
                         dwa_approach = approach
-                    pts = scan_points(pose, amin, ainc, ranges, cfg.dwa_scan_range)
+                    pts = scan_points(pose, scan, cfg.dwa_scan_range)
                     v, w, status = dwa.step(costmap, pose, vel, path, pts)
                 else:
                     v, w, status = 0.0, 0.0, "no_valid_trajectory"
@@ -806,21 +799,21 @@ class Mission:
         wall = time.perf_counter()
         world = self._world(cfg.seed)
         r_robot = world.robot_size[0]
-        grid, origin, res = world.occupancy(resolution=0.05)
-        costmap = _egm.Costmap(grid, res, origin, self._costmap_config(r_robot))
+        grid, res, origin = world.occupancy(resolution=0.05)
+        costmap = Costmap(grid, res, origin, self._costmap_config(r_robot))
         over = {"map_visit_limit": cfg.map_visit_limit}
         if cfg.setup == "LRFB_C":
             # Camera-only: a no-return bin means "nothing within the camera's range".
             over["no_return_range"] = cfg.camera_range
-        slam = _egm.Slam(cfg.mapper, json.dumps(over), particles=cfg.particles, seed=cfg.seed)
+        slam = Slam(cfg.mapper, over, particles=cfg.particles, seed=cfg.seed)
         cpu = dict.fromkeys(MODULES, 0.0)
         # SLAM's frame starts at its first pose; the map is anchored at the known home pose
         # (as an operator places a map), so that map = world frame for phase 2 and the truth.
         home = world.home
 
-        def update(world, ranges, amin, ainc, now, seg):
+        def update(world, scan, now, seg):
             t = time.process_time()
-            if slam.update(world.odom_pose, ranges, amin, ainc, Fusion.RANGE_MAX, now, 0.05):
+            if slam.update(world.odom_pose, scan):
                 bx, by, _ = compose(home, slam.best_pose)
                 tx, ty, _ = world.true_pose
                 seg._err.append(math.hypot(bx - tx, by - ty))
@@ -876,36 +869,34 @@ class Mission:
         cfg = self.cfg
         wall = time.perf_counter()
         if self.map_yaml is not None:
-            grid, res, origin = _egm.read_map(str(self.map_yaml))
+            grid, res, origin = read_map(str(self.map_yaml))
         elif self.slam_map is not None:
             grid, res, origin = self.slam_map
         else:
             raise ValueError("run_navigation needs a map: run_mapping first")
         world = self._world(cfg.seed + 1)
         r_robot = world.robot_size[0]
-        costmap = _egm.Costmap(grid, res, origin, self._costmap_config(r_robot))
+        costmap = Costmap(grid, res, origin, self._costmap_config(r_robot))
         if self.rec is not None:
             self.rec.map("navigation", 0.0, grid, res, origin)  # static: once
-        amcl = _egm.Amcl(
+        amcl = Amcl(
             grid,
             res,
             origin,
-            config=json.dumps(
-                {
-                    "update_min_d": 0.1,
-                    "update_min_a": 0.15,
-                    "laser_max_beams": 90,
-                    "laser_sigma_hit": 0.1,
-                    "odom_alpha1": 0.1,
-                    "odom_alpha2": 0.1,
-                    "odom_alpha3": 0.1,
-                    "odom_alpha4": 0.1,
-                    # Random particles when the fit collapses (a walker may push the robot,
-                    # which the wheel odometry does not see).
-                    "recover_alpha_slow": 0.001,
-                    "recover_alpha_fast": 0.1,
-                }
-            ),
+            config={
+                "update_min_d": 0.1,
+                "update_min_a": 0.15,
+                "laser_max_beams": 90,
+                "laser_sigma_hit": 0.1,
+                "odom_alpha1": 0.1,
+                "odom_alpha2": 0.1,
+                "odom_alpha3": 0.1,
+                "odom_alpha4": 0.1,
+                # Random particles when the fit collapses (a walker may push the robot,
+                # which the wheel odometry does not see).
+                "recover_alpha_slow": 0.001,
+                "recover_alpha_fast": 0.1,
+            },
             min_particles=cfg.amcl_min_particles,
             max_particles=cfg.amcl_max_particles,
             seed=cfg.seed,
@@ -919,10 +910,10 @@ class Mission:
         def locate(w):
             return compose(state["map_odom"], w.odom_pose)
 
-        def update(world, ranges, amin, ainc, now, seg):
+        def update(world, scan, now, seg):
             t = time.process_time()
             odom = world.odom_pose
-            if amcl.update(odom, ranges, amin, ainc, Fusion.RANGE_MAX, 0.05, now):
+            if amcl.update(odom, scan):
                 est, _ = amcl.estimate()
                 state["map_odom"] = compose(est, inverse(odom))
                 seg._ovl.append(amcl.overlap_ratio(world.true_pose, 0.5))

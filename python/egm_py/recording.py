@@ -125,19 +125,17 @@ class Recorder:
         return t
 
     def tick(self, phase: str, t: float, truth, estimate, odom, scan) -> None:
-        """One control tick: poses (x, y, θ) and the merged scan (angle_min,
-        angle_increment, ranges) in base_link (NaN invalid, +inf no return)."""
+        """One control tick: poses (x, y, θ) and the merged scan (an `egm_py.LaserScan`)
+        in base_link (NaN invalid, +inf no return)."""
         log = self._phase(phase)
         t = self._time(phase, t, [row[0] for row in log.ticks[-1:]], "tick")
         poses = [_pose(n, phase, t, v) for n, v in (("truth", truth), ("estimate", estimate))]
         poses.append(_pose("odom", phase, t, odom))
         try:
-            amin, ainc, ranges = scan
-        except (TypeError, ValueError) as e:
-            raise ValueError(
-                f"recording {phase} t={t}: scan: expected (angle_min, angle_increment, ranges)"
-            ) from e
-        r = np.array(ranges, dtype=np.float32)  # a copy: callers reuse their buffers
+            amin, ainc, ranges = scan.angle_min, scan.angle_increment, scan.ranges
+        except AttributeError as e:
+            raise ValueError(f"recording {phase} t={t}: scan: expected a LaserScan") from e
+        r = np.array(ranges, dtype=np.float32)
         if r.ndim != 1:
             raise ValueError(f"recording {phase} t={t}: scan ranges shape {r.shape}: expected (n,)")
         if log.ranges and len(r) != len(log.ranges[0]):

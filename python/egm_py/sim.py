@@ -1,20 +1,32 @@
 """The simulated world (egm-sim) from Python, and its top view.
 
 `World.from_file(path, setup="AS", seed=0)` loads a scenario; `step(v, w, dt)` drives;
-`read_sensors()` returns the readings produced meanwhile (dicts with numpy arrays; camera
-points are in the camera frame with x forward, y left, z up); `true_pose`, `odom_pose`,
-`contacts`, `time` tell the rest.
+`read_sensors()` returns the readings produced meanwhile (dicts: a LiDAR's `scan` is a
+`LaserScan`, a camera's `points` an (n, 3) array in the camera frame with x forward, y left,
+z up); `true_pose`, `odom_pose`, `contacts` (`Contact` records), `time` tell the rest;
+`occupancy()` is a `GridMap`.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from egm_py._egm import SENSOR_SETUPS, World
 
-__all__ = ["SENSOR_SETUPS", "World", "render_top_view", "scenario_path"]
+__all__ = ["SENSOR_SETUPS", "Contact", "World", "render_top_view", "scenario_path"]
+
+
+class Contact(NamedTuple):
+    """A contact the robot started: at `time` (s), with `part` of `object` of type `kind`."""
+
+    time: float
+    object: str
+    kind: str
+    part: str
+
 
 SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
 

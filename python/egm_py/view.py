@@ -290,7 +290,7 @@ def _title(rec: Recording) -> str:
 
 def write_trajectories(rec: Recording, out_dir: str | Path) -> list[Path]:
     """Per phase, `P_truth` and `P_estimate` as .tum and .kitti files in `out_dir`."""
-    from egm_py._egm import write_kitti, write_tum
+    from egm_py import write_kitti, write_tum
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -1,42 +1,23 @@
 //! Python bindings of the fusion layer: `project_cloud`, `filter_scan` and `ScanMerger`.
-//! Numpy in (zero-copy for C-contiguous float32/float64 arrays), numpy out; configs are
-//! plain dicts with the Rust field names; heavy work runs with the GIL released.
+//! Clouds in as numpy (zero-copy for C-contiguous float32/float64 arrays), scans as
+//! `LaserScan`; configs are plain dicts with the Rust field names; heavy work runs with the
+//! GIL released.
 
+use crate::config::dict_json;
 use crate::errors::to_py;
+use crate::geometry::{PoseArg, PyPose2};
+use crate::scan::PyLaserScan;
 use egm_core::fusion::{
     CloudProjector, CloudScalar, FilterChain, FilterConfig, GarbageReason, InputVerdict,
     MergerConfig, NoMotion, OdometryBuffer, ProjectionConfig, ScanFilter, ScanHeader, ScanMerger,
     SensorConfig, SensorKind, SensorState,
 };
 use egm_core::geometry::Pose3;
-use egm_core::{EgmError, LaserScan, Pose2};
-use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArray, PyUntypedArrayMethods};
+use egm_core::EgmError;
+use numpy::{PyReadonlyArray2, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::sync::Mutex;
-
-/// A dict (or None) as JSON text, for serde on the Rust side.
-fn dict_json(py: Python<'_>, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<String>> {
-    match obj {
-        None => Ok(None),
-        Some(o) if o.is_none() => Ok(None),
-        Some(o) => {
-            let json = py.import("json")?;
-            let kwargs = PyDict::new(py);
-            kwargs.set_item("allow_nan", false)?;
-            let s = json
-                .call_method("dumps", (o,), Some(&kwargs))
-                .map_err(|e| {
-                    to_py(EgmError::invalid(
-                        "config",
-                        o.repr().map(|r| r.to_string()).unwrap_or_default(),
-                        format!("must be a dict of plain finite numbers/bools/strings ({e})"),
-                    ))
-                })?;
-            Ok(Some(s.extract()?))
-        }
-    }
-}
 
 fn projection_config(py: Python<'_>, obj: Option<&Bound<'_, PyAny>>) -> PyResult<ProjectionConfig> {
     match dict_json(py, obj)? {
@@ -56,6 +37,15 @@ fn filter_configs(py: Python<'_>, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Ve
 /// A mounting pose from `(x, y, yaw)`, `(x, y, z, roll, pitch, yaw)` or a dict with those
 /// keys (missing ones are 0). Finiteness is checked by the Rust side, naming the field.
 fn mount_of(obj: &Bound<'_, PyAny>) -> PyResult<Pose3> {
+    if let Ok(p) = obj.cast::<PyPose2>() {
+        let p = p.get().p;
+        return Ok(Pose3 {
+            x: p.x,
+            y: p.y,
+            yaw: p.theta,
+            ..Pose3::default()
+        });
+    }
     if let Ok(d) = obj.cast::<PyDict>() {
         let mut p = Pose3::default();
         for (k, v) in d.iter() {
@@ -180,22 +170,11 @@ fn with_points<R: Send>(
     }
 }
 
-fn scan_dict<'py>(py: Python<'py>, s: &LaserScan) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("stamp", s.stamp)?;
-    d.set_item("angle_min", s.angle_min)?;
-    d.set_item("angle_increment", s.angle_increment)?;
-    d.set_item("range_min", s.range_min)?;
-    d.set_item("range_max", s.range_max)?;
-    d.set_item("ranges", PyArray1::from_slice(py, &s.ranges))?;
-    Ok(d)
-}
-
 /// Projects an (n, 3) cloud in its sensor frame to a LaserScan in base_link.
 /// `mount`: (x, y, yaw), (x, y, z, roll, pitch, yaw) or a dict; `config`: the ROS
 /// pointcloud_to_laserscan parameters (min_height, max_height, angle_min, angle_max,
 /// angle_increment, range_min, range_max, use_inf, inf_epsilon) plus unseen_nan.
-/// Returns a dict with stamp, angle_min, angle_increment, range_min, range_max, ranges.
+/// Returns the LaserScan.
 #[pyfunction]
 #[pyo3(signature = (points, mount, config=None, stamp=0.0))]
 fn project_cloud<'py>(
@@ -204,7 +183,7 @@ fn project_cloud<'py>(
     mount: &Bound<'py, PyAny>,
     config: Option<&Bound<'py, PyAny>>,
     stamp: f64,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<PyLaserScan> {
     let cfg = projection_config(py, config)?;
     let mount = mount_of(mount)?;
     let mut proj = CloudProjector::new(cfg, mount).map_err(to_py)?;
@@ -216,59 +195,22 @@ fn project_cloud<'py>(
         |p| proj.project(p, stamp),
         |p| p2.project(p, stamp),
     );
-    scan_dict(py, &scan)
-}
-
-fn ranges_of<'py>(
-    py: Python<'py>,
-    obj: &Bound<'py, PyAny>,
-) -> PyResult<PyReadonlyArray1<'py, f32>> {
-    if let Ok(a) = obj.extract::<PyReadonlyArray1<'py, f32>>() {
-        return Ok(a);
-    }
-    let arr = py
-        .import("numpy")?
-        .call_method1("asarray", (obj, "float32"))?;
-    let untyped = arr.cast::<PyUntypedArray>()?;
-    if untyped.ndim() != 1 {
-        return Err(to_py(EgmError::ShapeMismatch {
-            what: "ranges: array dimensions (one range per beam)".into(),
-            expected: 1,
-            got: untyped.ndim(),
-        }));
-    }
-    Ok(arr.extract()?)
+    Ok(PyLaserScan { scan })
 }
 
 /// Applies a filter chain (list of dicts, e.g. `[{"type": "median", "half_window": 2}]`)
-/// to one scan's ranges; returns the filtered ranges as a new float32 array.
+/// to a scan; returns the filtered scan (a new LaserScan).
 #[pyfunction]
-#[pyo3(signature = (ranges, filters, angle_min, angle_increment, range_min=0.0, range_max=f32::INFINITY, stamp=0.0))]
-#[allow(clippy::too_many_arguments)]
-fn filter_scan<'py>(
-    py: Python<'py>,
-    ranges: &Bound<'py, PyAny>,
-    filters: &Bound<'py, PyAny>,
-    angle_min: f32,
-    angle_increment: f32,
-    range_min: f32,
-    range_max: f32,
-    stamp: f64,
-) -> PyResult<Bound<'py, PyArray1<f32>>> {
+fn filter_scan(
+    py: Python<'_>,
+    scan: PyRef<'_, PyLaserScan>,
+    filters: &Bound<'_, PyAny>,
+) -> PyResult<PyLaserScan> {
     let mut chain =
         FilterChain::from_configs(&filter_configs(py, Some(filters))?).map_err(to_py)?;
-    let r = ranges_of(py, ranges)?;
-    let mut scan = LaserScan {
-        stamp,
-        angle_min,
-        angle_increment,
-        range_min,
-        range_max,
-        ranges: r.as_array().to_vec(),
-    };
-    scan.validate().map_err(to_py)?;
+    let mut scan = scan.valid()?.clone();
     chain.apply(&mut scan);
-    Ok(PyArray1::from_vec(py, scan.ranges))
+    Ok(PyLaserScan { scan })
 }
 
 fn verdict_str(v: &InputVerdict) -> String {
@@ -366,35 +308,22 @@ impl PyScanMerger {
         self.lock()?.merger.add_sensor(cfg).map_err(to_py)
     }
 
-    /// Hands in a LiDAR scan (float32 ranges, sensor frame). Returns "accepted",
-    /// "out_of_order" or "garbage: <reason>".
-    #[pyo3(signature = (id, ranges, stamp, angle_min, angle_increment, range_min=0.0, range_max=f32::INFINITY))]
-    #[allow(clippy::too_many_arguments)]
-    fn add_scan(
-        &self,
-        py: Python<'_>,
-        id: &str,
-        ranges: &Bound<'_, PyAny>,
-        stamp: f64,
-        angle_min: f32,
-        angle_increment: f32,
-        range_min: f32,
-        range_max: f32,
-    ) -> PyResult<String> {
-        let r = ranges_of(py, ranges)?;
+    /// Hands in a LiDAR scan (sensor frame). Returns "accepted", "out_of_order" or
+    /// "garbage: <reason>".
+    fn add_scan(&self, id: &str, scan: PyRef<'_, PyLaserScan>) -> PyResult<String> {
+        let s = &scan.scan;
         let header = ScanHeader {
-            stamp,
-            angle_min,
-            angle_increment,
-            range_min,
-            range_max,
+            stamp: s.stamp,
+            angle_min: s.angle_min,
+            angle_increment: s.angle_increment,
+            range_min: s.range_min,
+            range_max: s.range_max,
         };
-        let mut g = self.lock()?;
-        let v = match r.as_slice() {
-            Ok(s) => g.merger.add_ranges(id, header, s),
-            Err(_) => g.merger.add_ranges(id, header, &r.as_array().to_vec()),
-        }
-        .map_err(to_py)?;
+        let v = self
+            .lock()?
+            .merger
+            .add_ranges(id, header, &s.ranges)
+            .map_err(to_py)?;
         Ok(verdict_str(&v))
     }
 
@@ -427,25 +356,18 @@ impl PyScanMerger {
         Ok(verdict_str(&v))
     }
 
-    /// Adds an odometry sample (base_link in odom) used for motion compensation; stamps
-    /// must increase. Without any sample the robot is taken as standing still.
-    fn add_odometry(&self, stamp: f64, x: f64, y: f64, theta: f64) -> PyResult<()> {
-        self.lock()?
-            .odom
-            .push(stamp, Pose2::new(x, y, theta))
-            .map_err(to_py)
+    /// Adds an odometry sample (base_link in odom: a Pose2 or (x, y, θ)) used for motion
+    /// compensation; stamps must increase. Without any sample the robot is taken as
+    /// standing still.
+    fn add_odometry(&self, stamp: f64, pose: PoseArg) -> PyResult<()> {
+        self.lock()?.odom.push(stamp, pose.0).map_err(to_py)
     }
 
-    /// Merges at time `now` (your clock, ≥ the sensors' stamps); returns (angle_min,
-    /// angle_increment, ranges float32 array) of the 360° scan. Its stamp (the newest
-    /// input used) is `last_stamp`.
-    fn merge<'py>(
-        &self,
-        py: Python<'py>,
-        now: f64,
-    ) -> PyResult<(f32, f32, Bound<'py, PyArray1<f32>>)> {
+    /// Merges at time `now` (your clock, ≥ the sensors' stamps); returns the 360°
+    /// LaserScan, stamped with the newest input used (also `last_stamp`).
+    fn merge(&self, py: Python<'_>, now: f64) -> PyResult<PyLaserScan> {
         let inner = &self.inner;
-        let out = py.detach(|| -> Result<(f32, f32, Vec<f32>), EgmError> {
+        let out = py.detach(|| -> Result<egm_core::LaserScan, EgmError> {
             let mut g = inner
                 .lock()
                 .map_err(|_| EgmError::invalid("ScanMerger", "lock", "poisoned"))?;
@@ -455,10 +377,11 @@ impl PyScanMerger {
             } else {
                 merger.merge(now, &*odom)?
             };
-            Ok((s.angle_min, s.angle_increment, s.ranges.clone()))
+            Ok(s.clone())
         });
-        let (a, i, r) = out.map_err(to_py)?;
-        Ok((a, i, PyArray1::from_vec(py, r)))
+        Ok(PyLaserScan {
+            scan: out.map_err(to_py)?,
+        })
     }
 
     /// Stamp of the last merged scan (the newest input used).

@@ -3,9 +3,12 @@
 
 use pyo3::prelude::*;
 
+mod config;
 mod errors;
 mod fusion;
+mod geometry;
 mod nav;
+mod scan;
 mod sim;
 mod slam;
 
@@ -13,6 +16,8 @@ mod slam;
 fn _egm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     errors::register(m)?;
+    geometry::register(m)?;
+    scan::register(m)?;
     slam::register(m)?;
     fusion::register(m)?;
     sim::register(m)?;

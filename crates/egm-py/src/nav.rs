@@ -1,48 +1,34 @@
 //! Python bindings of navigation: `Amcl` (localization), `Costmap`, `plan` / `path_blocked`
 //! (global planning), `Dwa` (local planner), `Recovery` (recovery behaviours). Maps cross
-//! as (grid (H, W) float with −1 = unknown and row 0 at the bottom, resolution,
-//! origin (x, y, θ)), like `Slam.map()` returns.
+//! as GridMap(grid (H, W) float with −1 = unknown and row 0 at the bottom, resolution,
+//! origin (x, y, θ)), like `Slam.map()` returns; configs as dicts; poses as `Pose2` or
+//! (x, y, θ) tuples; scans as `LaserScan`.
 
+use crate::config;
 use crate::errors::{pose_of, to_py};
+use crate::geometry::{grid_map, tuple, PoseArg};
+use crate::scan::PyLaserScan;
 use egm_core::grid::OccupancyMap;
-use egm_core::localization::{Amcl, AmclConfig};
+use egm_core::localization::{overlap_ratio as core_overlap_ratio, Amcl, AmclConfig, Particle};
 use egm_core::planning::{
     path_blocked as core_path_blocked, Costmap, CostmapConfig, Dwa, DwaConfig, DwaStatus,
     GlobalPlanner, GlobalPlannerConfig, PlannerAlgorithm, Recovery, RecoveryBehavior,
     RecoveryConfig, RecoveryOutput,
 };
-use egm_core::{EgmError, LaserScan, Pose2};
-use numpy::{
-    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
-};
+use egm_core::{EgmError, Pose2};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
-use serde::de::DeserializeOwned;
-use serde::Serialize;
-
-fn tuple(p: &Pose2) -> (f64, f64, f64) {
-    (p.x, p.y, p.theta)
-}
-
-/// Lays a JSON object over a config's defaults (unknown keys are errors).
-fn overlay<T: Serialize + DeserializeOwned + Default>(json: Option<&str>) -> egm_core::Result<T> {
-    match json {
-        Some(json) => egm_core::overlay::overlay_json(&T::default(), json),
-        None => Ok(T::default()),
-    }
-}
-
-fn to_json<T: Serialize>(t: &T) -> PyResult<String> {
-    serde_json::to_string_pretty(t)
-        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
-}
 
 /// An [`OccupancyMap`] from a (H, W) float32 or float64 array.
 fn map_of(
     grid: &Bound<'_, PyAny>,
     resolution: f64,
-    origin: (f64, f64, f64),
+    origin: Option<PoseArg>,
 ) -> PyResult<OccupancyMap> {
-    let origin = pose_of(origin, "origin")?;
+    let origin = match origin {
+        Some(o) => o.get("origin")?,
+        None => Pose2::IDENTITY,
+    };
     let (data, h, w): (Vec<f32>, usize, usize) =
         if let Ok(a) = grid.extract::<PyReadonlyArray2<'_, f32>>() {
             let s = a.shape();
@@ -62,26 +48,6 @@ fn map_of(
     }
     m.data = data;
     Ok(m)
-}
-
-fn scan_of(
-    ranges: PyReadonlyArray1<'_, f32>,
-    angle_min: f32,
-    angle_increment: f32,
-    range_min: f32,
-    range_max: f32,
-    stamp: f64,
-) -> PyResult<LaserScan> {
-    let scan = LaserScan {
-        stamp,
-        angle_min,
-        angle_increment,
-        range_min,
-        range_max,
-        ranges: ranges.as_array().to_vec(),
-    };
-    scan.validate().map_err(to_py)?;
-    Ok(scan)
 }
 
 fn count(v: Option<i64>, what: &str) -> PyResult<Option<usize>> {
@@ -115,8 +81,9 @@ fn mat<'py>(py: Python<'py>, c: &[[f64; 3]; 3]) -> PyResult<Bound<'py, PyArray2<
     PyArray1::from_vec(py, c.iter().flatten().copied().collect()).reshape([3, 3])
 }
 
-/// AMCL on a map. `config`: a JSON object of `AmclConfig` fields (ROS amcl names) laid
-/// over the defaults; `min_particles`, `max_particles`, `seed` override it.
+/// AMCL on a map (a GridMap's grid, resolution, origin). `config`: a dict of `AmclConfig`
+/// fields (ROS amcl names) laid over the defaults; `min_particles`, `max_particles`,
+/// `seed` override it.
 #[pyclass(module = "egm_py._egm", name = "Amcl")]
 pub struct PyAmcl {
     amcl: Amcl,
@@ -125,20 +92,20 @@ pub struct PyAmcl {
 #[pymethods]
 impl PyAmcl {
     #[new]
-    #[pyo3(signature = (grid, resolution, origin=(0.0, 0.0, 0.0), config=None, min_particles=None, max_particles=None, seed=None))]
+    #[pyo3(signature = (grid, resolution, origin=None, config=None, min_particles=None, max_particles=None, seed=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         grid: &Bound<'_, PyAny>,
         resolution: f64,
-        origin: (f64, f64, f64),
-        config: Option<&str>,
+        origin: Option<PoseArg>,
+        config: Option<&Bound<'_, PyAny>>,
         min_particles: Option<i64>,
         max_particles: Option<i64>,
         seed: Option<u64>,
     ) -> PyResult<Self> {
         let map = map_of(grid, resolution, origin)?;
-        let mut cfg: AmclConfig = overlay(config).map_err(to_py)?;
+        let mut cfg: AmclConfig = config::overlay(py, &AmclConfig::default(), config)?;
         if let Some(n) = count(min_particles, "min_particles")? {
             cfg.min_particles = n;
         }
@@ -152,8 +119,9 @@ impl PyAmcl {
         Ok(PyAmcl { amcl })
     }
 
-    fn config_json(&self) -> PyResult<String> {
-        to_json(self.amcl.config())
+    /// The full configuration as a dict.
+    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        config::to_dict(py, self.amcl.config())
     }
 
     /// Resets the cloud to `max_particles` samples of N(pose, cov); `cov` is 3×3 over
@@ -161,10 +129,10 @@ impl PyAmcl {
     #[pyo3(signature = (pose, cov=None))]
     fn set_initial_pose(
         &mut self,
-        pose: (f64, f64, f64),
+        pose: PoseArg,
         cov: Option<PyReadonlyArray2<'_, f64>>,
     ) -> PyResult<()> {
-        let p = pose_of(pose, "pose")?;
+        let p = pose.get("pose")?;
         let c = match cov {
             Some(a) => cov3(a)?,
             None => [
@@ -181,32 +149,23 @@ impl PyAmcl {
         self.amcl.global_localization().map_err(to_py)
     }
 
-    /// One odometry + scan step (scan in the laser frame; `laser_pose` in the config).
-    /// Returns True when the filter ran (moved past update_min_d / update_min_a).
-    #[pyo3(signature = (odom, ranges, angle_min, angle_increment, range_max, range_min=0.0, stamp=0.0))]
-    #[allow(clippy::too_many_arguments)]
+    /// One odometry + scan step (scan in the laser frame). `mount`: the laser in
+    /// base_link, kept for later steps (default: the config's `laser_pose`). Returns True
+    /// when the filter ran (moved past update_min_d / update_min_a).
+    #[pyo3(signature = (odom, scan, mount=None))]
     fn update(
         &mut self,
         py: Python<'_>,
-        odom: (f64, f64, f64),
-        ranges: PyReadonlyArray1<'_, f32>,
-        angle_min: f32,
-        angle_increment: f32,
-        range_max: f32,
-        range_min: f32,
-        stamp: f64,
+        odom: PoseArg,
+        scan: PyRef<'_, PyLaserScan>,
+        mount: Option<PoseArg>,
     ) -> PyResult<bool> {
-        let o = pose_of(odom, "odom")?;
-        let scan = scan_of(
-            ranges,
-            angle_min,
-            angle_increment,
-            range_min,
-            range_max,
-            stamp,
-        )?;
-        let amcl = &mut self.amcl;
-        py.detach(|| amcl.update(o, &scan))
+        let o = odom.get("odom")?;
+        if let Some(m) = mount {
+            self.amcl.set_laser_pose(m.get("mount")?).map_err(to_py)?;
+        }
+        let (amcl, scan) = (&mut self.amcl, scan.valid()?);
+        py.detach(|| amcl.update(o, scan))
             .map(|u| u.updated)
             .map_err(to_py)
     }
@@ -248,21 +207,56 @@ impl PyAmcl {
 
     /// Fraction of particles within `radius` m of `true_pose` (the paper's eqs. 11–12).
     #[pyo3(signature = (true_pose, radius=0.5))]
-    fn overlap_ratio(&self, true_pose: (f64, f64, f64), radius: f64) -> PyResult<f64> {
-        let p = pose_of(true_pose, "true_pose")?;
-        if !(radius.is_finite() && radius > 0.0) {
-            return Err(to_py(EgmError::invalid(
-                "radius",
-                radius,
-                "must be finite and > 0",
-            )));
-        }
+    fn overlap_ratio(&self, true_pose: PoseArg, radius: f64) -> PyResult<f64> {
+        let p = true_pose.get("true_pose")?;
+        check_radius(radius)?;
         Ok(self.amcl.overlap_ratio_within(&p, radius))
     }
 }
 
+fn check_radius(radius: f64) -> PyResult<()> {
+    if !(radius.is_finite() && radius > 0.0) {
+        return Err(to_py(EgmError::invalid(
+            "radius",
+            radius,
+            "must be finite and > 0",
+        )));
+    }
+    Ok(())
+}
+
+/// Fraction of `particles` ((N, ≥2) array, x and y first) within `radius` m of
+/// `true_pose` (the paper's eqs. 11–12); 0 for none. AMCL's own count, for any cloud.
+#[pyfunction]
+#[pyo3(signature = (particles, true_pose, radius=0.5))]
+fn overlap_ratio(
+    particles: PyReadonlyArray2<'_, f64>,
+    true_pose: PoseArg,
+    radius: f64,
+) -> PyResult<f64> {
+    let p = true_pose.get("true_pose")?;
+    check_radius(radius)?;
+    if particles.shape()[1] < 2 {
+        return Err(to_py(EgmError::ShapeMismatch {
+            what: "particles columns (x, y, ...)".into(),
+            expected: 2,
+            got: particles.shape()[1],
+        }));
+    }
+    let a = particles.as_array();
+    let ps: Vec<Particle> = a
+        .rows()
+        .into_iter()
+        .map(|r| Particle {
+            pose: Pose2::new(r[0], r[1], 0.0),
+            weight: 1.0,
+        })
+        .collect();
+    Ok(core_overlap_ratio(&ps, &p, radius))
+}
+
 /// The costmap: static layer from the map, obstacle layer from scans, inflation.
-/// `config`: a JSON object of `CostmapConfig` fields.
+/// `config`: a dict of `CostmapConfig` fields.
 #[pyclass(module = "egm_py._egm", name = "Costmap")]
 pub struct PyCostmap {
     cm: Costmap,
@@ -271,51 +265,42 @@ pub struct PyCostmap {
 #[pymethods]
 impl PyCostmap {
     #[new]
-    #[pyo3(signature = (grid, resolution, origin=(0.0, 0.0, 0.0), config=None))]
+    #[pyo3(signature = (grid, resolution, origin=None, config=None))]
     fn new(
         py: Python<'_>,
         grid: &Bound<'_, PyAny>,
         resolution: f64,
-        origin: (f64, f64, f64),
-        config: Option<&str>,
+        origin: Option<PoseArg>,
+        config: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let map = map_of(grid, resolution, origin)?;
-        let cfg: CostmapConfig = overlay(config).map_err(to_py)?;
+        let cfg: CostmapConfig = config::overlay(py, &CostmapConfig::default(), config)?;
         let cm = py.detach(|| Costmap::from_map(&map, cfg)).map_err(to_py)?;
         Ok(PyCostmap { cm })
     }
 
-    fn config_json(&self) -> PyResult<String> {
-        to_json(self.cm.config())
+    /// The full configuration as a dict.
+    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        config::to_dict(py, self.cm.config())
     }
 
     /// Marks and clears the obstacle layer with a scan taken at `robot_pose` (map) by a
     /// sensor at `sensor_pose` (base_link), then re-inflates. `source` (0..8) keeps
     /// observation sources apart: a source's rays clear only the cells it marked, and only
     /// beyond `clear_from` (m, the sensor's blind range).
-    #[pyo3(signature = (ranges, angle_min, angle_increment, range_max, robot_pose, sensor_pose=(0.0, 0.0, 0.0), range_min=0.0, source=0, clear_from=0.0))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (scan, robot_pose, sensor_pose=None, source=0, clear_from=0.0))]
     fn update_scan(
         &mut self,
         py: Python<'_>,
-        ranges: PyReadonlyArray1<'_, f32>,
-        angle_min: f32,
-        angle_increment: f32,
-        range_max: f32,
-        robot_pose: (f64, f64, f64),
-        sensor_pose: (f64, f64, f64),
-        range_min: f32,
+        scan: PyRef<'_, PyLaserScan>,
+        robot_pose: PoseArg,
+        sensor_pose: Option<PoseArg>,
         source: usize,
         clear_from: f64,
     ) -> PyResult<()> {
-        let (scan, r, s) = located_scan(
-            ranges,
-            (angle_min, angle_increment, range_min, range_max),
-            robot_pose,
-            sensor_pose,
-        )?;
-        let cm = &mut self.cm;
-        py.detach(|| cm.update_obstacles_from(source, &scan, &r, &s, clear_from))
+        let (r, s) = located(robot_pose, sensor_pose)?;
+        let (cm, scan) = (&mut self.cm, scan.valid()?);
+        py.detach(|| cm.update_obstacles_from(source, scan, &r, &s, clear_from))
             .map_err(to_py)
     }
 
@@ -324,29 +309,19 @@ impl PyCostmap {
     /// within the bins' returns (or `range_max` on no-return bins; NaN bins vouch for
     /// nothing). Only for a camera-only scan, from where its view spans the band; returns
     /// the cells freed.
-    #[pyo3(signature = (ranges, angle_min, angle_increment, range_max, robot_pose, clear_from, margin, sensor_pose=(0.0, 0.0, 0.0), range_min=0.0))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (scan, robot_pose, clear_from, margin, sensor_pose=None))]
     fn clear_static(
         &mut self,
         py: Python<'_>,
-        ranges: PyReadonlyArray1<'_, f32>,
-        angle_min: f32,
-        angle_increment: f32,
-        range_max: f32,
-        robot_pose: (f64, f64, f64),
+        scan: PyRef<'_, PyLaserScan>,
+        robot_pose: PoseArg,
         clear_from: f64,
         margin: f64,
-        sensor_pose: (f64, f64, f64),
-        range_min: f32,
+        sensor_pose: Option<PoseArg>,
     ) -> PyResult<usize> {
-        let (scan, r, s) = located_scan(
-            ranges,
-            (angle_min, angle_increment, range_min, range_max),
-            robot_pose,
-            sensor_pose,
-        )?;
-        let cm = &mut self.cm;
-        py.detach(|| cm.clear_static(&scan, &r, &s, clear_from, margin))
+        let (r, s) = located(robot_pose, sensor_pose)?;
+        let (cm, scan) = (&mut self.cm, scan.valid()?);
+        py.detach(|| cm.clear_static(scan, &r, &s, clear_from, margin))
             .map_err(to_py)
     }
 
@@ -372,33 +347,25 @@ impl PyCostmap {
         self.cm.cost_at(x, y)
     }
 
+    /// The costs as a map: GridMap(costs (H, W) uint8 as `costs()`, resolution, origin).
+    fn map<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let costs = self.costs(py)?;
+        grid_map(py, costs.into_any(), self.cm.resolution, &self.cm.origin)
+    }
+
     #[getter]
     fn shape(&self) -> (usize, usize) {
         (self.cm.height, self.cm.width)
     }
 }
 
-/// A costmap update's scan (header: angle_min, angle_increment, range_min, range_max), the
-/// robot's pose in `map` and the sensor's in `base_link`, checked.
-fn located_scan(
-    ranges: PyReadonlyArray1<'_, f32>,
-    (angle_min, angle_increment, range_min, range_max): (f32, f32, f32, f32),
-    robot_pose: (f64, f64, f64),
-    sensor_pose: (f64, f64, f64),
-) -> PyResult<(LaserScan, Pose2, Pose2)> {
-    let scan = scan_of(
-        ranges,
-        angle_min,
-        angle_increment,
-        range_min,
-        range_max,
-        0.0,
-    )?;
-    Ok((
-        scan,
-        pose_of(robot_pose, "robot_pose")?,
-        pose_of(sensor_pose, "sensor_pose")?,
-    ))
+/// A costmap update's robot pose in `map` and sensor pose in `base_link`, checked.
+fn located(robot_pose: PoseArg, sensor_pose: Option<PoseArg>) -> PyResult<(Pose2, Pose2)> {
+    let s = match sensor_pose {
+        Some(p) => p.get("sensor_pose")?,
+        None => Pose2::IDENTITY,
+    };
+    Ok((robot_pose.get("robot_pose")?, s))
 }
 
 fn points2(points: PyReadonlyArray2<'_, f64>) -> PyResult<Vec<(f64, f64)>> {
@@ -438,14 +405,14 @@ fn path_of(path: PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Pose2>> {
 fn plan<'py>(
     py: Python<'py>,
     costmap: PyRef<'_, PyCostmap>,
-    start: (f64, f64, f64),
-    goal: (f64, f64, f64),
+    start: PoseArg,
+    goal: PoseArg,
     algorithm: &str,
     goal_tolerance: f64,
     cost_factor: Option<f64>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let s = pose_of(start, "start")?;
-    let g = pose_of(goal, "goal")?;
+    let s = start.get("start")?;
+    let g = goal.get("goal")?;
     let algorithm: PlannerAlgorithm = algorithm.parse().map_err(to_py)?;
     let cm = &costmap.cm;
     let plan = py
@@ -474,7 +441,7 @@ fn path_blocked(costmap: PyRef<'_, PyCostmap>, path: PyReadonlyArray2<'_, f64>) 
     Ok(core_path_blocked(&costmap.cm, &path_of(path)?))
 }
 
-/// The DWA local planner. `config`: a JSON object of `DwaConfig` fields.
+/// The DWA local planner. `config`: a dict of `DwaConfig` fields.
 #[pyclass(module = "egm_py._egm", name = "Dwa")]
 pub struct PyDwa {
     dwa: Dwa,
@@ -484,15 +451,16 @@ pub struct PyDwa {
 impl PyDwa {
     #[new]
     #[pyo3(signature = (config=None))]
-    fn new(config: Option<&str>) -> PyResult<Self> {
-        let cfg: DwaConfig = overlay(config).map_err(to_py)?;
+    fn new(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let cfg: DwaConfig = config::overlay(py, &DwaConfig::default(), config)?;
         Ok(PyDwa {
             dwa: Dwa::new(cfg).map_err(to_py)?,
         })
     }
 
-    fn config_json(&self) -> PyResult<String> {
-        to_json(&self.dwa.config)
+    /// The full configuration as a dict.
+    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        config::to_dict(py, &self.dwa.config)
     }
 
     /// One control step: returns (v, w, status) with status "moving", "goal_reached" or
@@ -503,12 +471,12 @@ impl PyDwa {
         &mut self,
         py: Python<'_>,
         costmap: PyRef<'_, PyCostmap>,
-        pose: (f64, f64, f64),
+        pose: PoseArg,
         velocity: (f64, f64),
         path: PyReadonlyArray2<'_, f64>,
         scan_points: Option<PyReadonlyArray2<'_, f64>>,
     ) -> PyResult<(f64, f64, &'static str)> {
-        let p = pose_of(pose, "pose")?;
+        let p = pose.get("pose")?;
         let path = path_of(path)?;
         let pts = match scan_points {
             Some(a) => points2(a)?,
@@ -527,12 +495,11 @@ impl PyDwa {
         Ok((cmd.v, cmd.w, status))
     }
 
-    /// Overlays `config` (JSON, as for the constructor) on the current configuration
+    /// Overlays `config` (a dict, as for the constructor) on the current configuration
     /// between steps, keeping the goal latch and oscillation memory; a bad value raises
     /// ValueError and changes nothing.
-    fn reconfigure(&mut self, config: &str) -> PyResult<()> {
-        let cfg: DwaConfig =
-            egm_core::overlay::overlay_json(&self.dwa.config, config).map_err(to_py)?;
+    fn reconfigure(&mut self, py: Python<'_>, config: &Bound<'_, PyAny>) -> PyResult<()> {
+        let cfg: DwaConfig = config::overlay(py, &self.dwa.config, Some(config))?;
         self.dwa.reconfigure(cfg).map_err(to_py)
     }
 
@@ -557,7 +524,7 @@ fn behavior_name(b: RecoveryBehavior) -> &'static str {
     }
 }
 
-/// The recovery state machine (clear costmap, rotate, back up). `config`: a JSON object of
+/// The recovery state machine (clear costmap, rotate, back up). `config`: a dict of
 /// `RecoveryConfig` fields.
 #[pyclass(module = "egm_py._egm", name = "Recovery")]
 pub struct PyRecovery {
@@ -568,8 +535,8 @@ pub struct PyRecovery {
 impl PyRecovery {
     #[new]
     #[pyo3(signature = (config=None))]
-    fn new(config: Option<&str>) -> PyResult<Self> {
-        let cfg: RecoveryConfig = overlay(config).map_err(to_py)?;
+    fn new(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let cfg: RecoveryConfig = config::overlay(py, &RecoveryConfig::default(), config)?;
         Ok(PyRecovery {
             rec: Recovery::new(cfg).map_err(to_py)?,
         })
@@ -581,11 +548,11 @@ impl PyRecovery {
     fn update(
         &mut self,
         t: f64,
-        pose: (f64, f64, f64),
+        pose: PoseArg,
         status: &str,
         mut costmap: PyRefMut<'_, PyCostmap>,
     ) -> PyResult<(&'static str, f64, f64, Option<&'static str>)> {
-        let p = pose_of(pose, "pose")?;
+        let p = pose.get("pose")?;
         let st = match status {
             "moving" => DwaStatus::Moving,
             "goal_reached" => DwaStatus::GoalReached,
@@ -628,5 +595,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyRecovery>()?;
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(path_blocked, m)?)?;
+    m.add_function(wrap_pyfunction!(overlap_ratio, m)?)?;
     Ok(())
 }

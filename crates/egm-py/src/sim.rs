@@ -1,13 +1,18 @@
 //! Python bindings for the sim area: `World` (egm_sim::World) with numpy readings.
 
 use crate::errors::to_py;
+use crate::geometry::{grid_map, PoseArg};
+use crate::scan::PyLaserScan;
 use egm_core::geometry::Pose3;
 use egm_core::Pose2;
 use egm_sim::{RasterOptions, Reading};
 use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyDict, PyList, PyType};
+
+static CONTACT: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 
 fn pose2(p: Pose2) -> (f64, f64, f64) {
     (p.x, p.y, p.theta)
@@ -24,11 +29,8 @@ fn mount<'py>(py: Python<'py>, m: &Pose3) -> PyResult<Bound<'py, PyDict>> {
     Ok(d)
 }
 
-/// (cells (height, width), origin pose, resolution).
 /// (name, path, looped, speed).
 type Walker = (String, Vec<(f64, f64)>, bool, f64);
-
-type Grid<'py> = (Bound<'py, PyAny>, (f64, f64, f64), f64);
 
 /// The simulated world: a Tiago-like robot in a scenario, with a named sensor setup.
 #[pyclass(name = "World", module = "egm_py._egm")]
@@ -60,8 +62,8 @@ impl PyWorld {
     }
 
     /// Readings produced since the last call: a list of dicts, in time order.
-    /// lidar: type, sensor, stamp, ranges (float32 array, REP 117: +inf no return, NaN
-    /// dropout, -inf too close), angle_min, angle_increment, range_min, range_max, mount.
+    /// lidar: type, sensor, stamp, scan (a LaserScan, REP 117: +inf no return, NaN
+    /// dropout, -inf too close), mount.
     /// camera: type, sensor, stamp, points ((n, 3) float32, camera frame with x forward,
     /// y left, z up), width, height, organized, mount. Both carry true_pose and odom_pose.
     fn read_sensors<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
@@ -73,11 +75,7 @@ impl PyWorld {
                     d.set_item("type", "lidar")?;
                     d.set_item("sensor", l.sensor)?;
                     d.set_item("stamp", l.scan.stamp)?;
-                    d.set_item("angle_min", l.scan.angle_min)?;
-                    d.set_item("angle_increment", l.scan.angle_increment)?;
-                    d.set_item("range_min", l.scan.range_min)?;
-                    d.set_item("range_max", l.scan.range_max)?;
-                    d.set_item("ranges", l.scan.ranges.into_pyarray(py))?;
+                    d.set_item("scan", PyLaserScan { scan: l.scan })?;
                     d.set_item("mount", mount(py, &l.mount)?)?;
                     d.set_item("true_pose", pose2(l.true_pose))?;
                     d.set_item("odom_pose", pose2(l.odom_pose))?;
@@ -113,14 +111,15 @@ impl PyWorld {
         pose2(self.inner.odom_pose())
     }
 
-    /// Contacts the robot started: list of (time, object, type, part).
+    /// Contacts the robot started: a list of `egm_py.sim.Contact(time, object, kind, part)`.
     #[getter]
-    fn contacts(&self) -> Vec<(f64, String, String, String)> {
-        self.inner
-            .contacts()
-            .iter()
-            .map(|c| (c.time, c.object.clone(), c.kind.clone(), c.part.clone()))
-            .collect()
+    fn contacts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let cls = CONTACT.import(py, "egm_py.sim", "Contact")?;
+        let out = PyList::empty(py);
+        for c in self.inner.contacts() {
+            out.append(cls.call1((c.time, &c.object, &c.kind, &c.part))?)?;
+        }
+        Ok(out)
     }
 
     #[getter]
@@ -206,8 +205,8 @@ impl PyWorld {
     }
 
     /// The true collision footprint at the robot's height as a grid:
-    /// (data (height, width) float32 with 1 occupied / 0 free, row 0 at the bottom,
-    /// origin (x, y, theta) of cell (0, 0)'s lower-left corner, resolution).
+    /// GridMap(grid (height, width) float32 with 1 occupied / 0 free, row 0 at the bottom,
+    /// resolution, origin (x, y, theta) of cell (0, 0)'s lower-left corner).
     /// `band` (z_min, z_max) rasterizes the parts in that height band instead, e.g. a
     /// LiDAR's plane (legs without the desk top).
     #[pyo3(signature = (resolution = 0.05, inflation = 0.0, include_pending = false, include_moving = false, band = None))]
@@ -219,7 +218,7 @@ impl PyWorld {
         include_pending: bool,
         include_moving: bool,
         band: Option<(f64, f64)>,
-    ) -> PyResult<Grid<'py>> {
+    ) -> PyResult<Bound<'py, PyAny>> {
         let m = self
             .inner
             .occupancy_map(&RasterOptions {
@@ -233,7 +232,7 @@ impl PyWorld {
             .map_err(to_py)?;
         let (w, h) = (m.width, m.height);
         let arr = m.data.into_pyarray(py).reshape([h, w])?;
-        Ok((arr.into_any(), pose2(m.origin), m.resolution))
+        grid_map(py, arr.into_any(), m.resolution, &m.origin)
     }
 
     /// Distance (m) from each point of `points` (N, 2) to the nearest true footprint that
@@ -270,9 +269,10 @@ impl PyWorld {
         Ok(d.into_pyarray(py))
     }
 
-    /// Puts the robot at (x, y, theta), at rest (odometry restarts there).
-    fn teleport(&mut self, x: f64, y: f64, theta: f64) -> PyResult<()> {
-        self.inner.teleport(Pose2::new(x, y, theta)).map_err(to_py)
+    /// Puts the robot at `pose` (a Pose2 or (x, y, theta)), at rest (odometry restarts
+    /// there).
+    fn teleport(&mut self, pose: PoseArg) -> PyResult<()> {
+        self.inner.teleport(pose.get("pose")?).map_err(to_py)
     }
 
     fn __repr__(&self) -> String {

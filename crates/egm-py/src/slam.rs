@@ -1,7 +1,10 @@
 //! Python bindings of the SLAM core: `LaserLog` (a log in memory), `Slam` (the filter),
 //! `evaluate_relations`, map and trajectory writers.
 
+use crate::config;
 use crate::errors::{pose_of, to_py};
+use crate::geometry::{grid_map, tuple, PoseArg};
+use crate::scan::PyLaserScan;
 use egm_core::eval::relations_error;
 use egm_core::io::carmen::{self, CarmenOptions, LaserRecord};
 use egm_core::io::{kitti, map_files, relations, tum};
@@ -36,7 +39,7 @@ impl LaserLog {
 
     /// Builds a log from arrays: `stamps` (n), `odom` (n, 3), `ranges` (n, beams).
     #[staticmethod]
-    #[pyo3(signature = (stamps, odom, ranges, angle_min, angle_increment, range_min, range_max, mount=(0.0, 0.0, 0.0)))]
+    #[pyo3(signature = (stamps, odom, ranges, angle_min, angle_increment, range_min, range_max, mount=None))]
     #[allow(clippy::too_many_arguments)]
     fn from_arrays(
         stamps: PyReadonlyArray1<'_, f64>,
@@ -46,7 +49,7 @@ impl LaserLog {
         angle_increment: f32,
         range_min: f32,
         range_max: f32,
-        mount: (f64, f64, f64),
+        mount: Option<PoseArg>,
     ) -> PyResult<Self> {
         let n = stamps.len();
         let shape_err = |what: &str, expected: usize, got: usize| {
@@ -69,7 +72,10 @@ impl LaserLog {
         if ranges.shape()[0] != n {
             return Err(shape_err("ranges rows", n, ranges.shape()[0]));
         }
-        let mount = pose_of(mount, "mount")?;
+        let mount = match mount {
+            Some(m) => m.get("mount")?,
+            None => Pose2::IDENTITY,
+        };
         let (st, od, rg) = (stamps.as_array(), odom.as_array(), ranges.as_array());
         let mut records = Vec::with_capacity(n);
         for i in 0..n {
@@ -112,28 +118,20 @@ impl LaserLog {
         PyArray1::from_vec(py, flat).reshape([self.records.len(), 3])
     }
 
-    /// Scan `i` as a dict of the LaserScan fields (ranges as a numpy array).
-    fn scan<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+    /// Scan `i` (its odometry is `odom[i]`).
+    fn scan(&self, i: usize) -> PyResult<PyLaserScan> {
         let r = self.records.get(i).ok_or_else(|| {
             PyIndexError::new_err(format!(
                 "scan index {i} out of range (log has {})",
                 self.records.len()
             ))
         })?;
-        let d = pyo3::types::PyDict::new(py);
-        d.set_item("stamp", r.scan.stamp)?;
-        d.set_item("angle_min", r.scan.angle_min)?;
-        d.set_item("angle_increment", r.scan.angle_increment)?;
-        d.set_item("range_min", r.scan.range_min)?;
-        d.set_item("range_max", r.scan.range_max)?;
-        d.set_item("ranges", PyArray1::from_slice(py, &r.scan.ranges))?;
-        d.set_item("odom", (r.odom.x, r.odom.y, r.odom.theta))?;
-        Ok(d)
+        Ok(PyLaserScan {
+            scan: r.scan.clone(),
+        })
     }
 }
 
-/// (grid, resolution, origin) as returned by `Slam.map()`.
-type MapTuple<'py> = (Bound<'py, PyArray2<f32>>, f64, (f64, f64, f64));
 type CountsTuple<'py> = (
     Bound<'py, PyArray2<f32>>,
     Bound<'py, PyArray2<f32>>,
@@ -149,19 +147,20 @@ pub struct PySlam {
 
 #[pymethods]
 impl PySlam {
-    /// `preset`: "egm" or "gm"; `config`: a JSON object (str) laid over the preset.
+    /// `preset`: "egm" or "gm"; `config`: a dict of `SlamConfig` fields laid over the
+    /// preset (nested dicts merge key by key).
     #[new]
     #[pyo3(signature = (preset="egm", config=None, particles=None, seed=None))]
     fn new(
+        py: Python<'_>,
         preset: &str,
-        config: Option<&str>,
+        config: Option<&Bound<'_, PyAny>>,
         particles: Option<i64>,
         seed: Option<u64>,
     ) -> PyResult<Self> {
         let mut cfg = SlamConfig::preset(preset).map_err(to_py)?;
-        if let Some(json) = config {
-            cfg = overlay(&cfg, json).map_err(to_py)?;
-        }
+        cfg = config::overlay(py, &cfg, config)?;
+        cfg.validate().map_err(to_py)?;
         if let Some(n) = particles {
             if n <= 0 {
                 return Err(to_py(EgmError::invalid("particles", n, "must be >= 1")));
@@ -176,39 +175,28 @@ impl PySlam {
         })
     }
 
-    /// The full configuration as JSON.
-    fn config_json(&self) -> PyResult<String> {
-        serde_json::to_string_pretty(self.slam.config())
-            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
+    /// The full configuration as a dict.
+    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        config::to_dict(py, self.slam.config())
     }
 
-    /// Feeds one scan. `odom` = (x, y, θ) of the robot; `mount` = the laser in base_link.
-    /// Returns True when the filter updated on this scan.
-    #[pyo3(signature = (odom, ranges, angle_min, angle_increment, range_max, stamp, range_min=0.0, mount=(0.0, 0.0, 0.0)))]
-    #[allow(clippy::too_many_arguments)]
+    /// Feeds one scan (laser frame). `odom` = the robot's odometry pose; `mount` = the
+    /// laser in base_link. Returns True when the filter updated on this scan.
+    #[pyo3(signature = (odom, scan, mount=None))]
     fn update(
         &mut self,
         py: Python<'_>,
-        odom: (f64, f64, f64),
-        ranges: PyReadonlyArray1<'_, f32>,
-        angle_min: f32,
-        angle_increment: f32,
-        range_max: f32,
-        stamp: f64,
-        range_min: f32,
-        mount: (f64, f64, f64),
+        odom: PoseArg,
+        scan: PyRef<'_, PyLaserScan>,
+        mount: Option<PoseArg>,
     ) -> PyResult<bool> {
-        let scan = LaserScan {
-            stamp,
-            angle_min,
-            angle_increment,
-            range_min,
-            range_max,
-            ranges: ranges.as_slice()?.to_vec(),
+        let odom = odom.get("odom")?;
+        let mount = match mount {
+            Some(m) => m.get("mount")?,
+            None => Pose2::IDENTITY,
         };
-        let (odom, mount) = (pose_of(odom, "odom")?, pose_of(mount, "mount")?);
-        let slam = &mut self.slam;
-        py.detach(|| slam.process(odom, &scan, &mount))
+        let (slam, scan) = (&mut self.slam, scan.valid()?);
+        py.detach(|| slam.process(odom, scan, &mount))
             .map_err(to_py)
     }
 
@@ -237,8 +225,7 @@ impl PySlam {
     /// The best particle's current pose (x, y, θ).
     #[getter]
     fn best_pose(&self) -> (f64, f64, f64) {
-        let p = self.slam.best_pose();
-        (p.x, p.y, p.theta)
+        tuple(&self.slam.best_pose())
     }
 
     /// Particles as an (N, 4) array: x, y, θ, normalised weight.
@@ -255,12 +242,13 @@ impl PySlam {
         PyArray1::from_vec(py, flat).reshape([w.len(), 4])
     }
 
-    /// The best particle's map: (occupancy (H, W) float32: 1 occupied, 0 free, -1 unknown,
-    /// row 0 at the bottom; resolution; origin (x, y, θ)). `map_counts()` has the counts.
-    fn map<'py>(&self, py: Python<'py>) -> PyResult<MapTuple<'py>> {
+    /// The best particle's map: GridMap(grid (H, W) float32: 1 occupied, 0 free,
+    /// -1 unknown, row 0 at the bottom; resolution; origin (x, y, θ)). `map_counts()` has
+    /// the counts.
+    fn map<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let m = py.detach(|| self.slam.map());
         let arr = PyArray1::from_vec(py, m.data).reshape([m.height, m.width])?;
-        Ok((arr, m.resolution, (m.origin.x, m.origin.y, m.origin.theta)))
+        grid_map(py, arr.into_any(), m.resolution, &m.origin)
     }
 
     /// The best particle's raw counts behind `map()`: (hits (H, W) float32, visits (H, W)
@@ -326,12 +314,6 @@ impl PySlam {
     fn scans_processed(&self) -> usize {
         self.slam.scans_processed()
     }
-}
-
-fn overlay(base: &SlamConfig, json: &str) -> egm_core::Result<SlamConfig> {
-    let cfg: SlamConfig = egm_core::overlay::overlay_json(base, json)?;
-    cfg.validate()?;
-    Ok(cfg)
 }
 
 /// An (N, 4) array (stamp, x, y, θ) as stamped poses.
@@ -445,15 +427,15 @@ fn read_kitti(py: Python<'_>, path: PathBuf) -> PyResult<Bound<'_, PyArray2<f64>
     PyArray1::from_vec(py, flat).reshape([poses.len(), 3])
 }
 
-/// Reads a map_server map (YAML + PGM), as `Slam.save_map` writes it: (grid (H, W) float32
-/// with 1 occupied / 0 free / -1 unknown, row 0 at the bottom; resolution; origin).
+/// Reads a map_server map (YAML + PGM), as `Slam.save_map` writes it: GridMap(grid (H, W)
+/// float32 with 1 occupied / 0 free / -1 unknown, row 0 at the bottom; resolution; origin).
 #[pyfunction]
-fn read_map(py: Python<'_>, yaml_path: PathBuf) -> PyResult<MapTuple<'_>> {
+fn read_map(py: Python<'_>, yaml_path: PathBuf) -> PyResult<Bound<'_, PyAny>> {
     let m = py
         .detach(|| map_files::read_map(&yaml_path))
         .map_err(to_py)?;
     let arr = PyArray1::from_vec(py, m.data).reshape([m.height, m.width])?;
-    Ok((arr, m.resolution, (m.origin.x, m.origin.y, m.origin.theta)))
+    grid_map(py, arr.into_any(), m.resolution, &m.origin)
 }
 
 /// Names of the built-in SLAM presets.

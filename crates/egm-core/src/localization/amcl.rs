@@ -334,6 +334,19 @@ impl Amcl {
         &self.cfg
     }
 
+    /// Sets the laser's pose in base_link (`laser_pose`) for the next updates.
+    pub fn set_laser_pose(&mut self, pose: Pose2) -> Result<()> {
+        if !pose.is_finite() {
+            return Err(EgmError::invalid(
+                "laser_pose",
+                format!("{pose:?}"),
+                "must be finite",
+            ));
+        }
+        self.cfg.laser_pose = pose;
+        Ok(())
+    }
+
     pub fn likelihood_field(&self) -> &LikelihoodField {
         self.model.field()
     }
