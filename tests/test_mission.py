@@ -116,7 +116,7 @@ def test_cli_reports_bad_mapper(tmp_path, capsys):
 
 def test_free_prefix_stops_short_of_a_blockage():
     """A path cut by an obstacle is kept up to 0.3 m before the obstacle's inscribed ring."""
-    from egm_py.mission import _free_prefix
+    from egm_py.mission import free_prefix
 
     res = 0.05
     grid = np.zeros((60, 100), dtype=np.float32)  # 5 × 3 m, free
@@ -125,12 +125,12 @@ def test_free_prefix_stops_short_of_a_blockage():
     xs = np.arange(0.5, 4.5, res)
     path = np.column_stack([xs, np.full_like(xs, 1.5), np.zeros_like(xs)])
     first = next(i for i, x in enumerate(xs) if cm.cost_at(x, 1.5) >= 253)
-    kept = _free_prefix(cm, path, 0.3)
+    kept = free_prefix(cm, path, 0.3)
     assert kept is not None and 2 <= len(kept) < first
     assert xs[first] - kept[-1, 0] >= 0.3 - 1e-9
     assert not path_blocked(cm, kept)
-    assert np.array_equal(_free_prefix(cm, path[:first], 0.3), path[:first])  # free: whole
-    assert _free_prefix(cm, path[first - 2 :], 0.3) is None  # too close: nothing left
+    assert np.array_equal(free_prefix(cm, path[:first], 0.3), path[:first])  # free: whole
+    assert free_prefix(cm, path[first - 2 :], 0.3) is None  # too close: nothing left
 
 
 def test_low_band_keeps_only_what_the_main_scan_misses():

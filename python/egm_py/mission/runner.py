@@ -1,250 +1,22 @@
-"""The waypoint mission of Figure 4: sensors -> fusion -> map -> AMCL -> planners -> cmd_vel.
-
-Phase 1 (mapping) drives home -> P0 ... P9 while the chosen mapper (`egm` or `gm`) builds the
-map from the fused 360° scan and the wheel odometry. The mapping tour is driven like a
-guided (teleoperated) mapping run: the driver knows where the robot is (ground truth) and
-plans with A* on the true-world raster, while DWA avoids what the live merged scan shows.
-Only the map built by SLAM from sensors + odometry leaves this phase (saved as map.yaml/pgm).
-
-Phase 2 (navigation) starts a fresh run at home, localizes with AMCL on the saved map (initial
-pose = home, known), keeps a costmap (static layer from the saved map, obstacle layer from
-the live merged scan), plans with A* (replanning when the path is blocked, and every
-`replan_period` s), drives with DWA and falls back to the recovery behaviours when stuck.
-
-Each control tick: read the sensors, fuse every LiDAR scan and camera cloud into one 360°
-scan (clouds projected in the robot's height band), update SLAM or AMCL, update the costmap,
-plan, run DWA, step the world. Per segment: distance (∫|v|dt from odometry), time, goal
-reached (true position within `goal_tolerance` when the planner stops, before the
-timeout), collisions (World contacts), localization error against ground truth, overlap
-ratio (fraction of AMCL particles within 0.5 m of the truth) and CPU time per module.
-"""
+"""The mission runner: phase 1 (mapping) and phase 2 (navigation), both driven by one
+control loop (`Mission._drive`)."""
 
 from __future__ import annotations
 
 import math
 import re
 import time
-from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from egm_py import LaserScan, Slam, read_map
-from egm_py.fusion import ScanMerger
+from egm_py.mission.config import MissionConfig
+from egm_py.mission.metrics import MODULES, PhaseResult, Segment, SegmentContact
+from egm_py.mission.reference import path_length, shortest_paths
+from egm_py.mission.sensors import Fusion
 from egm_py.nav import Amcl, Costmap, Dwa, Recovery, path_blocked, plan
-from egm_py.sim import SENSOR_SETUPS, World, scenario_path
-
-MODULES = ("fusion", "slam", "amcl", "planning", "dwa", "sim")
-
-
-@dataclass
-class MissionConfig:
-    """Everything a mission run needs; `validate()` names the first bad field."""
-
-    #: Scenario name (simple, moderate, complex) or a TOML path.
-    scenario: str = "moderate"
-    #: Sensor setup: AS, FB_CL, LRFB_C or FB_L.
-    setup: str = "AS"
-    #: SLAM preset used in phase 1: "egm" or "gm".
-    mapper: str = "egm"
-    #: SLAM particles (None = the preset's).
-    particles: int | None = 30
-    #: AMCL particle bounds (KLD-sampling adapts between them).
-    amcl_min_particles: int = 100
-    amcl_max_particles: int = 1000
-    #: Seed of the world (phase 2 uses seed + 1), SLAM and AMCL.
-    seed: int = 0
-    #: Control rate (Hz): sensors are fused and the planners run once per period.
-    control_rate: float = 10.0
-    #: A goal counts as reached when the true position is this close (m) when the robot stops.
-    goal_tolerance: float = 0.3
-    #: A segment that takes longer than this (s, simulated) fails.
-    segment_timeout: float = 120.0
-    #: Drive only the first N waypoints (None = all).
-    waypoints: int | None = None
-    #: Forward speed limit (m/s) of DWA.
-    max_speed: float = 0.5
-    #: Height band (m, base_link) in which camera clouds become scan readings; None =
-    #: [0.05, robot height + 0.05].
-    height_band: tuple[float, float] | None = None
-    #: Camera points farther than this (m) are ignored (depth noise grows with d²).
-    camera_range: float = 4.5
-    #: Height band (m) below the main band in which camera points mark low obstacles (lamp
-    #: bases, 3 cm) in a costmap source of their own; None = off. Its floor is set by the
-    #: depth noise: at `low_range` the floor's σ_z is about 0.4 cm, 1/5 of 0.02 m.
-    low_band: tuple[float, float] | None = (0.02, 0.05)
-    #: Range (m) of the low band: near, where the depth noise is small.
-    low_range: float = 1.6
-    #: The low band's rays clear the costmap only beyond this (m): the cameras (1.0 m high,
-    #: tilted 20° down, ±22.5° vertical view) see the floor from 1.3 m out, so nearer than
-    #: that they cannot tell that a lamp base they saw is gone.
-    low_clear_from: float = 1.3
-    #: In phase 2 the cameras' main-band scan frees saved-map cells it sees empty (a person
-    #: who stood still while the robot mapped) beyond this (m), where the cameras see
-    #: the robot's whole height: their top row looks 2.3° up, so 1.1 m is in view from
-    #: 2.75 m out at 24° off the axis (`Fusion.FULL_VIEW_HALF_ANGLE`), plus 0.2 m from
-    #: base_link. None = off.
-    static_clear_from: float | None = 3.1
-    #: ... freeing only cells that lie this far (m) from every return of that scan: AMCL's
-    #: error is about 5 cm, and a pose that far off would free a wall's edge cells.
-    static_clear_margin: float = 0.15
-    #: Replan at least this often (s) even if the path is not blocked.
-    replan_period: float = 3.0
-    #: SLAM map cells keep about this many observations (the SLAM config's
-    #: `map_visit_limit`); smaller forgets a person who stood still while the robot mapped
-    #: sooner. 255 = GMapping; 32 did no better over 30 complex seeds (docs/concepts.md).
-    map_visit_limit: int = 255
-    #: Obstacle points for DWA: merged-scan returns within this range (m).
-    dwa_scan_range: float = 3.0
-    #: Run phase 2 (navigation) after mapping.
-    navigate: bool = True
-
-    def validate(self) -> None:
-        def bad(name: str, value, why: str):
-            raise ValueError(f"mission config: {name} = {value!r}: {why}")
-
-        if self.setup not in SENSOR_SETUPS:
-            bad("setup", self.setup, f"expected one of {', '.join(SENSOR_SETUPS)}")
-        if self.mapper not in ("egm", "gm"):
-            bad("mapper", self.mapper, 'expected "egm" or "gm"')
-        if self.particles is not None and self.particles < 1:
-            bad("particles", self.particles, "must be >= 1")
-        if self.amcl_min_particles < 1:
-            bad("amcl_min_particles", self.amcl_min_particles, "must be >= 1")
-        if self.amcl_max_particles < self.amcl_min_particles:
-            bad("amcl_max_particles", self.amcl_max_particles, "must be >= amcl_min_particles")
-        for name in (
-            "control_rate",
-            "goal_tolerance",
-            "segment_timeout",
-            "max_speed",
-            "camera_range",
-            "low_range",
-            "replan_period",
-            "dwa_scan_range",
-        ):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                bad(name, v, "must be finite and > 0")
-        if self.control_rate > 100:
-            bad("control_rate", self.control_rate, "must be <= 100 Hz (physics runs at 100 Hz)")
-        if self.waypoints is not None and self.waypoints < 1:
-            bad("waypoints", self.waypoints, "must be >= 1")
-        if not (isinstance(self.map_visit_limit, int) and 2 <= self.map_visit_limit <= 255):
-            bad("map_visit_limit", self.map_visit_limit, "must be an integer in 2..255")
-        if self.static_clear_from is not None:
-            v = self.static_clear_from
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                bad("static_clear_from", v, "must be finite and > 0, or None")
-        v = self.static_clear_margin
-        if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-            bad("static_clear_margin", v, "must be finite and >= 0")
-        if self.height_band is not None:
-            lo, hi = self.height_band
-            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-                bad("height_band", self.height_band, "must be finite (min, max) with min < max")
-        if self.low_band is not None:
-            lo, hi = self.low_band
-            if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo < hi):
-                bad("low_band", self.low_band, "must be finite (min, max) with 0 <= min < max")
-        if not Path(scenario_path(self.scenario)).exists():
-            bad("scenario", self.scenario, "no such scenario name or file")
-
-
-@dataclass(frozen=True)
-class SegmentContact:
-    """A contact of the robot (`egm_py.sim.Contact`) classified: `driving` when the robot
-    was translating (a collision; `cmd_v`, `odom_v` the commanded and measured speeds),
-    else a walking person struck the standing robot."""
-
-    time: float
-    object: str
-    part: str
-    driving: bool
-    cmd_v: float = 0.0
-    odom_v: float = 0.0
-
-    def __str__(self) -> str:
-        if self.driving:
-            how = f"driving: cmd v={self.cmd_v:.2f}, odom v={self.odom_v:.2f}"
-        else:
-            how = "standing"
-        return f"{self.time:.1f}:{self.object}:{self.part}({how})"
-
-
-@dataclass
-class Segment:
-    """One leg of the tour (start -> goal) with its figures."""
-
-    phase: str
-    index: int
-    name: str
-    goal: tuple[float, float]
-    distance: float = 0.0
-    time: float = 0.0
-    reached: bool = False
-    final_error: float = math.nan  # true distance to the goal at the end (m)
-    collisions: int = 0  # contacts while the robot was driving (translating)
-    struck: int = 0  # contacts of a walking person with the robot standing still
-    shortest: float = math.nan  # shortest collision-free path on the true world (m)
-    #: Each contact, classified (the CSV writes them as "t:object:part(how); ...").
-    contacts: list[SegmentContact] = field(default_factory=list)
-    v_mean: float = math.nan  # commanded linear velocity: mean and standard deviation (m/s)
-    v_std: float = math.nan
-    w_std: float = math.nan  # commanded angular velocity: standard deviation (rad/s)
-    loc_error_mean: float = math.nan
-    loc_error_max: float = math.nan
-    overlap_mean: float = math.nan
-    replans: int = 0
-    recoveries: int = 0
-    static_freed: int = 0  # saved-map cells the cameras saw free (`static_clear_from`)
-    end: str = ""  # goal_reached / timeout / exhausted
-    _err: list = field(default_factory=list, repr=False)
-    _ovl: list = field(default_factory=list, repr=False)
-    #: The shortest collision-free path (N, 2) behind `shortest` (None: no path).
-    _reference: np.ndarray | None = field(default=None, repr=False)
-
-    def close(self) -> None:
-        if self._err:
-            self.loc_error_mean = float(np.mean(self._err))
-            self.loc_error_max = float(np.max(self._err))
-        if self._ovl:
-            self.overlap_mean = float(np.mean(self._ovl))
-
-    def row(self) -> dict:
-        d = {k: v for k, v in asdict(self).items() if not k.startswith("_")}
-        d["goal"] = f"{self.goal[0]:.2f} {self.goal[1]:.2f}"
-        d["contacts"] = "; ".join(str(c) for c in self.contacts)
-        return d
-
-
-@dataclass
-class PhaseResult:
-    phase: str
-    segments: list[Segment]
-    cpu: dict[str, float]
-    truth: np.ndarray  # (n, 4): t, x, y, θ
-    estimate: np.ndarray  # (n, 4): t, x, y, θ (SLAM best pose / AMCL pose)
-    wall_time: float = 0.0
-    #: (n, 5): t, commanded v, ω, measured v, ω (one row per control tick).
-    commands: np.ndarray = field(default_factory=lambda: np.zeros((0, 5)))
-
-    def totals(self) -> dict:
-        s = self.segments
-        err = np.concatenate([np.asarray(x._err) for x in s]) if s else np.zeros(0)
-        ovl = np.concatenate([np.asarray(x._ovl) for x in s]) if s else np.zeros(0)
-        return {
-            "distance": sum(x.distance for x in s),
-            "time": sum(x.time for x in s),
-            "reached": sum(x.reached for x in s),
-            "goals": len(s),
-            "collisions": sum(x.collisions for x in s),
-            "struck": sum(x.struck for x in s),
-            "shortest": sum(x.shortest for x in s),
-            "loc_error_mean": float(err.mean()) if err.size else math.nan,
-            "loc_error_max": float(err.max()) if err.size else math.nan,
-            "overlap_mean": float(ovl.mean()) if ovl.size else math.nan,
-        }
+from egm_py.sim import World, scenario_path
 
 
 def compose(a, b):
@@ -279,132 +51,6 @@ def overlap_ratio(particles: np.ndarray, truth, radius: float = 0.5) -> float:
     return float(np.mean(d <= radius)) if len(d) else math.nan
 
 
-class Fusion:
-    """Every LiDAR scan and camera cloud of the world -> one 360° scan in base_link (the
-    costmap's source 0, SLAM, AMCL, DWA), plus two camera-only scans for the costmap's own
-    sources: the main band (source 2) and the low band below the LiDARs' and the main
-    band's reach (source 1)."""
-
-    RANGE_MAX = 25.0
-    #: Bearings (rad) off a camera's axis where its image spans every height, from the
-    #: floor to its top row: that row (2.3° up; pitch 20°, 58° × 45° view) reaches 27.2° off
-    #: the axis, the lower rows farther. Beyond it a bin holds only the floor nearby and
-    #: reads "nothing in the band" (+inf) without having looked at the band. 24° leaves a
-    #: bin and the 0.2 m between the camera and base_link.
-    FULL_VIEW_HALF_ANGLE = math.radians(24.0)
-
-    def __init__(self, band: tuple[float, float], camera_range: float, low_band, low_range):
-        cfg = {"range_min": 0.05, "range_max": self.RANGE_MAX}
-        # A camera's "nothing within 4.5 m" where a LiDAR beam dropped out reads NaN in the
-        # merged scan (the merger's default), not +inf: SLAM must not clear through walls.
-        self.merger = ScanMerger(cfg)
-        self.low = ScanMerger({"range_min": 0.05, "range_max": low_range})
-        # The cameras' main band alone: the costmap's camera source, whose marks (a torso
-        # over legs, a desk top) the LiDARs' rays below them cannot clear.
-        self.cams = ScanMerger({"range_min": 0.05, "range_max": camera_range})
-        self.camera_yaws: list[float] = []
-        self._fan: tuple[tuple, np.ndarray] | None = None  # (scan layout, full-view bins)
-        self.has_camera = False
-        self.has_lidar = False
-        self.band = band
-        self.camera_range = camera_range
-        self.low_band = low_band
-        self.low_range = low_range
-        self.known: set[str] = set()
-        self.last_odom = -math.inf
-
-    def _register(self, r: dict) -> None:
-        sid = r["sensor"]
-        if r["type"] == "lidar":
-            self.has_lidar = True
-            self.merger.add_laser_sensor(sid, dict(r["mount"]), timeout=0.5)
-        else:
-            self.has_camera = True
-            proj = {
-                "min_height": self.band[0],
-                "max_height": self.band[1],
-                "range_max": self.camera_range,
-            }
-            self.merger.add_cloud_sensor(sid, dict(r["mount"]), proj, timeout=0.5)
-            self.cams.add_cloud_sensor(sid, dict(r["mount"]), proj, timeout=0.5)
-            self.camera_yaws.append(r["mount"]["yaw"])
-            self._fan = None
-            if self.low_band is not None:
-                low = {
-                    "min_height": self.low_band[0],
-                    "max_height": self.low_band[1],
-                    "range_max": self.low_range,
-                }
-                self.low.add_cloud_sensor(sid, dict(r["mount"]), low, timeout=0.5)
-        self.known.add(sid)
-
-    def odometry(self, stamp: float, pose) -> None:
-        if stamp > self.last_odom:
-            self.merger.add_odometry(stamp, pose)
-            self.low.add_odometry(stamp, pose)
-            self.cams.add_odometry(stamp, pose)
-            self.last_odom = stamp
-
-    def feed(self, readings: list[dict]) -> None:
-        for r in readings:
-            if r["sensor"] not in self.known:
-                self._register(r)
-            self.odometry(r["stamp"], r["odom_pose"])
-            if r["type"] == "lidar":
-                self.merger.add_scan(r["sensor"], r["scan"])
-            else:
-                self.merger.add_cloud(r["sensor"], r["points"], r["stamp"])
-                self.cams.add_cloud(r["sensor"], r["points"], r["stamp"])
-                if self.low_band is not None:
-                    self.low.add_cloud(r["sensor"], r["points"], r["stamp"])
-
-    def merge(self, now: float) -> LaserScan:
-        """The merged 360° scan, stamped `now` (the control tick)."""
-        return self.merger.merge(now).replace(stamp=now)
-
-    def merge_cameras(self, now: float) -> LaserScan | None:
-        """The cameras' main-band scan alone (same layout), or None without cameras."""
-        return self.cams.merge(now) if self.has_camera else None
-
-    def full_view(self, cams: LaserScan) -> LaserScan:
-        """`cams` (from `merge_cameras`) with NaN outside `FULL_VIEW_HALF_ANGLE` of every
-        camera's axis: the only scan that may free saved-map cells. Where fields of view
-        overlap, a bin holds the nearest return of all cameras, never farther than the
-        one whose full view it lies in."""
-        layout = (cams.angle_min, cams.angle_increment, len(cams))
-        if self._fan is None or self._fan[0] != layout:
-            bearings = cams.angles()
-            inside = np.zeros(len(cams), dtype=bool)
-            for yaw in self.camera_yaws:
-                off = (bearings - yaw + math.pi) % (2 * math.pi) - math.pi
-                inside |= np.abs(off) <= self.FULL_VIEW_HALF_ANGLE
-            self._fan = (layout, inside)
-        return cams.replace(ranges=np.where(self._fan[1], cams.ranges, np.float32(np.nan)))
-
-    #: A low-band return within this distance (m) of the main scan's return in its bin is
-    #: something the main scan sees too (a leg, a wall): left to the main source.
-    LOW_SEEN_BY_MAIN = 0.08
-
-    def merge_low(self, now: float, main: LaserScan | None = None) -> LaserScan | None:
-        """The cameras' low-band scan (same layout), or None without cameras. With the main
-        merged scan `main`, only what the main scan misses stays (a lamp base under its
-        pole's reading, not a person's feet): the low source cannot clear near the robot,
-        so marks there would outlive people who walk on."""
-        if not (self.has_camera and self.low_band is not None):
-            return None
-        low = self.low.merge(now)
-        if main is not None:
-            low = low.replace(ranges=unseen_by_main(low.ranges, main.ranges, self.LOW_SEEN_BY_MAIN))
-        return low
-
-
-def unseen_by_main(low: np.ndarray, main: np.ndarray, tol: float) -> np.ndarray:
-    """`low` with NaN where the main scan has a return within `tol` of it (same bins)."""
-    with np.errstate(invalid="ignore"):  # inf - inf: no return in both, nothing to keep
-        seen = np.abs(low - main) <= tol
-    return np.where(seen, np.float32(np.nan), low).astype(low.dtype)
-
-
 def scan_points(pose, scan: LaserScan, max_range: float) -> np.ndarray:
     """Finite returns of `scan` (in base_link, the robot at `pose`) within `max_range` as
     map points (M, 2)."""
@@ -415,22 +61,7 @@ def scan_points(pose, scan: LaserScan, max_range: float) -> np.ndarray:
     return np.column_stack([pose[0] + r * np.cos(a), pose[1] + r * np.sin(a)])
 
 
-def _line_free(costs: np.ndarray, origin, res: float, a, b, step: float | None = None) -> bool:
-    """True when every cell along the segment a-b is below the inscribed cost (253),
-    sampled every `step` m (default half a cell)."""
-    step = res / 2 if step is None else step
-    n = max(2, int(math.hypot(b[0] - a[0], b[1] - a[1]) / step) + 1)
-    xs = np.linspace(a[0], b[0], n)
-    ys = np.linspace(a[1], b[1], n)
-    cols = np.floor((xs - origin[0]) / res).astype(int)
-    rows = np.floor((ys - origin[1]) / res).astype(int)
-    h, w = costs.shape
-    if cols.min() < 0 or rows.min() < 0 or cols.max() >= w or rows.max() >= h:
-        return False
-    return bool((costs[rows, cols] < 253).all())
-
-
-def _free_prefix(costmap, path: np.ndarray, stop_short: float) -> np.ndarray | None:
+def free_prefix(costmap, path: np.ndarray, stop_short: float) -> np.ndarray | None:
     """`path` up to `stop_short` (m, along it) before its first pose in lethal or inscribed
     space (unknown counts as free, as for the planner; inscribed poses at its start, where
     the robot escapes the margin it stands in, do not count); None when that leaves
@@ -446,63 +77,6 @@ def _free_prefix(costmap, path: np.ndarray, stop_short: float) -> np.ndarray | N
     along = np.r_[0.0, np.cumsum(np.hypot(*np.diff(path[: k + 1, :2], axis=0).T))]
     keep = int(np.searchsorted(along, along[-1] - stop_short, side="right"))
     return path[:keep] if keep >= 2 else None
-
-
-# The reference path keeps the robot's disc this far (m) from every true footprint, on a
-# configuration-space raster with cells this small (m).
-REFERENCE_CLEARANCE = 0.01
-REFERENCE_RESOLUTION = 0.02
-
-
-def shortest_paths(
-    world: World,
-    goals,
-    clearance: float = REFERENCE_CLEARANCE,
-    resolution: float = REFERENCE_RESOLUTION,
-) -> list[np.ndarray | None]:
-    """Per leg (home -> P0 -> ...), the shortest path (N, 2) along which the robot's disc
-    stays `clearance` away from every true footprint present at the start (people, and
-    objects that appear later, left out), or None when there is none.
-
-    A* runs on a configuration-space raster whose free cells lie wholly beyond robot radius
-    + `clearance` of every footprint, so its 8-connected path is collision-free by
-    construction; it is then string-pulled (greedy line-of-sight shortcuts, each checked
-    on the same raster every 1/8 cell), since a grid path is up to 8% longer."""
-    r = world.robot_size[0]
-    # `occupancy` blocks cells whose centre lies within inflation + res/2 of a footprint;
-    # growing by half the cell's diagonal less half its edge covers the whole cell.
-    grow = r + clearance + resolution * (math.sqrt(2.0) - 1.0) / 2.0
-    grid, res, origin = world.occupancy(resolution=resolution, inflation=grow)
-    tiny = res / 4  # the blocked cells themselves, nothing around them
-    cm = Costmap(grid, res, origin, {"robot_radius": tiny, "inflation_radius": tiny})
-    costs = cm.costs()
-    out: list[np.ndarray | None] = []
-    start = world.home
-    for g in goals:
-        goal = (g[0], g[1], 0.0)
-        try:
-            path = plan(cm, start, goal, "astar")[:, :2]
-        except ValueError:
-            out.append(None)
-            start = goal
-            continue
-        keep, i = [path[0]], 0
-        while i < len(path) - 1:
-            j = len(path) - 1
-            while j > i + 1 and not _line_free(costs, origin, res, path[i], path[j], res / 8):
-                j -= 1
-            keep.append(path[j])
-            i = j
-        out.append(np.asarray(keep))
-        start = goal
-    return out
-
-
-def path_length(path: np.ndarray | None) -> float:
-    """Length (m) of a polyline (N, 2); NaN for None."""
-    if path is None:
-        return math.nan
-    return float(np.hypot(*np.diff(path[:, :2], axis=0).T).sum())
 
 
 class Mission:
@@ -695,7 +269,7 @@ class Mission:
                         # to just before the blockage and wait there, replanning every tick,
                         # rather than stop dead and spin (the waiting below).
                         if path is not None:
-                            path = _free_prefix(costmap, path, blocked_stop_short)
+                            path = free_prefix(costmap, path, blocked_stop_short)
                     last_plan = now
                 t3 = time.process_time()
                 cpu["planning"] += t3 - t2

@@ -8,7 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from egm_py.experiments import _ok
+from egm_py.experiments.design import ENVIRONMENTS, MAPPERS, SETUPS, run_dir
+from egm_py.experiments.tables import n_segments, ok_rows
 
 SETUP_COLORS = {"AS": "tab:green", "FB_CL": "tab:blue", "LRFB_C": "tab:purple", "FB_L": "tab:red"}
 MAPPER_COLORS = {"egm": "tab:green", "gm": "tab:orange"}
@@ -25,7 +26,6 @@ def _plt():
 
 def _load(r: dict) -> dict | None:
     """The run.npz of a row (None if it is missing)."""
-    from egm_py.experiments import run_dir
 
     artifacts = r.get("_artifacts")
     if not artifacts:
@@ -70,13 +70,12 @@ def _segment_matrix(rows, key: str, setups, nseg: int) -> np.ndarray:
 def figure_setups(rows, out: Path) -> list[str]:
     """Figure 9: per-segment distance and time of the four setups as heatmaps (goal missed
     = hatched), and the navigation trajectories of the first seed on the true world."""
-    from egm_py.experiments import SETUPS, _n_segments
 
     plt = _plt()
-    rows = _ok(rows)
+    rows = ok_rows(rows)
     if not rows:
         return []
-    nseg = _n_segments(rows, "nav")
+    nseg = n_segments(rows, "nav")
     setups = [s for s in SETUPS if any(r["setup"] == s for r in rows)]
     fig, axes = plt.subplots(2, 1, figsize=(10, 6.5), dpi=110)
     for ax, (key, unit, cmap) in zip(
@@ -204,10 +203,9 @@ def _overhang_maps(rows, setups, seed: int, out: Path) -> bool:
 def figure_environments(rows, out: Path) -> list[str]:
     """Figure 11: distance, time and goals per environment, egm vs gm, with 95% CIs."""
     from egm_py import stats
-    from egm_py.experiments import ENVIRONMENTS, MAPPERS
 
     plt = _plt()
-    rows = _ok(rows)
+    rows = ok_rows(rows)
     if not rows:
         return []
     envs = [e for e in ENVIRONMENTS if any(r["scenario"] == e for r in rows)]
@@ -243,7 +241,7 @@ def figure_hexagon(rows, out: Path) -> list[str]:
     """Figure 10: SLAM particle clouds at five times t1…t5 along the hexagon, egm (top) vs
     gm (bottom), first seed, with the true pose."""
     plt = _plt()
-    rows = _ok(rows)
+    rows = ok_rows(rows)
     if not rows:
         return []
     first = min(int(r["seed"]) for r in rows)
