@@ -89,16 +89,18 @@ class LaserScan:
 
 class LaserLog:
     @staticmethod
-    def read_carmen(path: str | Path, range_max: float | None = None) -> LaserLog: ...
+    def read_carmen(
+        path: str | Path, range_max: float | None = None, fov_deg: float = 180.0
+    ) -> LaserLog: ...
     @staticmethod
     def from_arrays(
-        stamps: _F64,
-        odom: _F64,
-        ranges: _F32,
-        angle_min: float,
-        angle_increment: float,
-        range_min: float,
-        range_max: float,
+        stamps: npt.NDArray[np.float64],
+        odom: npt.NDArray[np.float64],
+        ranges: npt.NDArray[np.float32] | Sequence[npt.NDArray[np.float32]],
+        angle_min: float | npt.ArrayLike,
+        angle_increment: float | npt.ArrayLike,
+        range_min: float | npt.ArrayLike,
+        range_max: float | npt.ArrayLike,
         mount: _PoseLike | None = None,
     ) -> LaserLog: ...
     def __len__(self) -> int: ...
