@@ -4,7 +4,6 @@ that egm accepts (a wrong field name would be rejected by the config overlay).""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -39,28 +38,26 @@ def test_params_yaml_names_every_parameter_with_its_default(name):
 
 def test_gmapping_parameters_configure_the_filter():
     over = config.slam_overlay({"particles": 7, "delta": 0.1, "maxUrange": 12.5, "srt": 0.3})
-    cfg = json.loads(Slam("egm", json.dumps(over)).config_json())
+    cfg = Slam("egm", over).config()
     assert cfg["particles"] == 7 and cfg["resolution"] == 0.1 and cfg["usable_range"] == 12.5
     assert cfg["motion"]["str"] == 0.3  # gmapping's srt is applied as egm's str
     # gmapping's defaults are egm's, but for maxUrange (80 m vs egm's 30 m)
-    same = json.loads(
-        Slam("egm", json.dumps(config.slam_overlay({"maxUrange": 30.0}))).config_json()
-    )
-    assert same == json.loads(Slam("egm").config_json())
+    same = Slam("egm", config.slam_overlay({"maxUrange": 30.0})).config()
+    assert same == Slam("egm").config()
     assert cfg["resampling"]["policy"] == {"kind": "ess", "threshold": 0.5}
     assert cfg["matcher"]["score"]["likelihood_sigma"] == 0.075
     # gm keeps its every-update resampling: resampleThreshold does not apply
-    gm = json.loads(Slam("gm", json.dumps(config.slam_overlay({}, "always"))).config_json())
+    gm = Slam("gm", config.slam_overlay({}, "always")).config()
     assert gm["resampling"]["policy"] == {"kind": "always"}
 
 
 def test_nav2_amcl_parameters_configure_amcl():
-    from egm_py import _egm
+    from egm_py.nav import Amcl
 
     over = config.amcl_overlay({"min_particles": 50, "max_particles": 300, "alpha3": 0.4})
     grid = np.zeros((20, 20), dtype=np.float32)
     grid[0, :] = 1.0
-    cfg = json.loads(_egm.Amcl(grid, 0.1, (0.0, 0.0, 0.0), json.dumps(over)).config_json())
+    cfg = Amcl(grid, 0.1, (0.0, 0.0, 0.0), over).config()
     assert cfg["min_particles"] == 50 and cfg["max_particles"] == 300
     assert cfg["odom_alpha3"] == 0.4 and cfg["laser_max_beams"] == 60
     with pytest.raises(ValueError, match="likelihood_field"):

@@ -121,9 +121,9 @@ def test_from_arrays_takes_scans_of_different_layouts():
         0.0,
         [30.0, 30.0, 20.0],
     )
-    assert [len(log.scan(i)["ranges"]) for i in range(3)] == [180, 181, 361]
-    assert np.isclose(log.scan(2)["angle_increment"], np.radians(0.5))
-    assert log.scan(2)["range_max"] == 20.0
+    assert [len(log.scan(i).ranges) for i in range(3)] == [180, 181, 361]
+    assert np.isclose(log.scan(2).angle_increment, np.radians(0.5))
+    assert log.scan(2).range_max == 20.0
     with pytest.raises(ValueError, match="angle_min: expected 3, got 2"):
         LaserLog.from_arrays(np.zeros(3), np.zeros((3, 3)), ranges, [0.0, 0.1], 0.1, 0.0, 9.0)
     with pytest.raises(ValueError, match="scan 1 angle_increment"):
@@ -134,11 +134,11 @@ def test_carmen_layouts_follow_beam_count_and_fov(tmp_path):
     text = flaser(180, 0.0) + flaser(181, 0.1) + flaser(361, 0.2) + flaser(360, 0.3)
     path = write(tmp_path, "mixed.clf", text)
     log = egm_py.open_log(path)
-    got = [np.degrees([log.scan(i)["angle_min"], log.scan(i)["angle_increment"]]) for i in range(4)]
+    got = [np.degrees([log.scan(i).angle_min, log.scan(i).angle_increment]) for i in range(4)]
     want = [(-89.5, 1.0), (-90.0, 1.0), (-90.0, 0.5), (-89.75, 0.5)]
     assert np.allclose(got, want, atol=1e-4)
     wide = egm_py.open_log(path, fov_deg=270.0)
-    assert np.isclose(np.degrees(wide.scan(1)["angle_min"]), -135.0)
+    assert np.isclose(np.degrees(wide.scan(1).angle_min), -135.0)
     slam = Slam("egm", particles=3)
     slam.process_log(log)
     assert slam.scans_processed == 4

@@ -4,14 +4,16 @@ algebra. Poses are (x, y, theta) tuples; a scan is a `Scan`."""
 
 from __future__ import annotations
 
-import json
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from egm_py import _egm
+import egm_py
+from egm_py.fusion import ScanMerger
+from egm_py.geometry import Pose2, wrap_angle
+from egm_py.nav import Amcl
+from egm_py.sim import SENSOR_SETUPS as _SETUPS
 
 
 @dataclass
@@ -27,20 +29,29 @@ class Scan:
     frame: str = ""
 
 
+def _laser(scan: Scan) -> egm_py.LaserScan:
+    return egm_py.LaserScan(
+        np.ascontiguousarray(scan.ranges, dtype=np.float32),
+        scan.angle_min,
+        scan.angle_increment,
+        scan.range_min,
+        scan.range_max,
+        scan.stamp,
+    )
+
+
 # ----- 2D poses -----
 def compose(a, b):
     """a ⊕ b of (x, y, theta) poses."""
-    c, s = math.cos(a[2]), math.sin(a[2])
-    return (a[0] + c * b[0] - s * b[1], a[1] + s * b[0] + c * b[1], wrap(a[2] + b[2]))
+    return (Pose2(*a) * b).to_tuple()
 
 
 def inverse(a):
-    c, s = math.cos(a[2]), math.sin(a[2])
-    return (-c * a[0] - s * a[1], s * a[0] - c * a[1], wrap(-a[2]))
+    return Pose2(*a).inverse().to_tuple()
 
 
 def wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
+    return wrap_angle(a)
 
 
 def interpolate(a, b, f: float):
@@ -54,7 +65,7 @@ def interpolate(a, b, f: float):
 
 # ----- SLAM -----
 def slam_presets() -> list[str]:
-    return list(_egm.slam_presets())
+    return list(egm_py.slam_presets())
 
 
 class SlamFilter:
@@ -62,24 +73,15 @@ class SlamFilter:
     laid over `preset`."""
 
     def __init__(self, preset: str, overlay: dict, seed: int):
-        self._slam = _egm.Slam(preset, json.dumps(overlay), seed=seed)
+        self._slam = egm_py.Slam(preset, overlay, seed=seed)
 
     def config(self) -> dict:
-        return json.loads(self._slam.config_json())
+        return self._slam.config()
 
     def update(self, odom, scan: Scan, mount=(0.0, 0.0, 0.0)) -> bool:
         """One scan with the robot's odometry pose; True when the filter updated (GIL
         released inside, so other threads run meanwhile)."""
-        return self._slam.update(
-            tuple(odom),
-            np.ascontiguousarray(scan.ranges, dtype=np.float32),
-            scan.angle_min,
-            scan.angle_increment,
-            scan.range_max,
-            scan.stamp,
-            scan.range_min,
-            tuple(mount),
-        )
+        return self._slam.update(tuple(odom), _laser(scan), tuple(mount))
 
     @property
     def best_pose(self):
@@ -111,7 +113,7 @@ class SlamFilter:
 
 def write_tum(path: str | Path, trajectory: np.ndarray) -> None:
     """A TUM file of an (N, 4) array: stamp, x, y, theta."""
-    _egm.write_tum(str(path), np.ascontiguousarray(trajectory, dtype=np.float64))
+    egm_py.write_tum(str(path), np.ascontiguousarray(trajectory, dtype=np.float64))
 
 
 def weight_entropy(weights: np.ndarray) -> float:
@@ -126,12 +128,8 @@ class Localizer:
     """egm's AMCL on an occupancy grid; `config` = dict of AmclConfig fields."""
 
     def __init__(self, grid, resolution, origin, config: dict, seed: int):
-        self._amcl = _egm.Amcl(
-            np.asarray(grid, dtype=np.float32),
-            float(resolution),
-            tuple(origin),
-            json.dumps(config),
-            seed=seed,
+        self._amcl = Amcl(
+            np.asarray(grid, dtype=np.float32), float(resolution), tuple(origin), config, seed=seed
         )
 
     def set_initial_pose(self, pose, cov: np.ndarray | None = None) -> None:
@@ -144,15 +142,7 @@ class Localizer:
         self._amcl.global_localization()
 
     def update(self, odom, scan: Scan) -> bool:
-        return self._amcl.update(
-            tuple(odom),
-            np.ascontiguousarray(scan.ranges, dtype=np.float32),
-            scan.angle_min,
-            scan.angle_increment,
-            scan.range_max,
-            scan.range_min,
-            scan.stamp,
-        )
+        return self._amcl.update(tuple(odom), _laser(scan))
 
     def estimate(self):
         """(pose, 3×3 covariance) of the heaviest cluster."""
@@ -165,7 +155,7 @@ class Localizer:
 
 def read_map(yaml_path: str | Path):
     """A map_server map: (grid, resolution, origin) as `SlamFilter.map`."""
-    grid, res, origin = _egm.read_map(str(yaml_path))
+    grid, res, origin = egm_py.read_map(str(yaml_path))
     return np.asarray(grid), float(res), tuple(origin)
 
 
@@ -174,7 +164,7 @@ class Merger:
     """The fault-tolerant scan merger (one 360° scan in base_link from N inputs)."""
 
     def __init__(self, config: dict):
-        self._m = _egm.ScanMerger(config)
+        self._m = ScanMerger(config)
 
     def add_laser(self, sid: str, mount: dict, timeout: float, filters: list | None):
         self._m.add_laser_sensor(sid, mount, timeout=timeout, filters=filters or None)
@@ -183,32 +173,24 @@ class Merger:
         self._m.add_cloud_sensor(sid, mount, projection, timeout=timeout, filters=filters or None)
 
     def scan_in(self, sid: str, scan: Scan) -> str:
-        return self._m.add_scan(
-            sid,
-            np.ascontiguousarray(scan.ranges, dtype=np.float32),
-            scan.stamp,
-            scan.angle_min,
-            scan.angle_increment,
-            scan.range_min,
-            scan.range_max,
-        )
+        return self._m.add_scan(sid, _laser(scan))
 
     def cloud_in(self, sid: str, points: np.ndarray, stamp: float) -> str:
         return self._m.add_cloud(sid, np.ascontiguousarray(points, dtype=np.float32), stamp)
 
     def odometry(self, stamp: float, pose) -> None:
-        self._m.add_odometry(stamp, *pose)
+        self._m.add_odometry(stamp, tuple(pose))
 
     def merge(self, now: float, range_min: float, range_max: float) -> Scan:
-        amin, ainc, ranges = self._m.merge(now)
-        return Scan(np.asarray(ranges), amin, ainc, range_min, range_max, self._m.last_stamp)
+        s = self._m.merge(now)
+        return Scan(s.ranges, s.angle_min, s.angle_increment, range_min, range_max, s.stamp)
 
     def status(self) -> list[dict]:
         return list(self._m.status())
 
 
 # ----- the simulated world -----
-SENSOR_SETUPS = tuple(_egm.SENSOR_SETUPS)
+SENSOR_SETUPS = tuple(_SETUPS)
 
 
 def open_world(scenario: str, setup: str, seed: int):
@@ -220,7 +202,7 @@ def open_world(scenario: str, setup: str, seed: int):
 
 def world_occupancy(world, resolution: float = 0.05):
     """The world's true occupancy as (grid, resolution, origin)."""
-    grid, origin, res = world.occupancy(resolution=resolution)
+    grid, res, origin = world.occupancy(resolution=resolution)
     return np.asarray(grid), float(res), tuple(origin)
 
 
