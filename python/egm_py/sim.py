@@ -28,7 +28,9 @@ class Contact(NamedTuple):
     part: str
 
 
-SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
+#: The shipped scenarios: package data (the repository's `scenarios/` links here), so an
+#: installed wheel finds its worlds.
+SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 
 
 def scenario_path(name_or_path: str) -> Path:
