@@ -11,44 +11,13 @@ from pathlib import Path
 import numpy as np
 
 from egm_py import LaserScan, Slam, read_map
+from egm_py.geometry import Pose2, compose_array, wrap_angle
 from egm_py.mission.config import MissionConfig
 from egm_py.mission.metrics import MODULES, PhaseResult, Segment, SegmentContact
 from egm_py.mission.reference import path_length, shortest_paths
 from egm_py.mission.sensors import Fusion
-from egm_py.nav import Amcl, Costmap, Dwa, Recovery, path_blocked, plan
+from egm_py.nav import Amcl, Costmap, Dwa, Recovery, overlap_ratio, path_blocked, plan
 from egm_py.sim import World, scenario_path
-
-
-def compose(a, b):
-    """a ∘ b for (x, y, θ) poses."""
-    c, s = math.cos(a[2]), math.sin(a[2])
-    return (a[0] + c * b[0] - s * b[1], a[1] + s * b[0] + c * b[1], wrap(a[2] + b[2]))
-
-
-def inverse(a):
-    c, s = math.cos(a[2]), math.sin(a[2])
-    return (-c * a[0] - s * a[1], s * a[0] - c * a[1], wrap(-a[2]))
-
-
-def wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
-
-
-def compose_particles(a, particles: np.ndarray) -> np.ndarray:
-    """a ∘ p for every row (x, y, θ, ...) of `particles` (extra columns kept)."""
-    out = np.array(particles, dtype=np.float64, copy=True)
-    c, s = math.cos(a[2]), math.sin(a[2])
-    x, y = out[:, 0].copy(), out[:, 1].copy()
-    out[:, 0] = a[0] + c * x - s * y
-    out[:, 1] = a[1] + s * x + c * y
-    out[:, 2] = (out[:, 2] + a[2] + math.pi) % (2 * math.pi) - math.pi
-    return out
-
-
-def overlap_ratio(particles: np.ndarray, truth, radius: float = 0.5) -> float:
-    """Fraction of particles within `radius` of the true position (eqs. 11–12)."""
-    d = np.hypot(particles[:, 0] - truth[0], particles[:, 1] - truth[1])
-    return float(np.mean(d <= radius)) if len(d) else math.nan
 
 
 def scan_points(pose, scan: LaserScan, max_range: float) -> np.ndarray:
@@ -343,7 +312,10 @@ class Mission:
                 seg.distance += d
                 # Velocity for DWA from odometry (the base's twist), signed by direction.
                 fwd = math.cos(math.atan2(odom[1] - prev_odom[1], odom[0] - prev_odom[0]) - odom[2])
-                vel = (math.copysign(d, fwd) / self.dt, wrap(odom[2] - prev_odom[2]) / self.dt)
+                vel = (
+                    math.copysign(d, fwd) / self.dt,
+                    wrap_angle(odom[2] - prev_odom[2]) / self.dt,
+                )
                 prev_odom = odom
             world.step(0.0, 0.0, self.dt)  # brake command between legs
             vel = (0.0, 0.0)
@@ -383,23 +355,23 @@ class Mission:
         cpu = dict.fromkeys(MODULES, 0.0)
         # SLAM's frame starts at its first pose; the map is anchored at the known home pose
         # (as an operator places a map), so that map = world frame for phase 2 and the truth.
-        home = world.home
+        home = Pose2(*world.home)
 
         def update(world, scan, now, seg):
             t = time.process_time()
             if slam.update(world.odom_pose, scan):
-                bx, by, _ = compose(home, slam.best_pose)
+                bx, by, _ = home * slam.best_pose
                 tx, ty, _ = world.true_pose
                 seg._err.append(math.hypot(bx - tx, by - ty))
                 cpu["slam"] += time.process_time() - t
                 # The overlap ratio of the SLAM particles (Table 5), in the world frame.
-                parts = compose_particles(home, slam.particles)
+                parts = compose_array(home, slam.particles)
                 seg._ovl.append(overlap_ratio(parts, world.true_pose))
                 if self.rec is not None:
                     self.rec.particles("mapping", now, parts)
                     if self.rec.wants_map("mapping", now):
                         grid, res, origin = slam.map()
-                        self.rec.map("mapping", now, grid, res, compose(home, origin))
+                        self.rec.map("mapping", now, grid, res, home * origin)
             else:
                 cpu["slam"] += time.process_time() - t
 
@@ -411,14 +383,14 @@ class Mission:
             costmap,
             self._goals(world),
             cpu,
-            estimate=lambda w: compose(home, slam.best_pose),
+            estimate=lambda w: (home * slam.best_pose).to_tuple(),
         )
         # The estimate of phase 1 is SLAM's trajectory (best particle at each processed scan).
         traj = slam.trajectory()
         for row in traj:
-            row[1:] = compose(home, tuple(row[1:]))
+            row[1:] = (home * row[1:]).to_tuple()
         grid, res, origin = slam.map()
-        origin = compose(home, origin)
+        origin = (home * origin).to_tuple()
         self.slam_map = (grid, res, origin)
         if self.rec is not None:
             self.rec.map("mapping", world.time, grid, res, origin)
@@ -475,21 +447,21 @@ class Mission:
             max_particles=cfg.amcl_max_particles,
             seed=cfg.seed,
         )
-        home = world.home
+        home = Pose2(*world.home)
         amcl.set_initial_pose(home, np.diag([0.05**2, 0.05**2, 0.03**2]))
         cpu = dict.fromkeys(MODULES, 0.0)
         # map <- odom correction, refreshed at each AMCL update (as ROS amcl's tf).
-        state = {"map_odom": compose(home, inverse(world.odom_pose))}
+        state = {"map_odom": home * Pose2(*world.odom_pose).inverse()}
 
         def locate(w):
-            return compose(state["map_odom"], w.odom_pose)
+            return (state["map_odom"] * w.odom_pose).to_tuple()
 
         def update(world, scan, now, seg):
             t = time.process_time()
             odom = world.odom_pose
             if amcl.update(odom, scan):
                 est, _ = amcl.estimate()
-                state["map_odom"] = compose(est, inverse(odom))
+                state["map_odom"] = Pose2(*est) * Pose2(*odom).inverse()
                 seg._ovl.append(amcl.overlap_ratio(world.true_pose, 0.5))
                 if self.rec is not None:
                     self.rec.particles(
