@@ -132,7 +132,7 @@ def sections() -> dict[str, str]:
     """Subcommand -> its section of docs/cli.md (from `## egm NAME` to the next `## `)."""
     out, name = {}, None
     for line in CLI_MD.read_text().splitlines():
-        m = re.match(r"## `egm ([a-z-]+)`", line)
+        m = re.match(r"## `egm ([a-z0-9-]+)`", line)
         if m:
             name = m.group(1)
             out[name] = ""

@@ -11,6 +11,7 @@ from collections.abc import Callable
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import (
@@ -38,6 +39,8 @@ LATCHED = QoSProfile(
 )
 #: Sensor inputs: best effort, matches reliable and best-effort publishers.
 SENSOR = qos_profile_sensor_data
+#: Wall time for timers that must run when /clock stops (status reports).
+WALL = Clock(clock_type=ClockType.STEADY_TIME)
 #: /tf (as tf2_ros): reliable, a deep queue.
 TF = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 

@@ -68,7 +68,7 @@ class FuseNode(Node):
         self.status_pub = self.create_publisher(base.DiagnosticArray, "~/status", 10)
         self.merge_worker = base.Worker("egm-fuse-merge", self._merge, self._error)
         self.create_timer(float(p["scan_time"]), lambda: self.merge_worker.submit(True))
-        self.create_timer(1.0, self._publish_status)
+        self.create_timer(1.0, self._publish_status, clock=base.WALL)  # on after /clock stops
         self.get_logger().info(
             f"egm fuse: {len(self.lasers)} LaserScan + {len(self.clouds)} PointCloud2 inputs"
             f" → scan ({n} beams in {p['target_frame']})"

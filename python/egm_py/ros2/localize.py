@@ -63,7 +63,7 @@ class LocalizeNode(Node):
         self.status_pub = self.create_publisher(base.DiagnosticArray, "~/status", 10)
         self.worker = base.Worker("egm-amcl", self._process, self._error)
         self.create_timer(0.1, self._republish_tf)
-        self.create_timer(1.0, self._publish_status)
+        self.create_timer(1.0, self._publish_status, clock=base.WALL)  # on after /clock stops
 
     def _error(self, e: Exception) -> None:
         self.get_logger().error(f"scan skipped: {e}")

@@ -81,7 +81,7 @@ class SlamNode(Node):
             # a thread of its own sleeping on the ROS clock: the period holds even while the
             # executor is busy filing scans and TF at several times real time
             threading.Thread(target=self._tf_loop, name="egm-slam-tf", daemon=True).start()
-        self.create_timer(1.0, self._publish_status)
+        self.create_timer(1.0, self._publish_status, clock=base.WALL)  # on after /clock stops
         self.get_logger().info(
             f"egm slam ({p['preset']}, {p['particles']} particles, seed {p['seed']}):"
             f" scan → map, {p['map_frame']} → {p['odom_frame']}"
