@@ -52,6 +52,7 @@ def map_log(log, slam: Slam, progress: Progress | None = None, chunk: int = 250)
         if progress:
             x, y, th = slam.best_pose
             progress.update(min(start + chunk, n), f"pose ({x:.1f}, {y:.1f})")
+    slam.finish()  # the graph's last optimisation; nothing for the filter
     return time.perf_counter() - t0
 
 
@@ -78,34 +79,48 @@ def run_slam(args) -> int:
     slam.save_trajectory(str(out / "trajectory.tum"))
     write_kitti(str(out / "trajectory.kitti"), slam.trajectory())
     stats = json.loads(slam.stats_json())
+    summary = json.loads(slam.summary_json())
     stamps = log.stamps
     span = float(stamps.max() - stamps.min()) if len(stamps) else 0.0
     tiles, tile_bytes = slam.map_memory()
     run = {
         "log": str(args.log),
         "preset": args.preset,
+        "backend": summary["backend"],
         "seed": args.seed,
         "config": json.loads(slam.config_json()),
         "scans": len(log),
-        "updates": len(stats),
-        "resamples": sum(s["resampled"] for s in stats),
         "timing": {
             "read_s": t_read,
             "slam_s": wall,
             "log_span_s": span,
             "real_time_factor": span / wall if wall > 0 else None,
             "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
-            "map_tiles": tiles,
-            "map_tile_mib": tile_bytes / 2**20,
         },
         "host": platform.node(),
-        "per_update": stats,
     }
-    print(
-        f"{len(log)} scans, {run['updates']} updates, {run['resamples']} resamplings "
-        f"in {wall:.1f} s "
-        f"(x{run['timing']['real_time_factor']:.0f} real time) -> {out}/"
-    )
+    rtf = run["timing"]["real_time_factor"]
+    if summary["backend"] == "graph":
+        # Nodes, submaps, edges, closures searched / found / rejected, optimisation time.
+        run["graph"] = summary
+        run["timing"]["submaps"] = tiles
+        run["timing"]["submap_mib"] = tile_bytes / 2**20
+        run["per_optimisation"] = stats
+        print(
+            f"{len(log)} scans, {summary['nodes']} nodes, {summary['submaps']} submaps, "
+            f"{summary['closures_found']} closures ({summary['closures_rejected']} rejected) "
+            f"in {wall:.1f} s (x{rtf:.0f} real time) -> {out}/"
+        )
+    else:
+        run["updates"] = summary["updates"]
+        run["resamples"] = summary["resamples"]
+        run["timing"]["map_tiles"] = tiles
+        run["timing"]["map_tile_mib"] = tile_bytes / 2**20
+        run["per_update"] = stats
+        print(
+            f"{len(log)} scans, {run['updates']} updates, {run['resamples']} resamplings "
+            f"in {wall:.1f} s (x{rtf:.0f} real time) -> {out}/"
+        )
     if args.relations:
         r = json.loads(evaluate_relations(str(out / "trajectory.tum"), args.relations))
         run["relations"] = r

@@ -7,6 +7,7 @@ pub mod error;
 pub mod eval;
 pub mod fusion;
 pub mod geometry;
+pub mod graph;
 pub mod grid;
 pub mod io;
 pub mod localization;

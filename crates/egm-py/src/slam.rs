@@ -3,7 +3,10 @@
 
 use crate::errors::{pose_of, to_py};
 use egm_core::eval::relations_error;
+use egm_core::graph::{GraphConfig, GraphSlam};
+use egm_core::grid::OccupancyMap;
 use egm_core::io::carmen::{self, CarmenOptions, LaserRecord};
+use egm_core::io::tum::StampedPose;
 use egm_core::io::{kitti, map_files, relations, tum};
 use egm_core::slam::{Slam, SlamConfig};
 use egm_core::{EgmError, LaserScan, Pose2};
@@ -141,15 +144,73 @@ type CountsTuple<'py> = (
     (f64, f64, f64),
 );
 
-/// The RBPF SLAM (GMapping / Enhanced GMapping).
+/// The back end behind a `Slam` object: the particle filter or the pose graph.
+enum Backend {
+    Rbpf(Box<Slam>),
+    Graph(Box<GraphSlam>),
+}
+
+impl Backend {
+    fn process(&mut self, odom: Pose2, scan: &LaserScan, mount: &Pose2) -> egm_core::Result<bool> {
+        match self {
+            Backend::Rbpf(s) => s.process(odom, scan, mount),
+            Backend::Graph(g) => g.process(odom, scan, mount),
+        }
+    }
+
+    /// Brings the estimate up to date before it is read (the graph's final optimisation).
+    fn finish(&mut self) -> egm_core::Result<()> {
+        match self {
+            Backend::Rbpf(_) => Ok(()),
+            Backend::Graph(g) => g.finish(),
+        }
+    }
+
+    fn map(&self) -> OccupancyMap {
+        match self {
+            Backend::Rbpf(s) => s.map(),
+            Backend::Graph(g) => g.map(),
+        }
+    }
+
+    fn map_counts(&self) -> (OccupancyMap, OccupancyMap) {
+        match self {
+            Backend::Rbpf(s) => s.map_counts(),
+            Backend::Graph(g) => g.map_counts(),
+        }
+    }
+
+    fn trajectory(&self) -> Vec<StampedPose> {
+        match self {
+            Backend::Rbpf(s) => s.trajectory(),
+            Backend::Graph(g) => g.trajectory(),
+        }
+    }
+
+    fn best_pose(&self) -> Pose2 {
+        match self {
+            Backend::Rbpf(s) => s.best_pose(),
+            Backend::Graph(g) => g.current_pose(),
+        }
+    }
+}
+
+fn json_err(e: serde_json::Error) -> PyErr {
+    pyo3::exceptions::PyRuntimeError::new_err(e.to_string())
+}
+
+/// SLAM: the RBPF (GMapping / Enhanced GMapping, presets "gm", "egm") or the graph back
+/// end (preset "graph"), behind the same methods.
 #[pyclass(module = "egm_py._egm", name = "Slam")]
 pub struct PySlam {
-    slam: Slam,
+    slam: Backend,
 }
 
 #[pymethods]
 impl PySlam {
-    /// `preset`: "egm" or "gm"; `config`: a JSON object (str) laid over the preset.
+    /// `preset`: "egm", "gm" or "graph"; `config`: a JSON object (str) laid over the
+    /// preset. `particles` and `seed` set the filter's; the graph back end is
+    /// deterministic and has no particles, so it does not use them.
     #[new]
     #[pyo3(signature = (preset="egm", config=None, particles=None, seed=None))]
     fn new(
@@ -158,32 +219,57 @@ impl PySlam {
         particles: Option<i64>,
         seed: Option<u64>,
     ) -> PyResult<Self> {
+        if let Some(n) = particles {
+            if n <= 0 {
+                return Err(to_py(EgmError::invalid("particles", n, "must be >= 1")));
+            }
+        }
+        if GraphConfig::is_preset(preset) {
+            let mut cfg = GraphConfig::preset(preset).map_err(to_py)?;
+            if let Some(json) = config {
+                cfg = egm_core::overlay::overlay_json(&cfg, json).map_err(to_py)?;
+                cfg.validate().map_err(to_py)?;
+            }
+            return Ok(PySlam {
+                slam: Backend::Graph(Box::new(GraphSlam::new(cfg).map_err(to_py)?)),
+            });
+        }
         let mut cfg = SlamConfig::preset(preset).map_err(to_py)?;
         if let Some(json) = config {
             cfg = overlay(&cfg, json).map_err(to_py)?;
         }
         if let Some(n) = particles {
-            if n <= 0 {
-                return Err(to_py(EgmError::invalid("particles", n, "must be >= 1")));
-            }
             cfg.particles = n as usize;
         }
         if let Some(s) = seed {
             cfg.seed = s;
         }
         Ok(PySlam {
-            slam: Slam::new(cfg).map_err(to_py)?,
+            slam: Backend::Rbpf(Box::new(Slam::new(cfg).map_err(to_py)?)),
         })
+    }
+
+    /// "rbpf" or "graph".
+    #[getter]
+    fn backend(&self) -> &'static str {
+        match self.slam {
+            Backend::Rbpf(_) => "rbpf",
+            Backend::Graph(_) => "graph",
+        }
     }
 
     /// The full configuration as JSON.
     fn config_json(&self) -> PyResult<String> {
-        serde_json::to_string_pretty(self.slam.config())
-            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
+        match &self.slam {
+            Backend::Rbpf(s) => serde_json::to_string_pretty(s.config()),
+            Backend::Graph(g) => serde_json::to_string_pretty(g.config()),
+        }
+        .map_err(json_err)
     }
 
     /// Feeds one scan. `odom` = (x, y, θ) of the robot; `mount` = the laser in base_link.
-    /// Returns True when the filter updated on this scan.
+    /// Returns True when the filter updated on this scan (the graph: the scan became a
+    /// node).
     #[pyo3(signature = (odom, ranges, angle_min, angle_increment, range_max, stamp, range_min=0.0, mount=(0.0, 0.0, 0.0)))]
     #[allow(clippy::too_many_arguments)]
     fn update(
@@ -234,40 +320,61 @@ impl PySlam {
         .map_err(to_py)
     }
 
-    /// The best particle's current pose (x, y, θ).
+    /// Brings the estimate up to date: the graph's last optimisation (the readers of the
+    /// map and trajectory call it too); nothing for the filter.
+    fn finish(&mut self, py: Python<'_>) -> PyResult<()> {
+        let slam = &mut self.slam;
+        py.detach(|| slam.finish()).map_err(to_py)
+    }
+
+    /// The current pose (x, y, θ): the best particle's, or the newest scan's in the graph.
     #[getter]
     fn best_pose(&self) -> (f64, f64, f64) {
         let p = self.slam.best_pose();
         (p.x, p.y, p.theta)
     }
 
-    /// Particles as an (N, 4) array: x, y, θ, normalised weight.
+    /// Particles as an (N, 4) array: x, y, θ, normalised weight (the graph: its one pose,
+    /// weight 1).
     #[getter]
     fn particles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let w = self.slam.weights();
-        let flat: Vec<f64> = self
-            .slam
-            .particles()
-            .iter()
-            .zip(w)
-            .flat_map(|(p, &w)| [p.pose.x, p.pose.y, p.pose.theta, w])
-            .collect();
-        PyArray1::from_vec(py, flat).reshape([w.len(), 4])
+        match &self.slam {
+            Backend::Rbpf(s) => {
+                let w = s.weights();
+                let flat: Vec<f64> = s
+                    .particles()
+                    .iter()
+                    .zip(w)
+                    .flat_map(|(p, &w)| [p.pose.x, p.pose.y, p.pose.theta, w])
+                    .collect();
+                PyArray1::from_vec(py, flat).reshape([w.len(), 4])
+            }
+            Backend::Graph(g) => {
+                let p = g.current_pose();
+                PyArray1::from_vec(py, vec![p.x, p.y, p.theta, 1.0]).reshape([1, 4])
+            }
+        }
     }
 
-    /// The best particle's map: (occupancy (H, W) float32: 1 occupied, 0 free, -1 unknown,
-    /// row 0 at the bottom; resolution; origin (x, y, θ)). `map_counts()` has the counts.
-    fn map<'py>(&self, py: Python<'py>) -> PyResult<MapTuple<'py>> {
-        let m = py.detach(|| self.slam.map());
+    /// The map: (occupancy (H, W) float32: 1 occupied, 0 free, -1 unknown, row 0 at the
+    /// bottom; resolution; origin (x, y, θ)). `map_counts()` has the counts.
+    fn map<'py>(&mut self, py: Python<'py>) -> PyResult<MapTuple<'py>> {
+        let slam = &mut self.slam;
+        let m = py
+            .detach(|| slam.finish().map(|_| slam.map()))
+            .map_err(to_py)?;
         let arr = PyArray1::from_vec(py, m.data).reshape([m.height, m.width])?;
         Ok((arr, m.resolution, (m.origin.x, m.origin.y, m.origin.theta)))
     }
 
-    /// The best particle's raw counts behind `map()`: (hits (H, W) float32, visits (H, W)
-    /// float32, resolution, origin). A cell's reflection probability is hits / visits;
-    /// `map()` marks it occupied above the config's `map_occupied_threshold`.
-    fn map_counts<'py>(&self, py: Python<'py>) -> PyResult<CountsTuple<'py>> {
-        let (hits, visits) = py.detach(|| self.slam.map_counts());
+    /// The raw counts behind `map()`: (hits (H, W) float32, visits (H, W) float32,
+    /// resolution, origin). A cell's reflection probability is hits / visits; `map()`
+    /// marks it occupied above the config's `map_occupied_threshold`.
+    fn map_counts<'py>(&mut self, py: Python<'py>) -> PyResult<CountsTuple<'py>> {
+        let slam = &mut self.slam;
+        let (hits, visits) = py
+            .detach(|| slam.finish().map(|_| slam.map_counts()))
+            .map_err(to_py)?;
         let (h, w) = (hits.height, hits.width);
         let o = (hits.origin.x, hits.origin.y, hits.origin.theta);
         Ok((
@@ -281,13 +388,15 @@ impl PySlam {
     /// Writes map.yaml + map.pgm (map_server) and, if given, a PNG.
     #[pyo3(signature = (yaml_path, png_path=None))]
     fn save_map(
-        &self,
+        &mut self,
         py: Python<'_>,
         yaml_path: PathBuf,
         png_path: Option<PathBuf>,
     ) -> PyResult<()> {
+        let slam = &mut self.slam;
         py.detach(|| {
-            let m = self.slam.map();
+            slam.finish()?;
+            let m = slam.map();
             map_files::write_map(&m, &yaml_path)?;
             if let Some(p) = &png_path {
                 map_files::write_png(&m, p)?;
@@ -298,8 +407,11 @@ impl PySlam {
     }
 
     /// The pose of every scan so far, shape (n, 4): stamp, x, y, θ.
-    fn trajectory<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let t = self.slam.trajectory();
+    fn trajectory<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let slam = &mut self.slam;
+        let t = py
+            .detach(|| slam.finish().map(|_| slam.trajectory()))
+            .map_err(to_py)?;
         let flat: Vec<f64> = t
             .iter()
             .flat_map(|p| [p.stamp, p.pose.x, p.pose.y, p.pose.theta])
@@ -307,24 +419,61 @@ impl PySlam {
         PyArray1::from_vec(py, flat).reshape([t.len(), 4])
     }
 
-    fn save_trajectory(&self, path: PathBuf) -> PyResult<()> {
-        tum::write_tum(&path, &self.slam.trajectory()).map_err(to_py)
+    fn save_trajectory(&mut self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        let slam = &mut self.slam;
+        py.detach(|| {
+            slam.finish()?;
+            tum::write_tum(&path, &slam.trajectory())
+        })
+        .map_err(to_py)
     }
 
-    /// Per-update statistics (N_eff, resampling, scores, timing) as JSON.
+    /// Per-update statistics as JSON: the filter's updates (N_eff, resampling, scores,
+    /// timing), or the graph's optimisations (iterations, costs, rejected closures, time).
     fn stats_json(&self) -> PyResult<String> {
-        serde_json::to_string(self.slam.stats())
-            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
+        match &self.slam {
+            Backend::Rbpf(s) => serde_json::to_string(s.stats()),
+            Backend::Graph(g) => serde_json::to_string(g.optimisation_reports()),
+        }
+        .map_err(json_err)
     }
 
-    /// (tiles alive across particles, their bytes).
+    /// Totals of the run as JSON: for the filter its updates and resamplings; for the
+    /// graph its nodes, submaps, edges, closures searched / found / rejected and times.
+    fn summary_json(&self) -> PyResult<String> {
+        match &self.slam {
+            Backend::Rbpf(s) => {
+                let st = s.stats();
+                serde_json::to_string(&serde_json::json!({
+                    "backend": "rbpf",
+                    "updates": st.len(),
+                    "resamples": st.iter().filter(|u| u.resampled).count(),
+                }))
+            }
+            Backend::Graph(g) => {
+                let mut v = serde_json::to_value(g.stats()).map_err(json_err)?;
+                v["backend"] = "graph".into();
+                serde_json::to_string(&v)
+            }
+        }
+        .map_err(json_err)
+    }
+
+    /// The filter: (tiles alive across particles, their bytes); the graph: (submaps,
+    /// bytes of their grids).
     fn map_memory(&self) -> (usize, usize) {
-        self.slam.map_memory()
+        match &self.slam {
+            Backend::Rbpf(s) => s.map_memory(),
+            Backend::Graph(g) => g.map_memory(),
+        }
     }
 
     #[getter]
     fn scans_processed(&self) -> usize {
-        self.slam.scans_processed()
+        match &self.slam {
+            Backend::Rbpf(s) => s.scans_processed(),
+            Backend::Graph(g) => g.scans_processed(),
+        }
     }
 }
 
@@ -456,10 +605,12 @@ fn read_map(py: Python<'_>, yaml_path: PathBuf) -> PyResult<MapTuple<'_>> {
     Ok((arr, m.resolution, (m.origin.x, m.origin.y, m.origin.theta)))
 }
 
-/// Names of the built-in SLAM presets.
+/// Names of the built-in SLAM presets (the filter's and the graph's).
 #[pyfunction]
 fn slam_presets() -> Vec<&'static str> {
-    SlamConfig::preset_names()
+    let mut names = SlamConfig::preset_names();
+    names.extend(GraphConfig::preset_names());
+    names
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -1,0 +1,465 @@
+//! The graph SLAM back end (Cartographer's structure in 2D): every scan is matched against
+//! the current submap, so each scan has a refined pose; scans that moved enough become
+//! nodes, inserted into the two active submaps; nodes and submaps are the variables of a
+//! pose graph whose edges are the local matches, the local motion between consecutive
+//! nodes and loop closures found by branch-and-bound search against older submaps. The
+//! graph is optimised every few nodes (robust kernels and a consistency check on the
+//! closures) and once more at the end.
+
+use super::branch_bound::{search, MaxGridStack, SearchWindow};
+use super::config::GraphConfig;
+use super::local_match::{match_scan, voxel_filter};
+use super::optimizer::{optimize_consistent, OptimizeReport};
+use super::pose_graph::{Edge, EdgeKind, PoseGraph};
+use super::submap::Submap;
+use crate::error::{EgmError, Result};
+use crate::geometry::{normalize_angle, Pose2};
+use crate::grid::{OccupancyMap, SlamGrid};
+use crate::io::tum::StampedPose;
+use crate::matching::PreparedScan;
+use crate::scan::LaserScan;
+use serde::Serialize;
+use std::time::Instant;
+
+/// Totals of a run (written to run.json).
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct GraphStats {
+    pub scans: usize,
+    pub nodes: usize,
+    pub submaps: usize,
+    pub finished_submaps: usize,
+    pub intra_edges: usize,
+    pub consecutive_edges: usize,
+    /// Branch-and-bound searches run, closures they found (edges added), and closures the
+    /// consistency check switched off.
+    pub closure_searches: usize,
+    pub closures_found: usize,
+    pub closures_rejected: usize,
+    pub optimisations: usize,
+    pub optimisation_seconds: f64,
+    pub optimisation_max_seconds: f64,
+    pub local_match_seconds: f64,
+    pub closure_search_seconds: f64,
+    /// Mean interpolated submap probability at the scan points after local matching.
+    pub mean_local_score: f64,
+    /// Non-zeros of the last Cholesky factor.
+    pub factor_nonzeros: usize,
+}
+
+struct Node {
+    scan_index: usize,
+    local: Pose2,
+    var: usize,
+    /// Thinned hits (base_link) for the loop-closure search and its refinement.
+    closure_points: Vec<(f64, f64)>,
+    refine_points: Vec<(f64, f64)>,
+    /// The scan for the final map (base_link).
+    origin: (f64, f64),
+    rays: Vec<(f64, f64)>,
+    ray_hit: Vec<bool>,
+    submaps: Vec<usize>,
+}
+
+struct SubmapSlot {
+    submap: Submap,
+    var: usize,
+    stack: Option<MaxGridStack>,
+    /// Nodes near this submap so far (the sampler of the closure search).
+    candidates: usize,
+}
+
+struct ScanRecord {
+    stamp: f64,
+    local: Pose2,
+    /// The last node at or before this scan.
+    node: usize,
+}
+
+pub struct GraphSlam {
+    cfg: GraphConfig,
+    graph: PoseGraph,
+    submaps: Vec<SubmapSlot>,
+    active: Vec<usize>,
+    nodes: Vec<Node>,
+    scans: Vec<ScanRecord>,
+    last_odom: Option<Pose2>,
+    local_pose: Pose2,
+    last_node_stamp: f64,
+    nodes_since_optimisation: usize,
+    closures_since_optimisation: usize,
+    score_sum: f64,
+    stats: GraphStats,
+    reports: Vec<OptimizeReport>,
+}
+
+impl GraphSlam {
+    pub fn new(cfg: GraphConfig) -> Result<Self> {
+        cfg.validate()?;
+        Ok(GraphSlam {
+            cfg,
+            graph: PoseGraph::default(),
+            submaps: Vec::new(),
+            active: Vec::new(),
+            nodes: Vec::new(),
+            scans: Vec::new(),
+            last_odom: None,
+            local_pose: Pose2::IDENTITY,
+            last_node_stamp: f64::NEG_INFINITY,
+            nodes_since_optimisation: 0,
+            closures_since_optimisation: 0,
+            score_sum: 0.0,
+            stats: GraphStats::default(),
+            reports: Vec::new(),
+        })
+    }
+
+    pub fn config(&self) -> &GraphConfig {
+        &self.cfg
+    }
+
+    /// Feeds one scan with the odometry pose at its time and the laser's mounting in
+    /// `base_link`. Returns whether the scan became a node of the graph.
+    pub fn process(&mut self, odom: Pose2, scan: &LaserScan, mount: &Pose2) -> Result<bool> {
+        scan.validate()?;
+        if !odom.is_finite() {
+            return Err(EgmError::invalid(
+                "odometry pose",
+                format!("{odom:?}"),
+                "must be finite",
+            ));
+        }
+        if !mount.is_finite() {
+            return Err(EgmError::invalid(
+                "laser mount",
+                format!("{mount:?}"),
+                "must be finite",
+            ));
+        }
+        let cfg = &self.cfg;
+        let prepared = PreparedScan::new(
+            scan,
+            mount,
+            cfg.usable_range,
+            cfg.resolution,
+            0,
+            cfg.no_return_range.min(cfg.usable_range),
+        );
+        let predicted = match self.last_odom {
+            None => Pose2::IDENTITY,
+            Some(prev) => self.local_pose.compose(&odom.relative_to(&prev)),
+        };
+        self.last_odom = Some(odom);
+        let points = voxel_filter(&prepared.hits, cfg.local_match.voxel_size);
+        let t0 = Instant::now();
+        let mut local = predicted;
+        if let Some(&front) = self.active.first() {
+            let sub = &self.submaps[front].submap;
+            if sub.insertions > 0 && !points.is_empty() {
+                let guess = predicted.relative_to(&sub.origin);
+                let m = match_scan(&sub.grid, &points, guess, guess, &cfg.local_match);
+                if m.pose.is_finite() {
+                    local = sub.origin.compose(&m.pose);
+                    self.score_sum += m.score;
+                }
+            }
+        }
+        self.stats.local_match_seconds += t0.elapsed().as_secs_f64();
+        self.local_pose = local;
+        let is_node = match self.nodes.last() {
+            None => true,
+            Some(last) => {
+                let d = local.relative_to(&last.local);
+                let m = &self.cfg.motion_filter;
+                d.translation_norm() >= m.distance
+                    || d.theta.abs() >= m.angle
+                    || (m.time >= 0.0 && scan.stamp - self.last_node_stamp >= m.time)
+            }
+        };
+        if is_node {
+            self.last_node_stamp = scan.stamp;
+            self.add_node(local, &prepared, points)?;
+        }
+        self.scans.push(ScanRecord {
+            stamp: scan.stamp,
+            local,
+            node: self.nodes.len() - 1,
+        });
+        self.stats.scans = self.scans.len();
+        Ok(is_node)
+    }
+
+    /// Map-frame pose minus local pose at the last node: what carries a new local pose
+    /// into the map frame.
+    fn correction(&self) -> Pose2 {
+        match self.nodes.last() {
+            None => Pose2::IDENTITY,
+            Some(n) => self.graph.poses[n.var].compose(&n.local.inverse()),
+        }
+    }
+
+    fn add_node(
+        &mut self,
+        local: Pose2,
+        prepared: &PreparedScan,
+        points: Vec<(f64, f64)>,
+    ) -> Result<()> {
+        let corr = self.correction();
+        let scfg = self.cfg.submap.clone();
+        let need_new = match self.active.last() {
+            None => true,
+            Some(&b) => self.submaps[b].submap.insertions >= scfg.nodes_per_submap,
+        };
+        if need_new {
+            let submap = Submap::new(local, self.cfg.resolution, &scfg);
+            let var = self.graph.add_pose(corr.compose(&submap.origin));
+            self.submaps.push(SubmapSlot {
+                submap,
+                var,
+                stack: None,
+                candidates: 0,
+            });
+            self.active.push(self.submaps.len() - 1);
+            self.stats.submaps = self.submaps.len();
+        }
+        let var = self.graph.add_pose(corr.compose(&local));
+        let o = &self.cfg.optimizer;
+        let (isx, ist) = (o.intra_sigma_xy, o.intra_sigma_theta);
+        let (csx, cst) = (o.consecutive_sigma_xy, o.consecutive_sigma_theta);
+        for &s in &self.active {
+            let slot = &mut self.submaps[s];
+            slot.submap.insert(
+                &local,
+                prepared.origin,
+                &prepared.rays,
+                &prepared.ray_hit,
+                &scfg,
+            );
+            let z = local.relative_to(&slot.submap.origin);
+            self.graph
+                .add_edge(Edge::new(slot.var, var, z, isx, ist, EdgeKind::Intra));
+            self.stats.intra_edges += 1;
+        }
+        if let Some(prev) = self.nodes.last() {
+            let z = local.relative_to(&prev.local);
+            self.graph
+                .add_edge(Edge::new(prev.var, var, z, csx, cst, EdgeKind::Consecutive));
+            self.stats.consecutive_edges += 1;
+        }
+        let node = Node {
+            scan_index: self.scans.len(),
+            local,
+            var,
+            closure_points: voxel_filter(&points, self.cfg.loop_closure.voxel_size),
+            refine_points: points,
+            origin: prepared.origin,
+            rays: prepared.rays.clone(),
+            ray_hit: prepared.ray_hit.clone(),
+            submaps: self.active.clone(),
+        };
+        self.nodes.push(node);
+        self.stats.nodes = self.nodes.len();
+        if let Some(&front) = self.active.first() {
+            if self.submaps[front].submap.insertions >= 2 * scfg.nodes_per_submap {
+                self.submaps[front].submap.finish();
+                self.active.remove(0);
+                self.stats.finished_submaps += 1;
+            }
+        }
+        self.search_closures(self.nodes.len() - 1);
+        self.nodes_since_optimisation += 1;
+        if self.nodes_since_optimisation >= self.cfg.optimizer.every_n_nodes {
+            self.optimise()?;
+        }
+        Ok(())
+    }
+
+    /// Searches the node against every finished submap near its estimate.
+    fn search_closures(&mut self, n: usize) {
+        let t0 = Instant::now();
+        let lc = self.cfg.loop_closure.clone();
+        let node_pose = self.graph.poses[self.nodes[n].var];
+        let window = SearchWindow {
+            linear: lc.linear_window,
+            angular: lc.angular_window,
+        };
+        for s in 0..self.submaps.len() {
+            if !self.submaps[s].submap.finished || self.nodes[n].submaps.contains(&s) {
+                continue;
+            }
+            let rel = node_pose.relative_to(&self.graph.poses[self.submaps[s].var]);
+            if rel.translation_norm() > lc.max_distance {
+                continue;
+            }
+            let slot = &mut self.submaps[s];
+            slot.candidates += 1;
+            if !(slot.candidates - 1).is_multiple_of(lc.every_nth) {
+                continue;
+            }
+            let stack = slot
+                .stack
+                .get_or_insert_with(|| MaxGridStack::new(&slot.submap.grid, lc.depth));
+            self.stats.closure_searches += 1;
+            let node = &self.nodes[n];
+            let Some(found) = search(stack, &node.closure_points, rel, window, lc.min_score) else {
+                continue;
+            };
+            let refined = match_scan(
+                &slot.submap.grid,
+                &node.refine_points,
+                found.pose,
+                found.pose,
+                &self.cfg.local_match,
+            );
+            if !refined.pose.is_finite() {
+                continue;
+            }
+            let mut e = Edge::new(
+                slot.var,
+                node.var,
+                refined.pose,
+                lc.sigma_xy,
+                lc.sigma_theta,
+                EdgeKind::LoopClosure,
+            );
+            e.kernel = lc.kernel;
+            self.graph.add_edge(e);
+            self.stats.closures_found += 1;
+            self.closures_since_optimisation += 1;
+        }
+        self.stats.closure_search_seconds += t0.elapsed().as_secs_f64();
+    }
+
+    fn optimise(&mut self) -> Result<()> {
+        let o = &self.cfg.optimizer;
+        let r = optimize_consistent(
+            &mut self.graph,
+            o.max_iterations,
+            self.cfg.loop_closure.reject_distance,
+            o.rejection_rounds,
+        )?;
+        self.stats.optimisations += 1;
+        self.stats.optimisation_seconds += r.seconds;
+        self.stats.optimisation_max_seconds = self.stats.optimisation_max_seconds.max(r.seconds);
+        self.stats.closures_rejected += r.rejected.len();
+        self.stats.factor_nonzeros = r.factor_nonzeros;
+        self.reports.push(r);
+        self.nodes_since_optimisation = 0;
+        self.closures_since_optimisation = 0;
+        Ok(())
+    }
+
+    /// Optimises the graph once more if nodes or closures were added since the last time
+    /// (call at the end of a log, before reading the map and trajectory).
+    pub fn finish(&mut self) -> Result<()> {
+        if self.nodes_since_optimisation > 0 || self.closures_since_optimisation > 0 {
+            self.optimise()?;
+        }
+        Ok(())
+    }
+
+    pub fn stats(&self) -> GraphStats {
+        let mut s = self.stats.clone();
+        s.mean_local_score = self.score_sum / self.scans.len().max(1) as f64;
+        s
+    }
+
+    /// One report per optimisation.
+    pub fn optimisation_reports(&self) -> &[OptimizeReport] {
+        &self.reports
+    }
+
+    pub fn scans_processed(&self) -> usize {
+        self.scans.len()
+    }
+
+    /// The newest scan's pose in the map frame.
+    pub fn current_pose(&self) -> Pose2 {
+        self.correction().compose(&self.local_pose)
+    }
+
+    /// The pose graph (variables: submaps and nodes in the order they were made).
+    pub fn pose_graph(&self) -> &PoseGraph {
+        &self.graph
+    }
+
+    /// Map-frame poses of the nodes.
+    pub fn node_poses(&self) -> Vec<Pose2> {
+        self.nodes.iter().map(|n| self.graph.poses[n.var]).collect()
+    }
+
+    /// The pose of every scan: its local pose carried by the corrections of the nodes on
+    /// either side (blended by scan index when `interpolate_trajectory`).
+    pub fn trajectory(&self) -> Vec<StampedPose> {
+        let corr = |k: usize| {
+            let n = &self.nodes[k];
+            self.graph.poses[n.var].compose(&n.local.inverse())
+        };
+        self.scans
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let k = s.node;
+                let from_prev = corr(k).compose(&s.local);
+                let pose = match self.nodes.get(k + 1) {
+                    Some(next)
+                        if self.cfg.interpolate_trajectory && self.nodes[k].scan_index != i =>
+                    {
+                        let from_next = corr(k + 1).compose(&s.local);
+                        let a = self.nodes[k].scan_index;
+                        let t = (i - a) as f64 / (next.scan_index - a) as f64;
+                        Pose2::new(
+                            from_prev.x + t * (from_next.x - from_prev.x),
+                            from_prev.y + t * (from_next.y - from_prev.y),
+                            normalize_angle(
+                                from_prev.theta
+                                    + t * normalize_angle(from_next.theta - from_prev.theta),
+                            ),
+                        )
+                    }
+                    _ => from_prev,
+                };
+                StampedPose {
+                    stamp: s.stamp,
+                    pose,
+                }
+            })
+            .collect()
+    }
+
+    /// Every node's scan integrated at its optimised pose into a counting grid.
+    fn render(&self) -> SlamGrid {
+        let mut grid = SlamGrid::new(self.cfg.resolution, self.cfg.map_occupied_threshold);
+        let mut ends = Vec::new();
+        for n in &self.nodes {
+            let p = self.graph.poses[n.var];
+            ends.clear();
+            ends.extend(n.rays.iter().map(|q| p.transform_point(q.0, q.1)));
+            grid.integrate(p.transform_point(n.origin.0, n.origin.1), &ends, &n.ray_hit);
+        }
+        grid
+    }
+
+    /// The map: 1 occupied, 0 free, -1 unknown.
+    pub fn map(&self) -> OccupancyMap {
+        self.render()
+            .to_occupancy_map(self.cfg.map_occupied_threshold)
+    }
+
+    /// The raw (hits, visits) counts behind [`GraphSlam::map`].
+    pub fn map_counts(&self) -> (OccupancyMap, OccupancyMap) {
+        self.render().to_counts()
+    }
+
+    /// (submaps, bytes of their grids and max-grid stacks).
+    pub fn map_memory(&self) -> (usize, usize) {
+        let bytes = self
+            .submaps
+            .iter()
+            .map(|s| {
+                let (_, _, w, h) = s.submap.grid.extent();
+                (w * h) as usize * 4 + s.stack.as_ref().map_or(0, |st| st.bytes())
+            })
+            .sum();
+        (self.submaps.len(), bytes)
+    }
+}

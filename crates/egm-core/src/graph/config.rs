@@ -1,0 +1,375 @@
+//! Configuration of the graph back end: one plain struct per component, laid over
+//! [`GraphConfig::default`] by the preset `crates/egm-core/presets/graph.json`.
+
+use super::robust::RobustKernel;
+use crate::error::{EgmError, Result};
+use serde::{Deserialize, Serialize};
+
+/// The probability grid of a submap (Cartographer's hit/miss model).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(default)]
+pub struct SubmapConfig {
+    /// Nodes inserted into a submap before the next one starts; a submap is finished
+    /// (and becomes a loop-closure target) after twice this many.
+    pub nodes_per_submap: usize,
+    /// Probability a beam end makes of its cell on the first observation, and the odds
+    /// factor of later ones.
+    pub hit_probability: f32,
+    /// The same for cells a beam passed through.
+    pub miss_probability: f32,
+    /// Cell probabilities are clamped to [min, max] so that a cell can still change.
+    pub min_probability: f32,
+    pub max_probability: f32,
+}
+
+impl Default for SubmapConfig {
+    fn default() -> Self {
+        SubmapConfig {
+            nodes_per_submap: 90,
+            hit_probability: 0.65,
+            miss_probability: 0.45,
+            min_probability: 0.12,
+            max_probability: 0.97,
+        }
+    }
+}
+
+/// A scan becomes a node of the graph (and is inserted into the submaps) only after the
+/// robot moved this much since the last node (Cartographer's motion filter).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(default)]
+pub struct MotionFilterConfig {
+    /// Travel (m).
+    pub distance: f64,
+    /// Rotation (rad).
+    pub angle: f64,
+    /// Time (s); negative disables.
+    pub time: f64,
+}
+
+impl Default for MotionFilterConfig {
+    fn default() -> Self {
+        MotionFilterConfig {
+            distance: 0.2,
+            angle: 1f64.to_radians(),
+            time: 5.0,
+        }
+    }
+}
+
+/// Scan-to-submap matching (Gauss-Newton on the bicubically interpolated probability grid,
+/// with the odometry prediction as a prior).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(default)]
+pub struct LocalMatchConfig {
+    /// Weight of the occupied-space residuals (1 − p at each point, scaled by 1/√n).
+    pub occupied_weight: f64,
+    /// Weight of the translation away from the prediction (per m).
+    pub translation_weight: f64,
+    /// Weight of the rotation away from the prediction (per rad).
+    pub rotation_weight: f64,
+    /// Gauss-Newton iterations at most.
+    pub max_iterations: usize,
+    /// Points of a scan are thinned to one per square of this edge (m) before matching.
+    pub voxel_size: f64,
+}
+
+impl Default for LocalMatchConfig {
+    fn default() -> Self {
+        LocalMatchConfig {
+            occupied_weight: 1.0,
+            translation_weight: 10.0,
+            rotation_weight: 40.0,
+            max_iterations: 20,
+            voxel_size: 0.025,
+        }
+    }
+}
+
+/// Loop-closure search: branch-and-bound correlative matching of a node's scan against
+/// older, finished submaps (Hess et al., ICRA 2016), then a local refinement.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(default)]
+pub struct LoopClosureConfig {
+    /// A submap is searched only if its centre is this close to the node's estimate (m).
+    pub max_distance: f64,
+    /// Half-width of the translation search window (m).
+    pub linear_window: f64,
+    /// Half-width of the rotation search window (rad).
+    pub angular_window: f64,
+    /// Levels of the multi-resolution max grids (the coarsest covers 2^(depth−1) cells).
+    pub depth: usize,
+    /// A match is a closure only when the mean probability at its points reaches this.
+    pub min_score: f64,
+    /// Every `every_nth`-th node that is near a finished submap is searched against it
+    /// (Cartographer's sampling ratio, deterministic).
+    pub every_nth: usize,
+    /// Points of the scan are thinned to one per square of this edge (m) for the search.
+    pub voxel_size: f64,
+    /// Standard deviations of an accepted closure (m, rad).
+    pub sigma_xy: f64,
+    pub sigma_theta: f64,
+    /// Robust kernel on the closures' Mahalanobis distance.
+    pub kernel: RobustKernel,
+    /// After optimising, a closure whose Mahalanobis distance still exceeds this is
+    /// inconsistent with the rest of the graph and is switched off (then the graph is
+    /// optimised again).
+    pub reject_distance: f64,
+}
+
+impl Default for LoopClosureConfig {
+    fn default() -> Self {
+        LoopClosureConfig {
+            max_distance: 15.0,
+            linear_window: 5.0,
+            angular_window: 30f64.to_radians(),
+            depth: 7,
+            min_score: 0.55,
+            every_nth: 3,
+            voxel_size: 0.05,
+            sigma_xy: 0.02,
+            sigma_theta: 0.01,
+            kernel: RobustKernel::Huber { delta: 2.0 },
+            reject_distance: 6.0,
+        }
+    }
+}
+
+/// The sparse least-squares optimisation of the pose graph.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(default)]
+pub struct OptimizerConfig {
+    /// The graph is optimised after this many new nodes (and once at the end).
+    pub every_n_nodes: usize,
+    /// Levenberg-Marquardt iterations at most per optimisation.
+    pub max_iterations: usize,
+    /// Standard deviations of a node in its submap (from local matching) (m, rad).
+    pub intra_sigma_xy: f64,
+    pub intra_sigma_theta: f64,
+    /// Standard deviations of the local-SLAM motion between consecutive nodes (m, rad).
+    pub consecutive_sigma_xy: f64,
+    pub consecutive_sigma_theta: f64,
+    /// Rounds of "optimise, switch off inconsistent closures" at most.
+    pub rejection_rounds: usize,
+    /// Run the optimisation in a background thread while new scans are matched.
+    pub background: bool,
+}
+
+impl Default for OptimizerConfig {
+    fn default() -> Self {
+        OptimizerConfig {
+            every_n_nodes: 90,
+            max_iterations: 15,
+            intra_sigma_xy: 0.02,
+            intra_sigma_theta: 0.01,
+            consecutive_sigma_xy: 0.02,
+            consecutive_sigma_theta: 0.01,
+            rejection_rounds: 3,
+            background: false,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(default)]
+pub struct GraphConfig {
+    /// Cell size of the submaps and of the saved map (m).
+    pub resolution: f64,
+    /// Beams are matched and mapped up to this range; longer ones only clear free space
+    /// up to it (m).
+    pub usable_range: f64,
+    /// No-return beams clear free space up to this range (m); 0 leaves them out.
+    pub no_return_range: f64,
+    pub submap: SubmapConfig,
+    pub motion_filter: MotionFilterConfig,
+    pub local_match: LocalMatchConfig,
+    pub loop_closure: LoopClosureConfig,
+    pub optimizer: OptimizerConfig,
+    /// Poses of scans between two nodes are blended from both nodes' corrections.
+    pub interpolate_trajectory: bool,
+    /// Cells whose reflection probability exceeds this are occupied in the saved map.
+    pub map_occupied_threshold: f32,
+}
+
+impl Default for GraphConfig {
+    fn default() -> Self {
+        GraphConfig {
+            resolution: 0.05,
+            usable_range: 30.0,
+            no_return_range: 5.0,
+            submap: SubmapConfig::default(),
+            motion_filter: MotionFilterConfig::default(),
+            local_match: LocalMatchConfig::default(),
+            loop_closure: LoopClosureConfig::default(),
+            optimizer: OptimizerConfig::default(),
+            interpolate_trajectory: true,
+            map_occupied_threshold: 0.25,
+        }
+    }
+}
+
+/// The preset names this back end answers to.
+pub const GRAPH_PRESETS: &[(&str, &str)] = &[("graph", include_str!("../../presets/graph.json"))];
+
+impl GraphConfig {
+    pub fn preset_names() -> Vec<&'static str> {
+        GRAPH_PRESETS.iter().map(|(n, _)| *n).collect()
+    }
+
+    /// Whether `name` is a preset of the graph back end.
+    pub fn is_preset(name: &str) -> bool {
+        GRAPH_PRESETS.iter().any(|(n, _)| *n == name)
+    }
+
+    pub fn preset(name: &str) -> Result<Self> {
+        let (_, text) = GRAPH_PRESETS
+            .iter()
+            .find(|(n, _)| *n == name)
+            .ok_or_else(|| {
+                EgmError::invalid(
+                    "preset",
+                    name,
+                    format!("graph presets: {}", Self::preset_names().join(", ")),
+                )
+            })?;
+        Self::from_json(text)
+    }
+
+    /// Parses a (partial) JSON configuration over the defaults.
+    pub fn from_json(text: &str) -> Result<Self> {
+        let cfg: GraphConfig = serde_json::from_str(text).map_err(|e| {
+            EgmError::invalid(
+                "graph config",
+                format!("line {} column {}", e.line(), e.column()),
+                e.to_string(),
+            )
+        })?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        let pos = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(EgmError::invalid(name, v, "must be finite and > 0"))
+            }
+        };
+        let nonneg = |name: &str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(EgmError::invalid(name, v, "must be finite and >= 0"))
+            }
+        };
+        let count = |name: &str, v: usize, max: usize| {
+            if (1..=max).contains(&v) {
+                Ok(())
+            } else {
+                Err(EgmError::invalid(
+                    name,
+                    v,
+                    format!("must be between 1 and {max}"),
+                ))
+            }
+        };
+        pos("resolution", self.resolution)?;
+        pos("usable_range", self.usable_range)?;
+        nonneg("no_return_range", self.no_return_range)?;
+        let s = &self.submap;
+        count("submap.nodes_per_submap", s.nodes_per_submap, 100_000)?;
+        let prob = |name: &str, p: f32| {
+            if p.is_finite() && p > 0.0 && p < 1.0 {
+                Ok(())
+            } else {
+                Err(EgmError::invalid(name, p, "must be in (0, 1)"))
+            }
+        };
+        prob("submap.hit_probability", s.hit_probability)?;
+        prob("submap.miss_probability", s.miss_probability)?;
+        prob("submap.min_probability", s.min_probability)?;
+        prob("submap.max_probability", s.max_probability)?;
+        if !(s.hit_probability > 0.5) {
+            return Err(EgmError::invalid(
+                "submap.hit_probability",
+                s.hit_probability,
+                "must be > 0.5 (a hit makes a cell more likely occupied)",
+            ));
+        }
+        if !(s.miss_probability < 0.5) {
+            return Err(EgmError::invalid(
+                "submap.miss_probability",
+                s.miss_probability,
+                "must be < 0.5 (a miss makes a cell more likely free)",
+            ));
+        }
+        if !(s.min_probability < s.max_probability) {
+            return Err(EgmError::invalid(
+                "submap.min_probability",
+                s.min_probability,
+                format!("must be < max_probability ({})", s.max_probability),
+            ));
+        }
+        let m = &self.motion_filter;
+        nonneg("motion_filter.distance", m.distance)?;
+        nonneg("motion_filter.angle", m.angle)?;
+        if m.time.is_nan() {
+            return Err(EgmError::invalid(
+                "motion_filter.time",
+                m.time,
+                "must be a number",
+            ));
+        }
+        let l = &self.local_match;
+        pos("local_match.occupied_weight", l.occupied_weight)?;
+        nonneg("local_match.translation_weight", l.translation_weight)?;
+        nonneg("local_match.rotation_weight", l.rotation_weight)?;
+        count("local_match.max_iterations", l.max_iterations, 1000)?;
+        nonneg("local_match.voxel_size", l.voxel_size)?;
+        let c = &self.loop_closure;
+        nonneg("loop_closure.max_distance", c.max_distance)?;
+        nonneg("loop_closure.linear_window", c.linear_window)?;
+        if !(c.angular_window.is_finite()
+            && (0.0..=std::f64::consts::PI).contains(&c.angular_window))
+        {
+            return Err(EgmError::invalid(
+                "loop_closure.angular_window",
+                c.angular_window,
+                "must be in [0, π]",
+            ));
+        }
+        count("loop_closure.depth", c.depth, 12)?;
+        if !(c.min_score.is_finite() && c.min_score > 0.0 && c.min_score <= 1.0) {
+            return Err(EgmError::invalid(
+                "loop_closure.min_score",
+                c.min_score,
+                "must be in (0, 1]",
+            ));
+        }
+        count("loop_closure.every_nth", c.every_nth, 1_000_000)?;
+        nonneg("loop_closure.voxel_size", c.voxel_size)?;
+        pos("loop_closure.sigma_xy", c.sigma_xy)?;
+        pos("loop_closure.sigma_theta", c.sigma_theta)?;
+        pos("loop_closure.reject_distance", c.reject_distance)?;
+        c.kernel.validate("loop_closure.kernel")?;
+        let o = &self.optimizer;
+        count("optimizer.every_n_nodes", o.every_n_nodes, 1_000_000)?;
+        count("optimizer.max_iterations", o.max_iterations, 1000)?;
+        pos("optimizer.intra_sigma_xy", o.intra_sigma_xy)?;
+        pos("optimizer.intra_sigma_theta", o.intra_sigma_theta)?;
+        pos("optimizer.consecutive_sigma_xy", o.consecutive_sigma_xy)?;
+        pos(
+            "optimizer.consecutive_sigma_theta",
+            o.consecutive_sigma_theta,
+        )?;
+        if !(0.0..=1.0).contains(&self.map_occupied_threshold) {
+            return Err(EgmError::invalid(
+                "map_occupied_threshold",
+                self.map_occupied_threshold,
+                "must be in [0, 1]",
+            ));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,181 @@
+//! Scan-to-submap matching: Gauss-Newton (with Levenberg damping) on
+//! Σ (w_occ/√n · (1 − p(T·qᵢ)))² + (w_t·|t − t₀|)² + (w_r·(θ − θ₀))², p the bicubically
+//! interpolated submap probability, T = (t, θ) the scan's pose in the submap frame and
+//! (t₀, θ₀) the prediction. Cartographer's Ceres scan matcher, solved in closed 3×3 form.
+
+use super::config::LocalMatchConfig;
+use super::submap::ProbabilityGrid;
+use crate::geometry::{normalize_angle, Pose2};
+use nalgebra::{Matrix3, Vector3};
+
+#[derive(Debug, Clone, Copy)]
+pub struct LocalMatch {
+    pub pose: Pose2,
+    /// Mean interpolated probability at the points (0..1): how well the scan fits.
+    pub score: f64,
+    pub iterations: usize,
+}
+
+/// Cost and its normal equations at `pose`.
+fn linearize(
+    grid: &ProbabilityGrid,
+    points: &[(f64, f64)],
+    pose: &Pose2,
+    prior: &Pose2,
+    cfg: &LocalMatchConfig,
+) -> (f64, Matrix3<f64>, Vector3<f64>, f64) {
+    let (s, c) = pose.theta.sin_cos();
+    let a = cfg.occupied_weight / (points.len().max(1) as f64).sqrt();
+    let mut h = Matrix3::zeros();
+    let mut g = Vector3::zeros();
+    let (mut cost, mut psum) = (0.0, 0.0);
+    for &(qx, qy) in points {
+        let (x, y) = (pose.x + c * qx - s * qy, pose.y + s * qx + c * qy);
+        let (p, px, py) = grid.interpolate(x, y);
+        let r = a * (1.0 - p);
+        // d(x, y)/dθ = (−s qx − c qy, c qx − s qy).
+        let dth = px * (-s * qx - c * qy) + py * (c * qx - s * qy);
+        let j = Vector3::new(-a * px, -a * py, -a * dth);
+        h += j * j.transpose();
+        g += j * r;
+        cost += r * r;
+        psum += p;
+    }
+    let (wt, wr) = (cfg.translation_weight, cfg.rotation_weight);
+    let (ex, ey) = (pose.x - prior.x, pose.y - prior.y);
+    let et = normalize_angle(pose.theta - prior.theta);
+    cost += wt * wt * (ex * ex + ey * ey) + wr * wr * et * et;
+    h[(0, 0)] += wt * wt;
+    h[(1, 1)] += wt * wt;
+    h[(2, 2)] += wr * wr;
+    g += Vector3::new(wt * wt * ex, wt * wt * ey, wr * wr * et);
+    (cost, h, g, psum / points.len().max(1) as f64)
+}
+
+/// Refines `guess` (the scan's pose in the submap frame) against `grid`, pulled towards
+/// `prior`. `points` are the scan's hits in base_link.
+pub fn match_scan(
+    grid: &ProbabilityGrid,
+    points: &[(f64, f64)],
+    guess: Pose2,
+    prior: Pose2,
+    cfg: &LocalMatchConfig,
+) -> LocalMatch {
+    let mut pose = guess;
+    let (mut cost, mut h, mut g, mut score) = linearize(grid, points, &pose, &prior, cfg);
+    let mut lambda = 1e-4;
+    let mut iterations = 0;
+    for _ in 0..cfg.max_iterations {
+        iterations += 1;
+        let damped = h + Matrix3::from_diagonal(&h.diagonal()) * lambda;
+        let Some(step) = damped.cholesky().map(|ch| ch.solve(&(-g))) else {
+            break;
+        };
+        let trial = Pose2::new(
+            pose.x + step[0],
+            pose.y + step[1],
+            normalize_angle(pose.theta + step[2]),
+        );
+        let (c2, h2, g2, s2) = linearize(grid, points, &trial, &prior, cfg);
+        if c2 < cost {
+            (pose, cost, h, g, score) = (trial, c2, h2, g2, s2);
+            lambda = (lambda * 0.3).max(1e-7);
+            if step[0].hypot(step[1]) < 1e-5 && step[2].abs() < 1e-5 {
+                break;
+            }
+        } else {
+            lambda *= 10.0;
+            if lambda > 1e4 {
+                break;
+            }
+        }
+    }
+    LocalMatch {
+        pose,
+        score,
+        iterations,
+    }
+}
+
+/// Mean interpolated probability of the points at `pose`.
+pub fn score_at(grid: &ProbabilityGrid, points: &[(f64, f64)], pose: &Pose2) -> f64 {
+    let sum: f64 = points
+        .iter()
+        .map(|&(qx, qy)| {
+            let (x, y) = pose.transform_point(qx, qy);
+            grid.interpolate(x, y).0
+        })
+        .sum();
+    sum / points.len().max(1) as f64
+}
+
+/// One point per square of edge `voxel` (the first of each), in scan order. 0 keeps all.
+pub fn voxel_filter(points: &[(f64, f64)], voxel: f64) -> Vec<(f64, f64)> {
+    if voxel <= 0.0 {
+        return points.to_vec();
+    }
+    let mut seen = std::collections::HashSet::with_capacity(points.len());
+    points
+        .iter()
+        .filter(|p| seen.insert(((p.0 / voxel).floor() as i64, (p.1 / voxel).floor() as i64)))
+        .copied()
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::graph::config::SubmapConfig;
+
+    /// A room's walls as points of a scan from the origin.
+    fn room_points() -> Vec<(f64, f64)> {
+        let mut pts = Vec::new();
+        for k in 0..80 {
+            // Walls through cell centres (a grid's peak is at the centre of the hit cell).
+            let t = -2.0 + 0.05 * k as f64;
+            pts.push((3.025, t));
+            pts.push((t, 2.525));
+            pts.push((-1.475, t * 0.6));
+        }
+        pts
+    }
+
+    #[test]
+    fn recovers_a_small_offset() {
+        let cfg = SubmapConfig::default();
+        let mut g = ProbabilityGrid::new(0.05, cfg.min_probability, cfg.max_probability);
+        let pts = room_points();
+        let hit = vec![true; pts.len()];
+        for _ in 0..10 {
+            g.insert((0.0, 0.0), &pts, &hit, &cfg);
+        }
+        let truth = Pose2::IDENTITY;
+        let guess = Pose2::new(0.06, -0.04, 0.03);
+        let m = match_scan(
+            &g,
+            &pts,
+            guess,
+            guess,
+            &LocalMatchConfig {
+                translation_weight: 0.0,
+                rotation_weight: 0.0,
+                ..Default::default()
+            },
+        );
+        assert!(
+            (m.pose.x - truth.x).abs() < 0.01
+                && (m.pose.y - truth.y).abs() < 0.01
+                && m.pose.theta.abs() < 0.005,
+            "{:?}",
+            m.pose
+        );
+        assert!(m.score > score_at(&g, &pts, &guess));
+    }
+
+    #[test]
+    fn voxel_filter_keeps_one_point_per_square() {
+        let pts = [(0.01, 0.01), (0.02, 0.02), (0.3, 0.0)];
+        assert_eq!(voxel_filter(&pts, 0.1).len(), 2);
+        assert_eq!(voxel_filter(&pts, 0.0).len(), 3);
+    }
+}

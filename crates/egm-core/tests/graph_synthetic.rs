@@ -1,0 +1,208 @@
+//! The graph back end on the synthetic world of `egm_core::synthetic` (known truth), beside
+//! the filter on the same drive, and its answers to bad input.
+
+use egm_core::eval::absolute_trajectory_error;
+use egm_core::graph::{GraphConfig, GraphSlam};
+use egm_core::io::tum::StampedPose;
+use egm_core::slam::{Slam, SlamConfig};
+use egm_core::synthetic::{drive, Drive};
+use egm_core::{LaserScan, Pose2};
+
+fn stamped(poses: &[Pose2]) -> Vec<StampedPose> {
+    poses
+        .iter()
+        .enumerate()
+        .map(|(i, &pose)| StampedPose {
+            stamp: i as f64 * 0.1,
+            pose,
+        })
+        .collect()
+}
+
+fn run_graph(cfg: GraphConfig, odom: &[Pose2], scans: &[LaserScan]) -> GraphSlam {
+    let mut g = GraphSlam::new(cfg).expect("config");
+    for (o, s) in odom.iter().zip(scans) {
+        g.process(*o, s, &Pose2::IDENTITY).expect("process");
+    }
+    g.finish().expect("finish");
+    g
+}
+
+/// Mean absolute heading error after aligning the first pose.
+fn heading_error(est: &[StampedPose], truth: &[Pose2]) -> f64 {
+    let off = truth[0].theta - est[0].pose.theta;
+    est.iter()
+        .zip(truth)
+        .map(|(e, t)| egm_core::geometry::normalize_angle(e.pose.theta + off - t.theta).abs())
+        .sum::<f64>()
+        / truth.len() as f64
+}
+
+#[test]
+fn both_presets_map_the_synthetic_drive_and_the_graph_is_at_least_as_good() {
+    let Drive { truth, odom, scans } = drive(1);
+    let gt = stamped(&truth);
+    let odo_ate = absolute_trajectory_error(&stamped(&odom), &gt, 1e-3)
+        .expect("ate")
+        .rmse;
+    let g = run_graph(GraphConfig::preset("graph").expect("preset"), &odom, &scans);
+    let est = g.trajectory();
+    assert_eq!(est.len(), truth.len(), "a pose for every scan");
+    let graph_ate = absolute_trajectory_error(&est, &gt, 1e-3)
+        .expect("ate")
+        .rmse;
+    let stats = g.stats();
+    assert!(stats.nodes > 50 && stats.submaps >= 2, "{stats:?}");
+    assert!(
+        stats.closures_found > 0,
+        "the second lap closes loops: {stats:?}"
+    );
+    assert!(
+        graph_ate < 0.05 && graph_ate < odo_ate / 3.0,
+        "graph ATE {graph_ate:.3} m (odometry {odo_ate:.3} m)"
+    );
+    let mut cfg = SlamConfig::preset("egm").expect("preset");
+    cfg.particles = 15;
+    let mut rbpf = Slam::new(cfg).expect("config");
+    for (o, s) in odom.iter().zip(&scans) {
+        rbpf.process(*o, s, &Pose2::IDENTITY).expect("process");
+    }
+    let rbpf_est = rbpf.trajectory();
+    let rbpf_ate = absolute_trajectory_error(&rbpf_est, &gt, 1e-3)
+        .expect("ate")
+        .rmse;
+    assert!(rbpf_ate < 0.08, "egm ATE {rbpf_ate:.3} m");
+    // Every scan is matched, not filled in from odometry: headings are closer to truth.
+    let (gh, rh) = (
+        heading_error(&est, &truth),
+        heading_error(&rbpf_est, &truth),
+    );
+    assert!(
+        gh < rh,
+        "heading error graph {gh:.4} rad vs egm {rh:.4} rad"
+    );
+    // The map has walls where the room's walls are (the map frame starts at the first
+    // scan, which the drive takes at (0.5, 0.5, 0): the east wall x = 11 is at 10.5).
+    let m = g.map();
+    let occupied = m.data.iter().filter(|&&v| v == 1.0).count();
+    assert!(occupied > 300, "{occupied} occupied cells");
+    let (c, r) = m
+        .world_to_cell(10.5, 2.5)
+        .expect("east wall inside the map");
+    let near = (r.saturating_sub(1)..=r + 1)
+        .flat_map(|rr| (c.saturating_sub(2)..=c + 2).map(move |cc| (cc, rr)))
+        .any(|(cc, rr)| m.get(cc, rr) == 1.0);
+    assert!(near, "east wall is occupied");
+}
+
+#[test]
+fn the_graph_is_deterministic() {
+    let Drive { odom, scans, .. } = drive(2);
+    let n = 500;
+    let cfg = GraphConfig::preset("graph").expect("preset");
+    let a = run_graph(cfg.clone(), &odom[..n], &scans[..n]).trajectory();
+    let b = run_graph(cfg, &odom[..n], &scans[..n]).trajectory();
+    assert_eq!(a, b);
+}
+
+#[test]
+fn bad_input_is_an_error_not_a_panic() {
+    let Drive { odom, scans, .. } = drive(4);
+    let mut g = GraphSlam::new(GraphConfig::default()).expect("config");
+    g.process(odom[0], &scans[0], &Pose2::IDENTITY)
+        .expect("first scan");
+    let mut bad = scans[1].clone();
+    bad.angle_increment = 0.0;
+    assert!(g.process(odom[1], &bad, &Pose2::IDENTITY).is_err());
+    let nan = Pose2::new(f64::NAN, 0.0, 0.0);
+    assert!(g.process(nan, &scans[1], &Pose2::IDENTITY).is_err());
+    assert!(g.process(odom[1], &scans[1], &nan).is_err());
+    // A scan of another beam count and layout is a valid scan.
+    let mut other = scans[1].clone();
+    other.ranges.truncate(90);
+    other.angle_min = -0.7;
+    g.process(odom[1], &other, &Pose2::IDENTITY)
+        .expect("layouts may change");
+    // NaN readings are invalid beams and +inf is "no return" (REP 117).
+    let mut odd = scans[2].clone();
+    odd.ranges[3] = f32::NAN;
+    odd.ranges[4] = f32::INFINITY;
+    odd.ranges[5] = f32::NEG_INFINITY;
+    g.process(odom[2], &odd, &Pose2::IDENTITY)
+        .expect("legal readings");
+    // A scan with no return at all is matched against nothing and mapped as free space.
+    let mut empty = scans[3].clone();
+    empty.ranges.iter_mut().for_each(|r| *r = f32::INFINITY);
+    g.process(odom[3], &empty, &Pose2::IDENTITY)
+        .expect("an all-free scan");
+    assert_eq!(g.trajectory().len(), 4);
+}
+
+#[test]
+fn bad_config_values_are_named_errors() {
+    for (json, field) in [
+        (r#"{"resolution": 0}"#, "resolution"),
+        (r#"{"usable_range": -1}"#, "usable_range"),
+        (
+            r#"{"submap": {"nodes_per_submap": 0}}"#,
+            "submap.nodes_per_submap",
+        ),
+        (
+            r#"{"submap": {"hit_probability": 0.4}}"#,
+            "submap.hit_probability",
+        ),
+        (
+            r#"{"submap": {"miss_probability": 0.6}}"#,
+            "submap.miss_probability",
+        ),
+        (
+            r#"{"submap": {"min_probability": 0.9, "max_probability": 0.8}}"#,
+            "submap.min_probability",
+        ),
+        (
+            r#"{"motion_filter": {"distance": -0.1}}"#,
+            "motion_filter.distance",
+        ),
+        (
+            r#"{"local_match": {"max_iterations": 0}}"#,
+            "local_match.max_iterations",
+        ),
+        (r#"{"loop_closure": {"depth": 0}}"#, "loop_closure.depth"),
+        (r#"{"loop_closure": {"depth": 40}}"#, "loop_closure.depth"),
+        (
+            r#"{"loop_closure": {"min_score": 1.5}}"#,
+            "loop_closure.min_score",
+        ),
+        (
+            r#"{"loop_closure": {"angular_window": 4}}"#,
+            "loop_closure.angular_window",
+        ),
+        (
+            r#"{"loop_closure": {"every_nth": 0}}"#,
+            "loop_closure.every_nth",
+        ),
+        (
+            r#"{"loop_closure": {"kernel": {"kind": "huber", "delta": -1}}}"#,
+            "loop_closure.kernel",
+        ),
+        (
+            r#"{"loop_closure": {"sigma_xy": 0}}"#,
+            "loop_closure.sigma_xy",
+        ),
+        (
+            r#"{"optimizer": {"every_n_nodes": 0}}"#,
+            "optimizer.every_n_nodes",
+        ),
+        (
+            r#"{"optimizer": {"intra_sigma_theta": -1}}"#,
+            "optimizer.intra_sigma_theta",
+        ),
+        (r#"{"map_occupied_threshold": 2}"#, "map_occupied_threshold"),
+    ] {
+        let e = GraphConfig::from_json(json).expect_err(json);
+        assert!(e.to_string().contains(field), "{json}: {e}");
+    }
+    assert!(GraphConfig::from_json(r#"{"loop_closure": {"kernel": {"kind": "tukey"}}}"#).is_err());
+    assert!(GraphConfig::preset("egm").is_err());
+    assert!(GraphConfig::is_preset("graph") && !GraphConfig::is_preset("gm"));
+}
