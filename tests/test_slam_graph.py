@@ -64,9 +64,7 @@ def _walk(tmp_path, n=80):
             r = min(wall_y / abs(np.sin(a)) if abs(np.sin(a)) > 1e-3 else 20.0, 20.0)
             ranges.append(round(r, 3))
         t = 0.1 * i
-        lines.append(
-            f"FLASER 180 {' '.join(map(str, ranges))} {x} 0 0 {x} 0 0 {t} host {t}\n"
-        )
+        lines.append(f"FLASER 180 {' '.join(map(str, ranges))} {x} 0 0 {x} 0 0 {t} host {t}\n")
     p = tmp_path / "walk.clf"
     p.write_text("".join(lines))
     return p
@@ -126,9 +124,7 @@ def test_graph_maps_the_start_of_the_intel_bag(datasets):
     slam = Slam("graph")
     slam.process_log(log, 0, 1500)
     r = json.loads(
-        egm_py.evaluate_relations(
-            slam.trajectory(), str(datasets / "intel" / "intel.relations")
-        )
+        egm_py.evaluate_relations(slam.trajectory(), str(datasets / "intel" / "intel.relations"))
     )
     assert r["matched"] > 100
     assert r["trans"]["mean"] < 0.05, r["trans"]

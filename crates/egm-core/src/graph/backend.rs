@@ -249,7 +249,13 @@ impl GraphSlam {
             scan_index: self.scans.len(),
             local,
             var,
-            closure_points: voxel_filter(&points, self.cfg.loop_closure.voxel_size),
+            closure_points: voxel_filter(&points, self.cfg.loop_closure.voxel_size)
+                .into_iter()
+                .filter(|p| {
+                    (p.0 - prepared.origin.0).hypot(p.1 - prepared.origin.1)
+                        <= self.cfg.loop_closure.max_range
+                })
+                .collect(),
             refine_points: points,
             origin: prepared.origin,
             rays: prepared.rays.clone(),
@@ -282,14 +288,17 @@ impl GraphSlam {
             linear: lc.linear_window,
             angular: lc.angular_window,
         };
-        for s in 0..self.submaps.len() {
-            if !self.submaps[s].submap.finished || self.nodes[n].submaps.contains(&s) {
-                continue;
-            }
-            let rel = node_pose.relative_to(&self.graph.poses[self.submaps[s].var]);
-            if rel.translation_norm() > lc.max_distance {
-                continue;
-            }
+        // Finished submaps near the node's estimate, the nearest first.
+        let mut near: Vec<(f64, usize, Pose2)> = (0..self.submaps.len())
+            .filter(|&s| self.submaps[s].submap.finished && !self.nodes[n].submaps.contains(&s))
+            .map(|s| {
+                let rel = node_pose.relative_to(&self.graph.poses[self.submaps[s].var]);
+                (rel.translation_norm(), s, rel)
+            })
+            .filter(|c| c.0 <= lc.max_distance)
+            .collect();
+        near.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for &(_, s, rel) in near.iter().take(lc.max_submaps_per_node) {
             let slot = &mut self.submaps[s];
             slot.candidates += 1;
             if !(slot.candidates - 1).is_multiple_of(lc.every_nth) {

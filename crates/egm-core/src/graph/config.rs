@@ -106,6 +106,12 @@ pub struct LoopClosureConfig {
     pub every_nth: usize,
     /// Points of the scan are thinned to one per square of this edge (m) for the search.
     pub voxel_size: f64,
+    /// Points farther than this from the laser (m) are left out of the search: the
+    /// rotation step is the angle that moves the farthest point by one cell, so long
+    /// beams make the search slow without adding much.
+    pub max_range: f64,
+    /// A node is searched against at most this many finished submaps, the nearest first.
+    pub max_submaps_per_node: usize,
     /// Standard deviations of an accepted closure (m, rad).
     pub sigma_xy: f64,
     pub sigma_theta: f64,
@@ -121,12 +127,14 @@ impl Default for LoopClosureConfig {
     fn default() -> Self {
         LoopClosureConfig {
             max_distance: 15.0,
-            linear_window: 5.0,
-            angular_window: 30f64.to_radians(),
+            linear_window: 3.0,
+            angular_window: 20f64.to_radians(),
             depth: 7,
             min_score: 0.55,
-            every_nth: 3,
+            every_nth: 5,
             voxel_size: 0.05,
+            max_range: 15.0,
+            max_submaps_per_node: 2,
             sigma_xy: 0.02,
             sigma_theta: 0.01,
             kernel: RobustKernel::Huber { delta: 2.0 },
@@ -151,8 +159,6 @@ pub struct OptimizerConfig {
     pub consecutive_sigma_theta: f64,
     /// Rounds of "optimise, switch off inconsistent closures" at most.
     pub rejection_rounds: usize,
-    /// Run the optimisation in a background thread while new scans are matched.
-    pub background: bool,
 }
 
 impl Default for OptimizerConfig {
@@ -165,7 +171,6 @@ impl Default for OptimizerConfig {
             consecutive_sigma_xy: 0.02,
             consecutive_sigma_theta: 0.01,
             rejection_rounds: 3,
-            background: false,
         }
     }
 }
@@ -348,6 +353,12 @@ impl GraphConfig {
             ));
         }
         count("loop_closure.every_nth", c.every_nth, 1_000_000)?;
+        pos("loop_closure.max_range", c.max_range)?;
+        count(
+            "loop_closure.max_submaps_per_node",
+            c.max_submaps_per_node,
+            1_000_000,
+        )?;
         nonneg("loop_closure.voxel_size", c.voxel_size)?;
         pos("loop_closure.sigma_xy", c.sigma_xy)?;
         pos("loop_closure.sigma_theta", c.sigma_theta)?;
