@@ -36,20 +36,18 @@ def test_graph_has_the_filters_methods_on_the_synthetic_drive():
     s = json.loads(slam.summary_json())
     assert s["backend"] == "graph" and s["nodes"] == nodes and s["scans"] == 600
     assert s["optimisations"] >= 1 and s["closures_found"] >= 0
-    cfg = json.loads(slam.config_json())
-    assert cfg["submap"]["nodes_per_submap"] > 0
+    assert slam.config()["submap"]["nodes_per_submap"] > 0
 
 
 def test_graph_config_errors_name_the_field():
     with pytest.raises(ValueError, match="loop_closure.min_score"):
-        Slam("graph", config='{"loop_closure": {"min_score": 2}}')
+        Slam("graph", config={"loop_closure": {"min_score": 2}})
     with pytest.raises(ValueError, match="unknown field"):
-        Slam("graph", config='{"loop_closure": {"min_scor": 0.5}}')
+        Slam("graph", config={"loop_closure": {"min_scor": 0.5}})
     with pytest.raises(ValueError, match="particles"):
         Slam("graph", particles=0)
-    slam = Slam("graph")
     with pytest.raises(ValueError, match="angle_increment"):
-        slam.update((0, 0, 0), np.ones(10, np.float32), -1.0, 0.0, 10.0, 0.0)
+        Slam("graph").update((0, 0, 0), egm_py.LaserScan(np.ones(10, np.float32), -1.0, 0.0))
 
 
 def _walk(tmp_path, n=80):
