@@ -1,10 +1,12 @@
 //! Criterion benchmarks of navigation: one AMCL update (500 particles), A* and Dijkstra on a
-//! 400 × 400 costmap, one obstacle-layer update (re-inflation included), one DWA step.
+//! 400 × 400 costmap, one obstacle-layer update (re-inflation included), one DWA step, one
+//! whole navigator period (costmap update, path check, DWA, goal policy).
 use criterion::{criterion_group, criterion_main, Criterion};
 use egm_core::grid::OccupancyMap;
 use egm_core::localization::{Amcl, AmclConfig};
 use egm_core::planning::{
-    Costmap, CostmapConfig, Dwa, DwaConfig, GlobalPlanner, GlobalPlannerConfig, PlannerAlgorithm,
+    Costmap, CostmapConfig, Dwa, DwaConfig, GlobalPlanner, GlobalPlannerConfig, NavScans,
+    Navigator, NavigatorConfig, PlannerAlgorithm,
 };
 use egm_core::{LaserScan, Pose2};
 use std::hint::black_box;
@@ -171,6 +173,30 @@ fn bench(c: &mut Criterion) {
             )
         })
     });
+
+    // One navigator period on the same map and scan, the goal across the office: after
+    // the first plan it checks the path, runs DWA and the goal policy; every replan_period
+    // (3 s of the navigator's clock, 30 periods at 10 Hz) it plans again.
+    let mut nav = Navigator::new(&map, NavigatorConfig::default()).expect("navigator");
+    nav.set_goal(g.x, g.y).expect("goal");
+    let mut now = 0.0;
+    c.bench_function("navigator_step_400x400", |b| {
+        b.iter(|| {
+            now += 0.1;
+            black_box(
+                nav.step(&truth, (0.3, 0.0), &NavScans::main(&scan), now)
+                    .expect("step"),
+            )
+        })
+    });
+    let cpu = nav.cpu();
+    println!(
+        "navigator_step: cpu costmap {:.3} s, planning {:.3} s, control {:.3} s; {} plans",
+        cpu.costmap,
+        cpu.planning,
+        cpu.control,
+        nav.stats().replans
+    );
 }
 
 criterion_group! {

@@ -113,40 +113,6 @@ def test_cli_reports_bad_mapper(tmp_path, capsys):
     assert "mapper" in capsys.readouterr().err
 
 
-def test_free_prefix_stops_short_of_a_blockage():
-    """A path cut by an obstacle is kept up to 0.3 m before the obstacle's inscribed ring."""
-    from egm_py.mission import _free_prefix
-
-    res = 0.05
-    grid = np.zeros((60, 100), dtype=np.float32)  # 5 × 3 m, free
-    grid[25:35, 60:64] = 1.0  # a person-sized blob at x 3.0–3.2, y 1.25–1.75
-    cm = _egm.Costmap(grid, res)
-    xs = np.arange(0.5, 4.5, res)
-    path = np.column_stack([xs, np.full_like(xs, 1.5), np.zeros_like(xs)])
-    first = next(i for i, x in enumerate(xs) if cm.cost_at(x, 1.5) >= 253)
-    kept = _free_prefix(cm, path, 0.3)
-    assert kept is not None and 2 <= len(kept) < first
-    assert xs[first] - kept[-1, 0] >= 0.3 - 1e-9
-    assert not _egm.path_blocked(cm, kept)
-    assert np.array_equal(_free_prefix(cm, path[:first], 0.3), path[:first])  # free: whole
-    assert _free_prefix(cm, path[first - 2 :], 0.3) is None  # too close: nothing left
-
-
-def test_low_band_keeps_only_what_the_main_scan_misses():
-    from egm_py.mission import unseen_by_main
-
-    nan = np.nan
-    # A foot (the LiDAR sees the leg 2 cm off), a lamp base 0.13 m before its pole, a low
-    # return where the main scan has none, a bin without a low return.
-    low = np.array([1.00, 1.00, 0.90, 1.20], dtype=np.float32)
-    main = np.array([1.02, 1.13, nan, 2.0], dtype=np.float32)
-    low[3] = nan
-    out = unseen_by_main(low, main, 0.08)
-    assert out.dtype == np.float32
-    np.testing.assert_array_equal(np.isnan(out), [True, False, False, True])
-    np.testing.assert_allclose(out[1:3], [1.00, 0.90])
-
-
 def test_the_reference_path_keeps_its_clearance_from_the_true_geometry():
     w = World.from_file(str(scenario_path("complex")), setup="none", seed=0)
     r = w.robot_size[0]
@@ -171,9 +137,9 @@ def test_the_reference_path_keeps_its_clearance_from_the_true_geometry():
 
 @pytest.mark.parametrize("setup", ["AS", "FB_L"])
 def test_cameras_free_a_ghost_in_the_saved_map_and_nothing_real(setup):
-    from egm_py.mission import Fusion
+    from egm_py.mission import fusion_views
 
-    cfg = MissionConfig(scenario="complex", setup=setup)
+    cfg = MissionConfig(scenario="complex", setup=setup, low_band=None)
     w = World.from_file(str(scenario_path("complex")), setup=setup, seed=1)
     r, h = w.robot_size
     # The saved map: the true footprints in the robot's band, and a ghost of a person who
@@ -197,16 +163,16 @@ def test_cameras_free_a_ghost_in_the_saved_map_and_nothing_real(setup):
     freed = 0
     for pose in poses:
         w.teleport(*pose)
-        fusion = Fusion((0.05, h + 0.05), cfg.camera_range, None, cfg.low_range)
+        fusion = fusion_views((0.05, h + 0.05), cfg)
         for _ in range(3):
             w.step(0.0, 0.0, 0.1)
-            fusion.odometry(w.time, w.odom_pose)
+            fusion.add_odometry(w.time, w.odom_pose)
             fusion.feed(w.read_sensors())
-        cams = fusion.merge_cameras(w.time)
+        fusion.merge(w.time)
         if setup == "FB_L":
-            assert cams is None  # no camera: nothing may free the map
+            assert fusion.full_view() is None  # no camera: nothing may free the map
             continue
-        amin, ainc, ranges = fusion.full_view(cams)
+        amin, ainc, ranges = fusion.full_view()
         freed += cm.clear_static(
             ranges,
             amin,

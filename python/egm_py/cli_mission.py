@@ -13,8 +13,8 @@ import numpy as np
 
 from egm_py.mission import (
     MODULES,
+    RANGE_MAX,
     REFERENCE_CLEARANCE,
-    Fusion,
     Mission,
     MissionConfig,
     PhaseResult,
@@ -252,7 +252,7 @@ def run_mission(args) -> int:
             seed=cfg.seed,
             robot_radius=0.27,
             range_min=0.05,
-            range_max=Fusion.RANGE_MAX,
+            range_max=RANGE_MAX,
         )
     mission = Mission(cfg, out, log=log, recorder=rec)
     log(f"phase 1: mapping {cfg.scenario} with {cfg.mapper}, setup {cfg.setup}")

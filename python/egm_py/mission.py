@@ -81,7 +81,7 @@ class MissionConfig:
     #: In phase 2 the cameras' main-band scan frees saved-map cells it sees empty (a person
     #: who stood still while the robot mapped) beyond this (m), where the cameras see
     #: the robot's whole height: their top row looks 2.3° up, so 1.1 m is in view from
-    #: 2.75 m out at 24° off the axis (`Fusion.FULL_VIEW_HALF_ANGLE`), plus 0.2 m from
+    #: 2.75 m out at 24° off the axis (`FusionViewsConfig::full_view_half_angle`), plus 0.2 m from
     #: base_link. None = off.
     static_clear_from: float | None = 3.1
     #: ... freeing only cells that lie this far (m) from every return of that scan: AMCL's
@@ -255,148 +255,26 @@ def overlap_ratio(particles: np.ndarray, truth, radius: float = 0.5) -> float:
     return float(np.mean(d <= radius)) if len(d) else math.nan
 
 
-class Fusion:
-    """Every LiDAR scan and camera cloud of the world -> one 360° scan in base_link (the
-    costmap's source 0, SLAM, AMCL, DWA), plus two camera-only scans for the costmap's own
-    sources: the main band (source 2) and the low band below the LiDARs' and the main
-    band's reach (source 1)."""
-
-    RANGE_MAX = 25.0
-    #: Bearings (rad) off a camera's axis where its image spans every height, from the
-    #: floor to its top row: that row (2.3° up; pitch 20°, 58° × 45° view) reaches 27.2° off
-    #: the axis, the lower rows farther. Beyond it a bin holds only the floor nearby and
-    #: reads "nothing in the band" (+inf) without having looked at the band. 24° leaves a
-    #: bin and the 0.2 m between the camera and base_link.
-    FULL_VIEW_HALF_ANGLE = math.radians(24.0)
-
-    def __init__(self, band: tuple[float, float], camera_range: float, low_band, low_range):
-        cfg = {"range_min": 0.05, "range_max": self.RANGE_MAX}
-        # A camera's "nothing within 4.5 m" where a LiDAR beam dropped out reads NaN in the
-        # merged scan (the merger's default), not +inf: SLAM must not clear through walls.
-        self.merger = _egm.ScanMerger(cfg)
-        self.low = _egm.ScanMerger({"range_min": 0.05, "range_max": low_range})
-        # The cameras' main band alone: the costmap's camera source, whose marks (a torso
-        # over legs, a desk top) the LiDARs' rays below them cannot clear.
-        self.cams = _egm.ScanMerger({"range_min": 0.05, "range_max": camera_range})
-        self.camera_yaws: list[float] = []
-        self._fan: tuple[tuple, np.ndarray] | None = None  # (scan layout, full-view bins)
-        self.has_camera = False
-        self.has_lidar = False
-        self.band = band
-        self.camera_range = camera_range
-        self.low_band = low_band
-        self.low_range = low_range
-        self.known: set[str] = set()
-        self.last_odom = -math.inf
-
-    def _register(self, r: dict) -> None:
-        sid = r["sensor"]
-        if r["type"] == "lidar":
-            self.has_lidar = True
-            self.merger.add_laser_sensor(sid, dict(r["mount"]), timeout=0.5)
-        else:
-            self.has_camera = True
-            proj = {
-                "min_height": self.band[0],
-                "max_height": self.band[1],
-                "range_max": self.camera_range,
-            }
-            self.merger.add_cloud_sensor(sid, dict(r["mount"]), proj, timeout=0.5)
-            self.cams.add_cloud_sensor(sid, dict(r["mount"]), proj, timeout=0.5)
-            self.camera_yaws.append(r["mount"]["yaw"])
-            self._fan = None
-            if self.low_band is not None:
-                low = {
-                    "min_height": self.low_band[0],
-                    "max_height": self.low_band[1],
-                    "range_max": self.low_range,
-                }
-                self.low.add_cloud_sensor(sid, dict(r["mount"]), low, timeout=0.5)
-        self.known.add(sid)
-
-    def odometry(self, stamp: float, pose) -> None:
-        if stamp > self.last_odom:
-            self.merger.add_odometry(stamp, *pose)
-            self.low.add_odometry(stamp, *pose)
-            self.cams.add_odometry(stamp, *pose)
-            self.last_odom = stamp
-
-    def feed(self, readings: list[dict]) -> None:
-        for r in readings:
-            if r["sensor"] not in self.known:
-                self._register(r)
-            self.odometry(r["stamp"], r["odom_pose"])
-            if r["type"] == "lidar":
-                self.merger.add_scan(
-                    r["sensor"],
-                    r["ranges"],
-                    r["stamp"],
-                    r["angle_min"],
-                    r["angle_increment"],
-                    r["range_min"],
-                    r["range_max"],
-                )
-            else:
-                self.merger.add_cloud(r["sensor"], r["points"], r["stamp"])
-                self.cams.add_cloud(r["sensor"], r["points"], r["stamp"])
-                if self.low_band is not None:
-                    self.low.add_cloud(r["sensor"], r["points"], r["stamp"])
-
-    def merge(self, now: float):
-        """The merged 360° scan: (angle_min, angle_increment, ranges)."""
-        return self.merger.merge(now)
-
-    def merge_cameras(self, now: float):
-        """The cameras' main-band scan alone (same layout), or None without cameras."""
-        return self.cams.merge(now) if self.has_camera else None
-
-    def full_view(self, cams):
-        """`cams` (from `merge_cameras`) with NaN outside `FULL_VIEW_HALF_ANGLE` of every
-        camera's axis: the only scan that may free saved-map cells. Where fields of view
-        overlap, a bin holds the nearest return of all cameras, never farther than the
-        one whose full view it lies in."""
-        amin, ainc, ranges = cams
-        layout = (amin, ainc, len(ranges))
-        if self._fan is None or self._fan[0] != layout:
-            bearings = amin + ainc * np.arange(len(ranges))
-            inside = np.zeros(len(ranges), dtype=bool)
-            for yaw in self.camera_yaws:
-                off = (bearings - yaw + math.pi) % (2 * math.pi) - math.pi
-                inside |= np.abs(off) <= self.FULL_VIEW_HALF_ANGLE
-            self._fan = (layout, inside)
-        return amin, ainc, np.where(self._fan[1], ranges, np.float32(np.nan))
-
-    #: A low-band return within this distance (m) of the main scan's return in its bin is
-    #: something the main scan sees too (a leg, a wall): left to the main source.
-    LOW_SEEN_BY_MAIN = 0.08
-
-    def merge_low(self, now: float, main_ranges=None):
-        """The cameras' low-band scan (same layout), or None without cameras. With the main
-        merged scan's `main_ranges`, only what the main scan misses stays (a lamp base under
-        its pole's reading, not a person's feet): the low source cannot clear near the
-        robot, so marks there would outlive people who walk on."""
-        if not (self.has_camera and self.low_band is not None):
-            return None
-        amin, ainc, low = self.low.merge(now)
-        if main_ranges is not None:
-            low = unseen_by_main(low, main_ranges, self.LOW_SEEN_BY_MAIN)
-        return amin, ainc, low
+#: Range limit (m) of the merged 360° scan.
+RANGE_MAX = 25.0
 
 
-def unseen_by_main(low: np.ndarray, main: np.ndarray, tol: float) -> np.ndarray:
-    """`low` with NaN where the main scan has a return within `tol` of it (same bins)."""
-    with np.errstate(invalid="ignore"):  # inf - inf: no return in both, nothing to keep
-        seen = np.abs(low - main) <= tol
-    return np.where(seen, np.float32(np.nan), low).astype(low.dtype)
-
-
-def scan_points(pose, angle_min, angle_inc, ranges, max_range) -> np.ndarray:
-    """Finite returns within `max_range` as map points (M, 2)."""
-    a = angle_min + angle_inc * np.arange(len(ranges))
-    ok = np.isfinite(ranges) & (ranges < max_range)
-    r = ranges[ok].astype(np.float64)
-    a = a[ok] + pose[2]
-    return np.column_stack([pose[0] + r * np.cos(a), pose[1] + r * np.sin(a)])
+def fusion_views(band: tuple[float, float], cfg: MissionConfig) -> _egm.FusionViews:
+    """Every LiDAR scan and camera cloud of the world -> the named views of a tick (Rust's
+    `FusionViews`, each cloud projected once per band): the full 360° scan (SLAM, AMCL, the
+    costmap's source 0, DWA), the cameras' main `band` alone (source 2), their low band
+    minus what the full scan sees (source 1) and the cameras' scan within the fans where
+    they see the robot's whole height (static clearing). See docs/concepts.md."""
+    return _egm.FusionViews(
+        {
+            "range_min": 0.05,
+            "range_max": RANGE_MAX,
+            "camera_band": list(band),
+            "camera_range": cfg.camera_range,
+            "low_band": None if cfg.low_band is None else list(cfg.low_band),
+            "low_range": cfg.low_range,
+        }
+    )
 
 
 def _line_free(costs: np.ndarray, origin, res: float, a, b, step: float | None = None) -> bool:
@@ -412,24 +290,6 @@ def _line_free(costs: np.ndarray, origin, res: float, a, b, step: float | None =
     if cols.min() < 0 or rows.min() < 0 or cols.max() >= w or rows.max() >= h:
         return False
     return bool((costs[rows, cols] < 253).all())
-
-
-def _free_prefix(costmap, path: np.ndarray, stop_short: float) -> np.ndarray | None:
-    """`path` up to `stop_short` (m, along it) before its first pose in lethal or inscribed
-    space (unknown counts as free, as for the planner; inscribed poses at its start, where
-    the robot escapes the margin it stands in, do not count); None when that leaves
-    nothing."""
-    costs = [costmap.cost_at(x, y) for x, y, _ in path]
-    lead = next((i for i, c in enumerate(costs) if c != 253), len(costs))
-    k = next(
-        (i for i, c in enumerate(costs) if i >= lead and (c is None or 253 <= c < 255)),
-        None,
-    )
-    if k is None:
-        return path
-    along = np.r_[0.0, np.cumsum(np.hypot(*np.diff(path[: k + 1, :2], axis=0).T))]
-    keep = int(np.searchsorted(along, along[-1] - stop_short, side="right"))
-    return path[:keep] if keep >= 2 else None
 
 
 # The reference path keeps the robot's disc this far (m) from every true footprint, on a
@@ -520,49 +380,68 @@ class Mission:
         wps = list(world.waypoints)
         return wps[: self.cfg.waypoints] if self.cfg.waypoints else wps
 
-    def _dwa(self, robot_radius: float) -> _egm.Dwa:
-        return _egm.Dwa(
-            json.dumps(
-                {
-                    "max_vel_x": self.cfg.max_speed,
-                    "acc_lim_x": 1.0,  # the simulated base's limits
-                    "acc_lim_theta": 2.0,
-                    "max_vel_theta": 1.0,
-                    "sim_period": self.dt,
-                    "xy_goal_tolerance": min(0.15, self.cfg.goal_tolerance),
-                    "yaw_goal_tolerance": math.pi,  # waypoints have no heading
-                    # The raw scan check: keep 4 cm beyond the footprint; a robot found
-                    # inside that margin (a localization jump beside a corner) may drive
-                    # out of it, never nearer than 1 cm (the mask's cells).
-                    "robot_radius": robot_radius + 0.04,
-                    "footprint_radius": robot_radius + 0.01,
-                    # Turn on the spot onto a path that starts behind or beside the robot
-                    # (after a waypoint, a wait or a recovery) instead of driving a loop.
-                    "rotate_to_path": math.pi / 4,
-                }
-            )
-        )
+    def _navigator(self, world: World, grid, res: float, origin, clear_static: bool):
+        """The Rust navigator (costmap on `grid`, A*, DWA, recovery, goal policy) with the
+        mission's settings. `clear_static`: the static layer is a saved map, which the
+        cameras may correct (`static_clear_from`)."""
+        cfg = self.cfg
+        r = world.robot_size[0]
+        limits = world.robot_limits
+        config = {
+            "costmap": self._costmap_fields(r),
+            # A person standing on the waypoint makes the goal cell inscribed: plan to the
+            # free cell nearest the goal within this distance (m; navfn's
+            # default_tolerance) and wait there until the goal is free.
+            "planner": {"goal_tolerance": 1.0},
+            "dwa": {
+                "max_vel_x": cfg.max_speed,
+                "acc_lim_x": limits["max_acc_v"],  # the base's own limits
+                "acc_lim_theta": limits["max_acc_w"],
+                "max_vel_theta": 1.0,
+                "sim_period": self.dt,
+                "xy_goal_tolerance": min(0.15, cfg.goal_tolerance),
+                "yaw_goal_tolerance": math.pi,  # waypoints have no heading
+                # The raw scan check: keep 4 cm beyond the footprint; a robot found inside
+                # that margin (a localization jump beside a corner) may drive out of it,
+                # never nearer than 1 cm (the mask's cells).
+                "robot_radius": r + 0.04,
+                "footprint_radius": r + 0.01,
+                # Turn on the spot onto a path that starts behind or beside the robot
+                # (after a waypoint, a wait or a recovery) instead of driving a loop.
+                "rotate_to_path": math.pi / 4,
+            },
+            "recovery": {"progress_timeout": 8.0, "footprint_radius": r + 0.02},
+            "replan_period": cfg.replan_period,
+            "goal_tolerance": cfg.goal_tolerance,
+            "dwa_scan_range": cfg.dwa_scan_range,
+            "low_clear_from": cfg.low_clear_from,
+            "static_clear_from": cfg.static_clear_from if clear_static else None,
+            "static_clear_margin": cfg.static_clear_margin,
+        }
+        return _egm.Navigator(grid, res, origin, config)
 
     @staticmethod
     def _costmap_config(robot_radius: float) -> str:
-        return json.dumps(
-            {
-                # The footprint plus a padding for the 5 cm cells (ROS footprint_padding);
-                # DWA checks the raw scan with a wider margin. (+0.08 closed the east
-                # room's 0.85 m passage to 15 cm.)
-                "robot_radius": robot_radius + 0.03,
-                # costmap_2d's inflation (0.55 m for this base, factor 10): paths keep to
-                # the middle of a passage without bowing round furniture. The wider band
-                # used before (r + 0.45 m, factor 6) drove 0.95 m further in the complex
-                # office (median of 30 paired seeds), 0.5 m in the others, and kept no
-                # goal or collision more (docs/concepts.md).
-                "inflation_radius": robot_radius + 0.28,
-                "cost_scaling_factor": 10.0,
-                # See people early enough to replan around them.
-                "obstacle_range": 4.0,
-                "raytrace_range": 5.0,
-            }
-        )
+        return json.dumps(Mission._costmap_fields(robot_radius))
+
+    @staticmethod
+    def _costmap_fields(robot_radius: float) -> dict:
+        return {
+            # The footprint plus a padding for the 5 cm cells (ROS footprint_padding);
+            # DWA checks the raw scan with a wider margin. (+0.08 closed the east
+            # room's 0.85 m passage to 15 cm.)
+            "robot_radius": robot_radius + 0.03,
+            # costmap_2d's inflation (0.55 m for this base, factor 10): paths keep to
+            # the middle of a passage without bowing round furniture. The wider band
+            # used before (r + 0.45 m, factor 6) drove 0.95 m further in the complex
+            # office (median of 30 paired seeds), 0.5 m in the others, and kept no
+            # goal or collision more (docs/concepts.md).
+            "inflation_radius": robot_radius + 0.28,
+            "cost_scaling_factor": 10.0,
+            # See people early enough to replan around them.
+            "obstacle_range": 4.0,
+            "raytrace_range": 5.0,
+        }
 
     def _classify_contacts(self, seg: Segment, contacts) -> None:
         """A contact counts as a collision when the robot was translating (commanded or
@@ -582,51 +461,22 @@ class Mission:
 
     # ----- the control loop shared by both phases -----
     def _drive(
-        self,
-        world: World,
-        phase: str,
-        locate,
-        update_filter,
-        costmap,
-        goals,
-        cpu,
-        estimate=None,
-        clear_static: bool = False,
+        self, world: World, phase: str, locate, update_filter, nav, goals, cpu, estimate=None
     ):
-        """Drives through `goals`; `locate()` gives the pose the robot steers by,
-        `update_filter(odom, scan, now)` runs SLAM or AMCL (and records errors), `estimate()`
-        the filter's pose for the logs (default: `locate`). `clear_static`: the costmap's
-        static layer is a saved map, which the cameras may correct (`static_clear_from`)."""
+        """Drives through `goals` with the navigator `nav`; `locate()` gives the pose the
+        robot steers by, `update_filter(world, ranges, amin, ainc, now, seg)` runs SLAM or
+        AMCL (and records errors), `estimate()` the filter's pose for the logs (default:
+        `locate`). A tick: sensors -> fusion -> localization -> `nav.step` -> `world.step`."""
         estimate = estimate or locate
         cfg = self.cfg
-        clear_static = clear_static and cfg.static_clear_from is not None
-        r_robot = world.robot_size[0]
-        fusion = Fusion(self._band(world), cfg.camera_range, cfg.low_band, cfg.low_range)
-        dwa = self._dwa(r_robot)
-        recovery = _egm.Recovery(
-            json.dumps({"progress_timeout": 8.0, "footprint_radius": r_robot + 0.02})
-        )
-        # A person standing on the waypoint makes the goal cell inscribed: plan to the free
-        # cell nearest the goal within this distance (m; navfn's default_tolerance) and wait
-        # there, replanning every tick, until the goal is free. The segment still needs the
-        # goal itself.
-        occupied_goal_tolerance = 1.0
-        occupied_goal_clear_period = 4.0
-        # ... and counts as reached only this much (m) inside the goal tolerance by the
-        # estimate, which may be ~0.1 m off (else the truth often lies just outside).
-        occupied_goal_margin = 0.1
-        # ... and DWA drives to within this (m) of the path's end (the free edge), not
-        # within its usual goal tolerance, which stops it up to 0.15 m further out.
-        occupied_goal_approach = 0.05
-        free_goal_approach = json.loads(dwa.config_json())["xy_goal_tolerance"]
-        blocked_stop_short = 0.3
+        fusion = fusion_views(self._band(world), cfg)
         segments: list[Segment] = []
         reference = shortest_paths(world, goals)
         truth_log, est_log, self.cmd_log = [], [], []
         prev_odom = world.odom_pose
         prev_name = "home"
         vel = (0.0, 0.0)
-        dwa_approach = free_goal_approach
+        step_cpu = 0.0
         for gi, goal in enumerate(goals):
             seg = Segment(phase, gi, f"{prev_name}→P{gi}", goal)
             seg.shortest, seg._reference = path_length(reference[gi]), reference[gi]
@@ -634,16 +484,11 @@ class Mission:
             t_start = world.time
             contacts0 = len(world.contacts)
             n_cmd0 = len(self.cmd_log)
-            path = None
-            last_plan = -math.inf
-            dwa.reset()
-            recovery.reset()
-            rec_active = False
-            wait_since = None  # waiting next to an occupied goal since (s)
+            nav.set_goal(*goal)
             while True:
                 now = world.time
                 t0 = time.process_time()
-                fusion.odometry(now, world.odom_pose)
+                fusion.add_odometry(now, world.odom_pose)
                 fusion.feed(world.read_sensors())
                 amin, ainc, ranges = fusion.merge(now)
                 t1 = time.process_time()
@@ -658,112 +503,11 @@ class Mission:
                         phase, now, world.true_pose, est, world.odom_pose, (amin, ainc, ranges)
                     )
                 t2 = time.process_time()
-                costmap.update_scan(ranges, amin, ainc, Fusion.RANGE_MAX, pose)
-                cams = fusion.merge_cameras(now)
-                if cams is not None and fusion.has_lidar:  # else the merged scan is this
-                    costmap.update_scan(cams[2], cams[0], cams[1], cfg.camera_range, pose, source=2)
-                if cams is not None and clear_static:
-                    full = fusion.full_view(cams)
-                    seg.static_freed += costmap.clear_static(
-                        full[2],
-                        full[0],
-                        full[1],
-                        cfg.camera_range,
-                        pose,
-                        cfg.static_clear_from,
-                        cfg.static_clear_margin,
-                    )
-                low = fusion.merge_low(now, ranges)
-                if low is not None:
-                    costmap.update_scan(
-                        low[2],
-                        low[0],
-                        low[1],
-                        cfg.low_range,
-                        pose,
-                        source=1,
-                        clear_from=cfg.low_clear_from,
-                    )
-                gpose = (goal[0], goal[1], math.atan2(goal[1] - pose[1], goal[0] - pose[0]))
-                short = path is not None and math.dist(path[-1, :2], goal) > 1e-6
-                need = path is None or short or now - last_plan >= cfg.replan_period
-                if not need:
-                    k = int(np.argmin(np.hypot(path[:, 0] - pose[0], path[:, 1] - pose[1])))
-                    path = path[k:]
-                    need = _egm.path_blocked(costmap, path)
-                if need:
-                    try:
-                        path = _egm.plan(
-                            costmap, pose, gpose, "astar", goal_tolerance=occupied_goal_tolerance
-                        )
-                        seg.replans += 1
-                    except ValueError:
-                        # The goal is cut off (a person in a passage): keep the last path up
-                        # to just before the blockage and wait there, replanning every tick,
-                        # rather than stop dead and spin (the waiting below).
-                        if path is not None:
-                            path = _free_prefix(costmap, path, blocked_stop_short)
-                    last_plan = now
-                t3 = time.process_time()
-                cpu["planning"] += t3 - t2
-                # The plan ends short of the goal: someone stands on it or in the way.
-                ends_short = (
-                    path is not None and len(path) > 0 and math.dist(path[-1, :2], goal) > 1e-6
-                )
-                if path is not None and len(path) > 0:
-                    approach = occupied_goal_approach if ends_short else free_goal_approach
-                    if approach != dwa_approach:
-                        dwa.reconfigure(json.dumps({"xy_goal_tolerance": approach}))
-                        dwa.reset()  # releases a goal latched with the old tolerance
-                        dwa_approach = approach
-                    pts = scan_points(pose, amin, ainc, ranges, cfg.dwa_scan_range)
-                    v, w, status = dwa.step(costmap, pose, vel, path, pts)
-                else:
-                    v, w, status = 0.0, 0.0, "no_valid_trajectory"
-                t4 = time.process_time()
-                cpu["dwa"] += t4 - t3
-                # Within the goal tolerance by the estimate, with room for its error.
-                near_goal = math.dist(pose[:2], goal) <= cfg.goal_tolerance - occupied_goal_margin
-                if status == "goal_reached" and ends_short and near_goal:
-                    # Someone stands on the goal and the robot is as close as they allow,
-                    # well within the goal tolerance: the waypoint is reached (waiting would
-                    # make a person who waits for the robot wait for ever).
-                    seg.end = "goal_reached"
+                v, w, status = nav.step(pose, vel, fusion, now)
+                step_cpu += time.process_time() - t2
+                if status in ("goal_reached", "exhausted"):
+                    seg.end = status
                     break
-                if status == "goal_reached" and ends_short:
-                    # At the edge of whoever stands on the goal or in the way (the path ends
-                    # short of the goal): wait for them to leave (the
-                    # segment timeout bounds it; recovery stays idle, this is no fault), and
-                    # forget the scan obstacles now and then in case it is a ghost.
-                    v, w = 0.0, 0.0
-                    wait_since = now if wait_since is None else wait_since
-                    if now - wait_since >= occupied_goal_clear_period:
-                        costmap.clear_obstacles()
-                        wait_since = now
-                elif status == "goal_reached":
-                    seg.end = "goal_reached"
-                    break
-                else:
-                    wait_since = None
-                kind, rv, rw, behavior = recovery.update(now, pose, status, costmap)
-                if kind == "command" and not rec_active and near_goal:
-                    # No progress for the recovery's timeout, within the goal tolerance by
-                    # the estimate (with room for its error): as near as the local planner
-                    # gets (a walker waiting beside the goal). The robot stands: reached.
-                    seg.end = "goal_reached"
-                    break
-                if kind == "command":
-                    v, w = rv, rw
-                    if not rec_active:
-                        seg.recoveries += 1
-                    rec_active = True
-                elif kind == "finished":
-                    path, rec_active = None, False
-                elif kind == "exhausted":
-                    seg.end = "exhausted"  # every behaviour tried: give the goal up
-                    break
-                else:
-                    rec_active = False
                 if now - t_start > cfg.segment_timeout:
                     seg.end = "timeout"
                     break
@@ -778,6 +522,9 @@ class Mission:
                 fwd = math.cos(math.atan2(odom[1] - prev_odom[1], odom[0] - prev_odom[0]) - odom[2])
                 vel = (math.copysign(d, fwd) / self.dt, wrap(odom[2] - prev_odom[2]) / self.dt)
                 prev_odom = odom
+            stats = nav.stats()
+            seg.replans, seg.recoveries = stats["replans"], stats["recoveries"]
+            seg.static_freed = stats["static_freed"]
             world.step(0.0, 0.0, self.dt)  # brake command between legs
             vel = (0.0, 0.0)
             prev_odom = world.odom_pose
@@ -798,6 +545,11 @@ class Mission:
                 f" overlap={seg.overlap_mean:.2f} collisions={seg.collisions} struck={seg.struck}"
                 + (f" freed={seg.static_freed}" if seg.static_freed else "")
             )
+        # The navigator's own CPU split: costmap + global planning, and the rest of the step
+        # (DWA, goal policy, recovery, the call itself).
+        split = nav.cpu()
+        cpu["planning"] += split["costmap"] + split["planning"]
+        cpu["dwa"] += step_cpu - split["costmap"] - split["planning"]
         return segments, np.asarray(truth_log), np.asarray(est_log)
 
     # ----- phase 1 -----
@@ -805,9 +557,8 @@ class Mission:
         cfg = self.cfg
         wall = time.perf_counter()
         world = self._world(cfg.seed)
-        r_robot = world.robot_size[0]
         grid, origin, res = world.occupancy(resolution=0.05)
-        costmap = _egm.Costmap(grid, res, origin, self._costmap_config(r_robot))
+        nav = self._navigator(world, grid, res, origin, clear_static=False)
         over = {"map_visit_limit": cfg.map_visit_limit}
         if cfg.setup == "LRFB_C":
             # Camera-only: a no-return bin means "nothing within the camera's range".
@@ -820,7 +571,7 @@ class Mission:
 
         def update(world, ranges, amin, ainc, now, seg):
             t = time.process_time()
-            if slam.update(world.odom_pose, ranges, amin, ainc, Fusion.RANGE_MAX, now, 0.05):
+            if slam.update(world.odom_pose, ranges, amin, ainc, RANGE_MAX, now, 0.05):
                 bx, by, _ = compose(home, slam.best_pose)
                 tx, ty, _ = world.true_pose
                 seg._err.append(math.hypot(bx - tx, by - ty))
@@ -841,7 +592,7 @@ class Mission:
             "mapping",
             lambda w: w.true_pose,
             update,
-            costmap,
+            nav,
             self._goals(world),
             cpu,
             estimate=lambda w: compose(home, slam.best_pose),
@@ -882,8 +633,7 @@ class Mission:
         else:
             raise ValueError("run_navigation needs a map: run_mapping first")
         world = self._world(cfg.seed + 1)
-        r_robot = world.robot_size[0]
-        costmap = _egm.Costmap(grid, res, origin, self._costmap_config(r_robot))
+        nav = self._navigator(world, grid, res, origin, clear_static=True)
         if self.rec is not None:
             self.rec.map("navigation", 0.0, grid, res, origin)  # static: once
         amcl = _egm.Amcl(
@@ -922,7 +672,7 @@ class Mission:
         def update(world, ranges, amin, ainc, now, seg):
             t = time.process_time()
             odom = world.odom_pose
-            if amcl.update(odom, ranges, amin, ainc, Fusion.RANGE_MAX, 0.05, now):
+            if amcl.update(odom, ranges, amin, ainc, RANGE_MAX, 0.05, now):
                 est, _ = amcl.estimate()
                 state["map_odom"] = compose(est, inverse(odom))
                 seg._ovl.append(amcl.overlap_ratio(world.true_pose, 0.5))
@@ -935,7 +685,7 @@ class Mission:
             seg._err.append(math.hypot(p[0] - tp[0], p[1] - tp[1]))
 
         segments, truth, est = self._drive(
-            world, "navigation", locate, update, costmap, self._goals(world), cpu, clear_static=True
+            world, "navigation", locate, update, nav, self._goals(world), cpu
         )
         res = PhaseResult("navigation", segments, cpu, truth, est)
         res.wall_time = time.perf_counter() - wall

@@ -193,38 +193,34 @@ fn bad_inputs_are_errors() {
     }
 }
 
-/// The control loop of a mission: scan → costmap → replan if the path is blocked → DWA.
+/// The control loop of a mission, driven by the same [`Navigator`] as `egm mission`: scan →
+/// costmap → replan when the path is blocked → DWA → recovery.
 struct Loop {
     map: egm_core::grid::OccupancyMap,
-    cm: Costmap,
-    dwa: Dwa,
-    planner: GlobalPlanner,
-    path: Vec<Pose2>,
-    goal: Pose2,
+    nav: Navigator,
     robot: Robot,
     rng: ChaCha8Rng,
-    replans: usize,
+    t: f64,
 }
 
 impl Loop {
     fn new(map: egm_core::grid::OccupancyMap, start: Pose2, goal: Pose2) -> Self {
-        let cm = Costmap::from_map(&map, CostmapConfig::default()).expect("costmap");
-        let mut planner = GlobalPlanner::new(GlobalPlannerConfig::default()).expect("planner");
-        let path = planner.plan(&cm, &start, &goal).expect("plan").poses;
+        let mut nav = Navigator::new(&map, NavigatorConfig::default()).expect("navigator");
+        nav.set_goal(goal.x, goal.y).expect("goal");
         Loop {
             map,
-            cm,
-            dwa: Dwa::new(DwaConfig::default()).expect("dwa"),
-            planner,
-            path,
-            goal,
+            nav,
             robot: Robot::new(start),
             rng: ChaCha8Rng::seed_from_u64(3),
-            replans: 0,
+            t: 0.0,
         }
     }
 
-    fn step(&mut self, discs: &[Disc]) -> DwaStatus {
+    fn replans(&self) -> usize {
+        self.nav.stats().replans
+    }
+
+    fn step(&mut self, discs: &[Disc]) -> NavStatus {
         let scan = cast_scan(
             &self.map,
             &self.robot.pose,
@@ -234,36 +230,19 @@ impl Loop {
             0.005,
             &mut self.rng,
         );
-        self.cm
-            .update_obstacles(&scan, &self.robot.pose, &Pose2::IDENTITY)
-            .expect("costmap");
-        let closest = self
-            .path
-            .iter()
-            .enumerate()
-            .min_by(|a, b| dist(a.1, &self.robot.pose).total_cmp(&dist(b.1, &self.robot.pose)))
-            .map(|(i, _)| i)
-            .unwrap_or(0);
-        if first_blocked(&self.cm, &self.path, closest).is_some() {
-            if let Ok(p) = self.planner.plan(&self.cm, &self.robot.pose, &self.goal) {
-                self.path = p.poses;
-                self.replans += 1;
-            }
-        }
-        let pts = scan_points(&scan, &self.robot.pose);
         let cmd = self
-            .dwa
+            .nav
             .step(
-                &self.cm,
                 &self.robot.pose,
                 (self.robot.v, self.robot.w),
-                &self.path,
-                &pts,
+                &NavScans::main(&scan),
+                self.t,
             )
-            .expect("dwa");
-        let c = &self.dwa.config;
+            .expect("navigator");
+        let c = &self.nav.config().dwa;
         self.robot
             .apply(cmd.v, cmd.w, DT, c.acc_lim_x, c.acc_lim_theta);
+        self.t += DT;
         cmd.status
     }
 }
@@ -292,7 +271,7 @@ fn resumes_when_the_person_walks_away() {
                 waited += 1;
             }
         }
-        if status == DwaStatus::GoalReached {
+        if status == NavStatus::GoalReached {
             reached = true;
             break;
         }
@@ -324,12 +303,12 @@ fn replans_around_a_person_standing_on_the_path() {
     for _ in 0..1200 {
         let status = l.step(&[person]);
         min_gap = min_gap.min(dist(&l.robot.pose, &Pose2::new(person.x, person.y, 0.0)) - person.r);
-        if status == DwaStatus::GoalReached {
+        if status == NavStatus::GoalReached {
             reached = true;
             break;
         }
     }
-    assert!(l.replans >= 1, "the blocked path was replanned");
+    assert!(l.replans() >= 1, "the blocked path was replanned");
     assert!(
         reached,
         "reached the goal around the person; at {:?}",

@@ -16,7 +16,10 @@ use pyo3::types::{PyDict, PyList};
 use std::sync::Mutex;
 
 /// A dict (or None) as JSON text, for serde on the Rust side.
-fn dict_json(py: Python<'_>, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<String>> {
+pub(crate) fn dict_json(
+    py: Python<'_>,
+    obj: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Option<String>> {
     match obj {
         None => Ok(None),
         Some(o) if o.is_none() => Ok(None),
@@ -55,7 +58,7 @@ fn filter_configs(py: Python<'_>, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Ve
 
 /// A mounting pose from `(x, y, yaw)`, `(x, y, z, roll, pitch, yaw)` or a dict with those
 /// keys (missing ones are 0). Finiteness is checked by the Rust side, naming the field.
-fn mount_of(obj: &Bound<'_, PyAny>) -> PyResult<Pose3> {
+pub(crate) fn mount_of(obj: &Bound<'_, PyAny>) -> PyResult<Pose3> {
     if let Ok(d) = obj.cast::<PyDict>() {
         let mut p = Pose3::default();
         for (k, v) in d.iter() {
@@ -110,12 +113,12 @@ fn mount_of(obj: &Bound<'_, PyAny>) -> PyResult<Pose3> {
 }
 
 /// An (n, 3) point array, float32 or float64 (anything else is converted to float64).
-enum Points<'py> {
+pub(crate) enum Points<'py> {
     F32(PyReadonlyArray2<'py, f32>),
     F64(PyReadonlyArray2<'py, f64>),
 }
 
-fn points_of<'py>(py: Python<'py>, obj: &Bound<'py, PyAny>) -> PyResult<Points<'py>> {
+pub(crate) fn points_of<'py>(py: Python<'py>, obj: &Bound<'py, PyAny>) -> PyResult<Points<'py>> {
     let np = py.import("numpy")?;
     let arr = if obj.cast::<PyUntypedArray>().is_ok() {
         obj.clone()
@@ -219,7 +222,7 @@ fn project_cloud<'py>(
     scan_dict(py, &scan)
 }
 
-fn ranges_of<'py>(
+pub(crate) fn ranges_of<'py>(
     py: Python<'py>,
     obj: &Bound<'py, PyAny>,
 ) -> PyResult<PyReadonlyArray1<'py, f32>> {

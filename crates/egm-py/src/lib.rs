@@ -6,8 +6,10 @@ use pyo3::prelude::*;
 mod errors;
 mod fusion;
 mod nav;
+mod navigator;
 mod sim;
 mod slam;
+mod views;
 
 #[pymodule]
 fn _egm(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -17,5 +19,7 @@ fn _egm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     fusion::register(m)?;
     sim::register(m)?;
     nav::register(m)?;
+    views::register(m)?;
+    navigator::register(m)?;
     Ok(())
 }

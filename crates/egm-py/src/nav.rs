@@ -37,7 +37,7 @@ fn to_json<T: Serialize>(t: &T) -> PyResult<String> {
 }
 
 /// An [`OccupancyMap`] from a (H, W) float32 or float64 array.
-fn map_of(
+pub(crate) fn map_of(
     grid: &Bound<'_, PyAny>,
     resolution: f64,
     origin: (f64, f64, f64),
@@ -549,7 +549,7 @@ impl PyDwa {
     }
 }
 
-fn behavior_name(b: RecoveryBehavior) -> &'static str {
+pub(crate) fn behavior_name(b: RecoveryBehavior) -> &'static str {
     match b {
         RecoveryBehavior::ClearCostmap => "clear_costmap",
         RecoveryBehavior::Rotate => "rotate",

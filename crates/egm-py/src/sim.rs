@@ -183,6 +183,19 @@ impl PyWorld {
         (r.radius, r.height)
     }
 
+    /// The base's limits as a dict: max_v (m/s), max_w (rad/s), max_acc_v (m/s²),
+    /// max_acc_w (rad/s²); a controller's dynamic window takes them from here.
+    #[getter]
+    fn robot_limits<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let r = &self.inner.config().robot;
+        let d = PyDict::new(py);
+        d.set_item("max_v", r.max_v)?;
+        d.set_item("max_w", r.max_w)?;
+        d.set_item("max_acc_v", r.max_acc_v)?;
+        d.set_item("max_acc_w", r.max_acc_w)?;
+        Ok(d)
+    }
+
     /// Every part as a dict: object, type, part, z_min, z_max, outline ((k, 2) array),
     /// moving, appear_at, solid (collides with the robot). Lowest tops first.
     fn parts<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {

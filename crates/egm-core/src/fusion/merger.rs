@@ -19,7 +19,9 @@
 use super::bins::AngleBins;
 use super::filters::{FilterChain, FilterConfig, ScanFilter};
 use super::odometry::{delta_between, Odometry};
-use super::projection::{check_mount, empty_scan, CloudProjector, CloudScalar, ProjectionConfig};
+use super::projection::{
+    check_mount, empty_scan, CloudProjector, CloudScalar, ProjectionConfig, ProjectionStats,
+};
 use super::status::{GarbageReason, InputVerdict, MergeStatus, SensorState, SensorStatus};
 use crate::error::{EgmError, Result};
 use crate::geometry::{Pose2, Pose3};
@@ -484,6 +486,55 @@ impl ScanMerger {
         if stats.invalid == stats.points {
             return Ok(slot.refuse(GarbageReason::AllNan));
         }
+        Ok(slot.accept())
+    }
+
+    /// [`Self::add_cloud`] for a cloud the caller projected already (`scan` in base_link,
+    /// `stats` from [`CloudProjector::project_into`] with this sensor's projection config and
+    /// mount): several mergers that share a height band then project each cloud once. The
+    /// same checks (stamp order, empty, size, all invalid) decide the verdict; `Err` for an
+    /// unknown id, a laser sensor, or a scan whose beam count is not the projection's.
+    pub fn add_projected(
+        &mut self,
+        id: &str,
+        scan: &LaserScan,
+        stats: ProjectionStats,
+    ) -> Result<InputVerdict> {
+        let k = self.slot_index(id)?;
+        let Some(projector) = self.slots[k].projector.as_ref() else {
+            return Err(EgmError::invalid(
+                "sensor id",
+                id,
+                "is a laser sensor: use add_scan",
+            ));
+        };
+        if scan.ranges.len() != projector.bins().n {
+            return Err(EgmError::ShapeMismatch {
+                what: format!("projected scan of sensor '{id}' (beams of its projection)"),
+                expected: projector.bins().n,
+                got: scan.ranges.len(),
+            });
+        }
+        self.slots[k].messages += 1;
+        if let Some(v) = self.check_stamp(k, scan.stamp) {
+            return Ok(v);
+        }
+        let slot = &mut self.slots[k];
+        if stats.points == 0 {
+            return Ok(slot.refuse(GarbageReason::EmptyCloud));
+        }
+        if let Some(expected) = slot.declared {
+            if stats.points != expected {
+                return Ok(slot.refuse(GarbageReason::Size {
+                    expected,
+                    got: stats.points,
+                }));
+            }
+        }
+        if stats.invalid == stats.points {
+            return Ok(slot.refuse(GarbageReason::AllNan));
+        }
+        slot.scan.clone_from(scan);
         Ok(slot.accept())
     }
 

@@ -11,7 +11,9 @@
 //! ```
 //! Typical use: register each sensor once with [`ScanMerger::add_sensor`], hand in data
 //! as it arrives ([`ScanMerger::add_scan`], [`ScanMerger::add_cloud`]), and call
-//! [`ScanMerger::merge`] at the output rate with an [`Odometry`] source.
+//! [`ScanMerger::merge`] at the output rate with an [`Odometry`] source. A mission's named
+//! views (the 360° scan, the cameras' band, the low band, the full-view fans) come from
+//! [`FusionViews`], which projects each cloud once per band.
 
 mod bins;
 pub mod filters;
@@ -19,6 +21,7 @@ mod merger;
 mod odometry;
 mod projection;
 mod status;
+mod views;
 
 pub use bins::{fast_atan2, AngleBins};
 pub use filters::{FilterChain, FilterConfig, ScanFilter};
@@ -28,3 +31,4 @@ pub use projection::{
     project_cloud, CloudProjector, CloudScalar, ProjectionConfig, ProjectionStats,
 };
 pub use status::{GarbageReason, InputVerdict, MergeStatus, SensorState, SensorStatus};
+pub use views::{FusedViews, FusionViews, FusionViewsConfig};

@@ -3,11 +3,12 @@
 //!
 //! A control period: `Costmap::update_obstacles` with the live scan → `path_blocked`? then
 //! `GlobalPlanner::plan` again → `Dwa::step` → `Recovery::update` (which may override the
-//! command) → cmd_vel.
+//! command) → cmd_vel. [`Navigator`] runs that period, with the goal policy, as one step.
 
 pub mod costmap;
 pub mod dwa;
 pub mod global;
+pub mod navigator;
 pub mod recovery;
 
 pub use costmap::{
@@ -17,5 +18,8 @@ pub use costmap::{
 pub use dwa::{Dwa, DwaCommand, DwaConfig, DwaStatus};
 pub use global::{
     first_blocked, path_blocked, plan, GlobalPlanner, GlobalPlannerConfig, Plan, PlannerAlgorithm,
+};
+pub use navigator::{
+    free_prefix, NavCommand, NavCpu, NavScans, NavStats, NavStatus, Navigator, NavigatorConfig,
 };
 pub use recovery::{Recovery, RecoveryBehavior, RecoveryConfig, RecoveryOutput};

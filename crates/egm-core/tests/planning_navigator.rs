@@ -1,0 +1,347 @@
+//! The Navigator's branches in closed loop with a simulated unicycle and ray-cast scans:
+//! replanning when the path is blocked, waiting at an occupied goal, the recovery
+//! behaviours up to giving the goal up, and the stuck-near-goal rule.
+
+mod nav_world;
+
+use egm_core::planning::*;
+use egm_core::{LaserScan, Pose2};
+use nav_world::*;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+const DT: f64 = 0.05;
+
+/// A navigator, the robot it drives and the world its scans come from.
+struct Sim {
+    map: egm_core::grid::OccupancyMap,
+    nav: Navigator,
+    robot: Robot,
+    rng: ChaCha8Rng,
+    t: f64,
+    statuses: Vec<NavStatus>,
+}
+
+impl Sim {
+    fn new(map: egm_core::grid::OccupancyMap, start: Pose2, cfg: NavigatorConfig) -> Self {
+        let nav = Navigator::new(&map, cfg).expect("navigator");
+        Sim {
+            map,
+            nav,
+            robot: Robot::new(start),
+            rng: ChaCha8Rng::seed_from_u64(5),
+            t: 0.0,
+            statuses: Vec::new(),
+        }
+    }
+
+    /// One period with the people `discs`; returns the navigator's command.
+    fn step(&mut self, discs: &[Disc]) -> NavCommand {
+        let scan = cast_scan(
+            &self.map,
+            &self.robot.pose,
+            360,
+            8.0,
+            discs,
+            0.005,
+            &mut self.rng,
+        );
+        self.step_scan(&scan)
+    }
+
+    fn step_scan(&mut self, scan: &LaserScan) -> NavCommand {
+        let cmd = self
+            .nav
+            .step(
+                &self.robot.pose,
+                (self.robot.v, self.robot.w),
+                &NavScans::main(scan),
+                self.t,
+            )
+            .expect("step");
+        let c = &self.nav.config().dwa;
+        self.robot
+            .apply(cmd.v, cmd.w, DT, c.acc_lim_x, c.acc_lim_theta);
+        self.t += DT;
+        self.statuses.push(cmd.status);
+        cmd
+    }
+
+    fn gap(&self, d: &Disc) -> f64 {
+        dist(&self.robot.pose, &Pose2::new(d.x, d.y, 0.0)) - d.r
+    }
+}
+
+/// The mission's settings for its 0.27 m base (`Mission._navigator`): the costmap's
+/// inscribed radius r + 0.03, DWA's raw-scan margin r + 0.04 (footprint r + 0.01), the
+/// base's acceleration limits, turning onto the path on the spot.
+fn config() -> NavigatorConfig {
+    let r = 0.27;
+    let mut cfg = NavigatorConfig::default();
+    cfg.costmap.robot_radius = r + 0.03;
+    cfg.costmap.inflation_radius = r + 0.28;
+    cfg.costmap.obstacle_range = 4.0;
+    cfg.costmap.raytrace_range = 5.0;
+    let d = &mut cfg.dwa;
+    d.max_vel_x = 0.5;
+    d.acc_lim_x = 1.0;
+    d.acc_lim_theta = 2.0;
+    d.sim_period = DT;
+    d.xy_goal_tolerance = 0.15;
+    d.yaw_goal_tolerance = std::f64::consts::PI; // waypoints have no heading
+    d.robot_radius = r + 0.04;
+    d.footprint_radius = r + 0.01;
+    d.rotate_to_path = Some(std::f64::consts::FRAC_PI_4);
+    cfg.recovery.progress_timeout = 8.0;
+    cfg.recovery.footprint_radius = r + 0.02;
+    cfg
+}
+
+#[test]
+fn a_person_stepping_onto_the_path_makes_it_replan() {
+    // Only the blocked path may replan: no periodic replanning.
+    let cfg = NavigatorConfig {
+        replan_period: 1000.0,
+        ..config()
+    };
+    let run = |with_person: bool| {
+        let mut s = Sim::new(room(8.0, 6.0, &[]), Pose2::new(1.0, 3.0, 0.0), cfg.clone());
+        s.nav.set_goal(7.0, 3.0).expect("goal");
+        let person = Disc {
+            x: 4.0,
+            y: 3.0,
+            r: 0.25,
+        };
+        let mut min_gap = f64::INFINITY;
+        for k in 0..1200 {
+            // The person steps onto the straight path after 2 s.
+            let discs: Vec<Disc> = (with_person && k >= 40)
+                .then_some(person)
+                .into_iter()
+                .collect();
+            let cmd = s.step(&discs);
+            if !discs.is_empty() {
+                min_gap = min_gap.min(s.gap(&person));
+            }
+            if cmd.status.is_final() {
+                return (cmd.status, s.nav.stats().replans, min_gap);
+            }
+        }
+        (NavStatus::Moving, s.nav.stats().replans, min_gap)
+    };
+    let (status, replans, _) = run(false);
+    assert_eq!(status, NavStatus::GoalReached);
+    assert_eq!(replans, 1, "one plan when nothing is in the way");
+    let (status, replans, min_gap) = run(true);
+    assert_eq!(status, NavStatus::GoalReached);
+    assert!(
+        replans >= 2,
+        "the blocked path was replanned ({replans} plans)"
+    );
+    assert!(min_gap > 0.27, "no contact: {min_gap:.3} m");
+}
+
+#[test]
+fn waits_at_an_occupied_goal_then_reaches_it_when_the_person_leaves() {
+    // The goal near the end of a dead-end corridor (1.4 m wide): with a person standing on
+    // it, the only free edge lies on the robot's side, 0.5 m out.
+    let mut s = Sim::new(room(8.0, 1.6, &[]), Pose2::new(1.0, 0.8, 0.0), config());
+    let goal = (7.45, 0.8);
+    s.nav.set_goal(goal.0, goal.1).expect("goal");
+    let person = Disc {
+        x: goal.0,
+        y: goal.1,
+        r: 0.2,
+    };
+    let mut waited = 0;
+    let mut final_status = None;
+    let mut closest_while_there = f64::INFINITY;
+    for k in 0..1600 {
+        let present = k < 500; // 25 s on the goal, then gone
+        let discs: Vec<Disc> = present.then_some(person).into_iter().collect();
+        let cmd = s.step(&discs);
+        if present {
+            closest_while_there = closest_while_there.min(s.gap(&person));
+            if cmd.status == NavStatus::Waiting {
+                waited += 1;
+                assert_eq!((cmd.v, cmd.w), (0.0, 0.0), "waits standing");
+                let end = *s.nav.path().last().expect("a path to the edge");
+                assert!(
+                    (end.x - goal.0).hypot(end.y - goal.1) > 0.3,
+                    "the path ends at the free edge: {end:?}"
+                );
+            }
+        }
+        if cmd.status.is_final() {
+            final_status = Some(cmd.status);
+            break;
+        }
+    }
+    assert!(waited > 100, "waited at the edge ({waited} periods)");
+    assert!(closest_while_there > 0.2, "{closest_while_there:.3} m");
+    assert_eq!(final_status, Some(NavStatus::GoalReached));
+    let d = (s.robot.pose.x - goal.0).hypot(s.robot.pose.y - goal.1);
+    assert!(d <= 0.16, "reached the goal itself once free: {d:.3} m");
+    assert!(
+        !s.statuses
+            .iter()
+            .any(|st| matches!(st, NavStatus::Recovering(_))),
+        "waiting is no fault: no recovery"
+    );
+}
+
+/// A scan whose every beam returns at `r` (m): a ring of obstacles round the robot.
+fn ring(r: f32) -> LaserScan {
+    LaserScan {
+        stamp: 0.0,
+        angle_min: -std::f32::consts::PI,
+        angle_increment: std::f32::consts::PI / 180.0,
+        range_min: 0.05,
+        range_max: 25.0,
+        ranges: vec![r; 360],
+    }
+}
+
+#[test]
+fn boxed_in_it_runs_the_recoveries_then_gives_the_goal_up() {
+    let mut s = Sim::new(room(8.0, 6.0, &[]), Pose2::new(3.0, 3.0, 0.0), config());
+    s.nav.set_goal(6.0, 3.0).expect("goal");
+    // A ring 0.27 m round the robot: inside DWA's margin, every trajectory refused; the
+    // ring's cells are lethal, so no plan leaves it.
+    let cage = ring(0.27);
+    let mut last = None;
+    for _ in 0..2000 {
+        let cmd = s.step_scan(&cage);
+        if cmd.status.is_final() {
+            last = Some(cmd.status);
+            break;
+        }
+    }
+    assert_eq!(last, Some(NavStatus::Exhausted));
+    // Clearing the costmap and backing up (the ring is behind it too) finish at once; the
+    // rotation drives.
+    assert!(s
+        .statuses
+        .contains(&NavStatus::Recovering(RecoveryBehavior::Rotate)));
+    assert_eq!(s.nav.stats().recoveries, 1, "{:?}", s.nav.stats());
+    assert_eq!(s.nav.stats().replans, 0, "no plan leaves the ring");
+    // Over: zero commands until a new goal.
+    let cmd = s.step_scan(&cage);
+    assert_eq!((cmd.v, cmd.w, cmd.status), (0.0, 0.0, NavStatus::Exhausted));
+    s.nav.set_goal(6.0, 3.0).expect("goal");
+    assert!(!s.step_scan(&cage).status.is_final());
+}
+
+#[test]
+fn stuck_within_the_margin_of_the_goal_counts_as_reached() {
+    // The same cage, 0.15 m from the goal (inside goal_tolerance − goal_margin = 0.2): the
+    // first recovery command means "as near as it gets", not a fault. (No plan to a free
+    // edge near the goal: the recovery, not DWA at a path's end, is what stops here.)
+    let cage = ring(0.27);
+    let mut cfg = config();
+    cfg.planner.goal_tolerance = 0.0;
+    let mut s = Sim::new(room(8.0, 6.0, &[]), Pose2::new(3.0, 3.0, 0.0), cfg.clone());
+    s.nav.set_goal(3.15, 3.0).expect("goal");
+    let mut last = None;
+    for _ in 0..400 {
+        let cmd = s.step_scan(&cage);
+        if cmd.status.is_final() {
+            last = Some(cmd.status);
+            break;
+        }
+    }
+    assert_eq!(last, Some(NavStatus::GoalReached));
+    assert!(
+        !s.statuses
+            .iter()
+            .any(|st| matches!(st, NavStatus::Recovering(_))),
+        "no recovery drove"
+    );
+    assert_eq!(s.nav.stats().recoveries, 0);
+    // 0.3 m out is beyond that margin: it recovers.
+    let mut s = Sim::new(room(8.0, 6.0, &[]), Pose2::new(3.0, 3.0, 0.0), cfg);
+    s.nav.set_goal(3.3, 3.0).expect("goal");
+    for _ in 0..400 {
+        if let NavStatus::Recovering(_) = s.step_scan(&cage).status {
+            return;
+        }
+    }
+    panic!("no recovery 0.3 m from the goal: {:?}", s.statuses.last());
+}
+
+#[test]
+fn bad_inputs_are_errors() {
+    let map = room(4.0, 4.0, &[]);
+    let mut nav = Navigator::new(&map, config()).expect("navigator");
+    let scan = ring(1.0);
+    let cmd = nav
+        .step(
+            &Pose2::new(1.0, 1.0, 0.0),
+            (0.0, 0.0),
+            &NavScans::main(&scan),
+            0.0,
+        )
+        .expect("no goal");
+    assert_eq!(cmd.status, NavStatus::Idle);
+    assert!(nav.set_goal(f64::NAN, 1.0).is_err());
+    nav.set_goal(3.0, 3.0).expect("goal");
+    assert!(nav
+        .step(
+            &Pose2::new(f64::NAN, 1.0, 0.0),
+            (0.0, 0.0),
+            &NavScans::main(&scan),
+            0.0
+        )
+        .is_err());
+    assert!(nav
+        .step(
+            &Pose2::new(1.0, 1.0, 0.0),
+            (f64::INFINITY, 0.0),
+            &NavScans::main(&scan),
+            0.0
+        )
+        .is_err());
+    for bad in [
+        NavigatorConfig {
+            replan_period: 0.0,
+            ..config()
+        },
+        NavigatorConfig {
+            static_clear_from: Some(-1.0),
+            ..config()
+        },
+        NavigatorConfig {
+            goal_margin: f64::NAN,
+            ..config()
+        },
+    ] {
+        assert!(Navigator::new(&map, bad).is_err());
+    }
+    let mut cfg = config();
+    cfg.dwa.max_vel_x = -1.0;
+    let e = Navigator::new(&map, cfg).expect_err("bad dwa");
+    assert!(e.to_string().contains("max_vel_x"), "{e}");
+}
+
+#[test]
+fn free_prefix_stops_short_of_the_blockage() {
+    let map = room(8.0, 6.0, &[(4.0, 2.0, 4.4, 4.0)]);
+    let cm = Costmap::from_map(&map, CostmapConfig::default()).expect("costmap");
+    // A straight path through the box.
+    let path: Vec<Pose2> = (0..60)
+        .map(|i| Pose2::new(1.0 + 0.1 * i as f64, 3.0, 0.0))
+        .collect();
+    let k = first_blocked(&cm, &path, 0).expect("blocked");
+    let kept = free_prefix(&cm, path.clone(), 0.3).expect("a prefix");
+    let end = kept.last().expect("poses");
+    assert!(
+        (path[k].x - end.x - 0.3).abs() < 0.1 + 1e-9,
+        "0.3 m before the blocked pose {:?}: {end:?}",
+        path[k]
+    );
+    assert!(first_blocked(&cm, &kept, 0).is_none());
+    // Nothing in the way: the whole path; blocked at once: nothing.
+    let free: Vec<Pose2> = path[..10].to_vec();
+    assert_eq!(free_prefix(&cm, free.clone(), 0.3), Some(free));
+    assert_eq!(free_prefix(&cm, path[k - 2..].to_vec(), 0.3), None);
+}

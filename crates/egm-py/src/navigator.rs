@@ -1,0 +1,144 @@
+//! Python binding of the navigation loop, `Navigator`: one `step` per control tick takes
+//! the pose, the velocity and a `FusionViews` (read in place) and returns the command.
+
+use crate::errors::{pose_of, to_py};
+use crate::fusion::dict_json;
+use crate::nav::{behavior_name, map_of};
+use crate::views::PyFusionViews;
+use egm_core::planning::{NavScans, NavStatus, Navigator, NavigatorConfig};
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+fn status_name(s: NavStatus) -> &'static str {
+    match s {
+        NavStatus::Idle => "idle",
+        NavStatus::Moving => "moving",
+        NavStatus::Blocked => "blocked",
+        NavStatus::Waiting => "waiting",
+        NavStatus::Recovering(_) => "recovering",
+        NavStatus::GoalReached => "goal_reached",
+        NavStatus::Exhausted => "exhausted",
+    }
+}
+
+/// The navigator on a map (grid (H, W), resolution, origin (x, y, θ), as `Slam.map()`
+/// gives): costmap, A*, DWA, recovery and the goal policy. `config`: a dict of
+/// `NavigatorConfig` fields laid over the defaults, nested for the parts
+/// (`{"costmap": {...}, "planner": {...}, "dwa": {...}, "recovery": {...},
+/// "replan_period": 3.0, ...}`); unknown keys are errors.
+#[pyclass(module = "egm_py._egm", name = "Navigator")]
+pub struct PyNavigator {
+    nav: Navigator,
+    behavior: Option<&'static str>,
+}
+
+#[pymethods]
+impl PyNavigator {
+    #[new]
+    #[pyo3(signature = (grid, resolution, origin=(0.0, 0.0, 0.0), config=None))]
+    fn new(
+        py: Python<'_>,
+        grid: &Bound<'_, PyAny>,
+        resolution: f64,
+        origin: (f64, f64, f64),
+        config: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let map = map_of(grid, resolution, origin)?;
+        let cfg: NavigatorConfig = match dict_json(py, config)? {
+            None => NavigatorConfig::default(),
+            Some(j) => {
+                egm_core::overlay::overlay_json(&NavigatorConfig::default(), &j).map_err(to_py)?
+            }
+        };
+        let nav = py.detach(|| Navigator::new(&map, cfg)).map_err(to_py)?;
+        Ok(PyNavigator {
+            nav,
+            behavior: None,
+        })
+    }
+
+    /// The configuration in force, as JSON.
+    fn config_json(&self) -> PyResult<String> {
+        serde_json::to_string_pretty(self.nav.config())
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
+    }
+
+    /// A new goal (x, y) in map: forgets the path, the recovery state and the counts.
+    fn set_goal(&mut self, x: f64, y: f64) -> PyResult<()> {
+        self.behavior = None;
+        self.nav.set_goal(x, y).map_err(to_py)
+    }
+
+    /// One control tick at `now` (s): `pose` (x, y, θ) in map, `velocity` (v, ω) of the
+    /// base, `views` merged this tick at `pose`. Returns (v, ω, status) with status "idle"
+    /// (no goal), "moving", "blocked", "waiting" (at an occupied goal), "recovering",
+    /// "goal_reached" or "exhausted" (the last two until the next `set_goal`).
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        pose: (f64, f64, f64),
+        velocity: (f64, f64),
+        views: PyRef<'_, PyFusionViews>,
+        now: f64,
+    ) -> PyResult<(f64, f64, &'static str)> {
+        let p = pose_of(pose, "pose")?;
+        let nav = &mut self.nav;
+        let guard = views.lock()?;
+        let v = guard.views();
+        let cmd = py
+            .detach(|| nav.step(&p, velocity, &NavScans::from_views(v), now))
+            .map_err(to_py)?;
+        self.behavior = match cmd.status {
+            NavStatus::Recovering(b) => Some(behavior_name(b)),
+            _ => None,
+        };
+        Ok((cmd.v, cmd.w, status_name(cmd.status)))
+    }
+
+    /// The recovery behaviour of the last step ("clear_costmap", "rotate", "back_up"), or
+    /// None when it was not recovering.
+    #[getter]
+    fn behavior(&self) -> Option<&'static str> {
+        self.behavior
+    }
+
+    /// The current goal's counts: replans, recoveries, static_freed.
+    fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s = self.nav.stats();
+        let d = PyDict::new(py);
+        d.set_item("replans", s.replans)?;
+        d.set_item("recoveries", s.recoveries)?;
+        d.set_item("static_freed", s.static_freed)?;
+        Ok(d)
+    }
+
+    /// CPU time (s, of the stepping thread) per part since construction: costmap,
+    /// planning, control.
+    fn cpu<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let c = self.nav.cpu();
+        let d = PyDict::new(py);
+        d.set_item("costmap", c.costmap)?;
+        d.set_item("planning", c.planning)?;
+        d.set_item("control", c.control)?;
+        Ok(d)
+    }
+
+    /// The path being followed, shape (N, 3) in map (N = 0 when none).
+    fn path<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let p = self.nav.path();
+        let flat: Vec<f64> = p.iter().flat_map(|q| [q.x, q.y, q.theta]).collect();
+        PyArray1::from_vec(py, flat).reshape([p.len(), 3])
+    }
+
+    /// The costmap's costs, shape (H, W) uint8, row 0 at the bottom.
+    fn costs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<u8>>> {
+        let cm = self.nav.costmap();
+        PyArray1::from_vec(py, cm.costs().to_vec()).reshape([cm.height, cm.width])
+    }
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyNavigator>()?;
+    Ok(())
+}
