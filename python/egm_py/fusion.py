@@ -12,12 +12,18 @@ Thin re-exports of the compiled module (see ``crates/egm-py/src/fusion.rs``):
   ``add_scan`` / ``add_cloud`` / ``add_odometry`` as data arrives, ``merge(now)`` →
   ``(angle_min, angle_increment, ranges)``, ``status()`` → one dict per sensor.
 
+* ``FusionViews(config=None)``: a mission's fusion front end. ``feed(World.read_sensors())``
+  and ``add_odometry`` as data arrives, ``merge(now)`` -> the full 360° scan; then
+  ``cameras()``, ``low()`` (the low band minus what the full scan sees) and ``full_view()``
+  (the cameras' scan within the fans where they see the robot's whole height). Each cloud
+  is projected once per band.
+
 A mount is ``(x, y, yaw)``, ``(x, y, z, roll, pitch, yaw)`` or a dict of those keys.
 """
 
-from egm_py._egm import ScanMerger, filter_scan, project_cloud
+from egm_py._egm import FusionViews, ScanMerger, filter_scan, project_cloud
 
-__all__ = ["ScanMerger", "filter_scan", "project_cloud", "scan_angles"]
+__all__ = ["FusionViews", "ScanMerger", "filter_scan", "project_cloud", "scan_angles"]
 
 
 def scan_angles(angle_min: float, angle_increment: float, n: int):

@@ -1,0 +1,95 @@
+"""The Rust Navigator and FusionViews from Python: bad input raises, a tick drives."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from egm_py import _egm
+from egm_py.mission import Mission, MissionConfig, fusion_views
+from egm_py.sim import World, scenario_path
+
+
+def _lidar_reading(stamp: float, ranges) -> dict:
+    return {
+        "type": "lidar",
+        "sensor": "front",
+        "stamp": stamp,
+        "angle_min": -math.pi,
+        "angle_increment": 2 * math.pi / len(ranges),
+        "range_min": 0.05,
+        "range_max": 10.0,
+        "ranges": np.asarray(ranges, dtype=np.float32),
+        "mount": {"x": 0.0, "y": 0.0, "yaw": 0.0},
+        "odom_pose": (0.0, 0.0, 0.0),
+    }
+
+
+def test_bad_configs_and_readings_raise():
+    with pytest.raises(ValueError, match="camera_band"):
+        _egm.FusionViews({"camera_band": [1.0, 0.5]})
+    with pytest.raises(ValueError, match="unknown field"):
+        _egm.FusionViews({"camera_rnage": 4.5})
+    views = _egm.FusionViews()
+    with pytest.raises(ValueError, match="stamp"):
+        bad = _lidar_reading(0.0, [1.0] * 360)
+        del bad["stamp"]
+        views.feed([bad])
+    with pytest.raises(ValueError, match="type"):
+        views.feed([{**_lidar_reading(0.0, [1.0] * 360), "type": "sonar"}])
+    grid = np.zeros((40, 40), dtype=np.float32)
+    with pytest.raises(ValueError, match="unknown field `max_vel`"):
+        _egm.Navigator(grid, 0.05, (0.0, 0.0, 0.0), {"dwa": {"max_vel": 1.0}})
+    with pytest.raises(ValueError, match="replan_period"):
+        _egm.Navigator(grid, 0.05, (0.0, 0.0, 0.0), {"replan_period": -1.0})
+    nav = _egm.Navigator(grid, 0.05)
+    with pytest.raises(ValueError, match="goal"):
+        nav.set_goal(math.nan, 1.0)
+
+
+def test_a_lidar_tick_drives_toward_the_goal():
+    # A 4 x 4 m free room seen by one LiDAR that sees nothing within its 10 m.
+    grid = np.zeros((80, 80), dtype=np.float32)
+    nav = _egm.Navigator(grid, 0.05, (0.0, 0.0, 0.0), {"dwa": {"yaw_goal_tolerance": math.pi}})
+    views = _egm.FusionViews()
+    assert nav.step((1.0, 1.0, 0.0), (0.0, 0.0), views, 0.0)[2] == "idle"
+    nav.set_goal(3.0, 1.0)
+    views.feed([_lidar_reading(0.0, [math.inf] * 360)])
+    amin, ainc, ranges = views.merge(0.0)
+    assert ranges.dtype == np.float32 and len(ranges) == 720 and views.has_lidar
+    assert views.cameras() is None and views.low() is None and views.full_view() is None
+    v, w, status = nav.step((1.0, 1.0, 0.0), (0.0, 0.0), views, 0.0)
+    assert status == "moving" and v > 0.0
+    assert nav.stats() == {"replans": 1, "recoveries": 0, "static_freed": 0}
+    path = nav.path()
+    assert path.shape[1] == 3 and np.allclose(path[-1, :2], (3.0, 1.0))
+    assert set(nav.cpu()) == {"costmap", "planning", "control"}
+    assert nav.costs().shape == (80, 80)
+
+
+def test_the_mission_navigator_takes_the_bases_limits():
+    w = World.from_file(str(scenario_path("simple")), setup="AS", seed=0)
+    m = Mission(MissionConfig(scenario="simple"))
+    grid, origin, res = w.occupancy(resolution=0.05)
+    nav = m._navigator(w, grid, res, origin, clear_static=True)
+    import json
+
+    cfg = json.loads(nav.config_json())
+    limits = w.robot_limits
+    assert cfg["dwa"]["acc_lim_x"] == limits["max_acc_v"]
+    assert cfg["dwa"]["acc_lim_theta"] == limits["max_acc_w"]
+    assert cfg["static_clear_from"] == MissionConfig().static_clear_from
+    # The views of a real tick: all four with cameras.
+    views = fusion_views((0.05, w.robot_size[1] + 0.05), m.cfg)
+    w.step(0.0, 0.0, 0.1)
+    views.add_odometry(w.time, w.odom_pose)
+    views.feed(w.read_sensors())
+    views.merge(w.time)
+    assert views.has_lidar and views.has_camera
+    cams, low, full_view = views.cameras(), views.low(), views.full_view()
+    assert cams is not None and low is not None and full_view is not None
+    # The full view is the camera scan, NaN outside the fans.
+    inside = ~np.isnan(full_view[2])
+    assert 0 < inside.sum() < len(inside)
+    np.testing.assert_array_equal(full_view[2][inside], cams[2][inside])
