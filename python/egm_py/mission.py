@@ -21,7 +21,6 @@ ratio (fraction of AMCL particles within 0.5 m of the truth) and CPU time per mo
 
 from __future__ import annotations
 
-import json
 import math
 import re
 import time
@@ -30,8 +29,10 @@ from pathlib import Path
 
 import numpy as np
 
-from egm_py import _egm
-from egm_py.sim import World, scenario_path
+from egm_py import Slam, read_map
+from egm_py.fusion import FusionViews
+from egm_py.nav import Amcl, Costmap, Navigator, plan
+from egm_py.sim import SENSOR_SETUPS, World, scenario_path
 
 MODULES = ("fusion", "slam", "amcl", "planning", "dwa", "sim")
 
@@ -102,8 +103,8 @@ class MissionConfig:
         def bad(name: str, value, why: str):
             raise ValueError(f"mission config: {name} = {value!r}: {why}")
 
-        if self.setup not in _egm.SENSOR_SETUPS:
-            bad("setup", self.setup, f"expected one of {', '.join(_egm.SENSOR_SETUPS)}")
+        if self.setup not in SENSOR_SETUPS:
+            bad("setup", self.setup, f"expected one of {', '.join(SENSOR_SETUPS)}")
         if self.mapper not in ("egm", "gm"):
             bad("mapper", self.mapper, 'expected "egm" or "gm"')
         if self.particles is not None and self.particles < 1:
@@ -150,6 +151,27 @@ class MissionConfig:
             bad("scenario", self.scenario, "no such scenario name or file")
 
 
+@dataclass(frozen=True)
+class SegmentContact:
+    """A contact of the robot (`egm_py.sim.Contact`) classified: `driving` when the robot
+    was translating (a collision; `cmd_v`, `odom_v` the commanded and measured speeds),
+    else a walking person struck the standing robot."""
+
+    time: float
+    object: str
+    part: str
+    driving: bool
+    cmd_v: float = 0.0
+    odom_v: float = 0.0
+
+    def __str__(self) -> str:
+        if self.driving:
+            how = f"driving: cmd v={self.cmd_v:.2f}, odom v={self.odom_v:.2f}"
+        else:
+            how = "standing"
+        return f"{self.time:.1f}:{self.object}:{self.part}({how})"
+
+
 @dataclass
 class Segment:
     """One leg of the tour (start -> goal) with its figures."""
@@ -165,7 +187,8 @@ class Segment:
     collisions: int = 0  # contacts while the robot was driving (translating)
     struck: int = 0  # contacts of a walking person with the robot standing still
     shortest: float = math.nan  # shortest collision-free path on the true world (m)
-    contacts: str = ""  # "t:object:part(kind)" of each contact, for the CSV
+    #: Each contact, classified (the CSV writes them as "t:object:part(how); ...").
+    contacts: list[SegmentContact] = field(default_factory=list)
     v_mean: float = math.nan  # commanded linear velocity: mean and standard deviation (m/s)
     v_std: float = math.nan
     w_std: float = math.nan  # commanded angular velocity: standard deviation (rad/s)
@@ -191,6 +214,7 @@ class Segment:
     def row(self) -> dict:
         d = {k: v for k, v in asdict(self).items() if not k.startswith("_")}
         d["goal"] = f"{self.goal[0]:.2f} {self.goal[1]:.2f}"
+        d["contacts"] = "; ".join(str(c) for c in self.contacts)
         return d
 
 
@@ -259,13 +283,13 @@ def overlap_ratio(particles: np.ndarray, truth, radius: float = 0.5) -> float:
 RANGE_MAX = 25.0
 
 
-def fusion_views(band: tuple[float, float], cfg: MissionConfig) -> _egm.FusionViews:
+def fusion_views(band: tuple[float, float], cfg: MissionConfig) -> FusionViews:
     """Every LiDAR scan and camera cloud of the world -> the named views of a tick (Rust's
     `FusionViews`, each cloud projected once per band): the full 360° scan (SLAM, AMCL, the
     costmap's source 0, DWA), the cameras' main `band` alone (source 2), their low band
     minus what the full scan sees (source 1) and the cameras' scan within the fans where
     they see the robot's whole height (static clearing). See docs/concepts.md."""
-    return _egm.FusionViews(
+    return FusionViews(
         {
             "range_min": 0.05,
             "range_max": RANGE_MAX,
@@ -316,18 +340,16 @@ def shortest_paths(
     # `occupancy` blocks cells whose centre lies within inflation + res/2 of a footprint;
     # growing by half the cell's diagonal less half its edge covers the whole cell.
     grow = r + clearance + resolution * (math.sqrt(2.0) - 1.0) / 2.0
-    grid, origin, res = world.occupancy(resolution=resolution, inflation=grow)
+    grid, res, origin = world.occupancy(resolution=resolution, inflation=grow)
     tiny = res / 4  # the blocked cells themselves, nothing around them
-    cm = _egm.Costmap(
-        grid, res, origin, json.dumps({"robot_radius": tiny, "inflation_radius": tiny})
-    )
+    cm = Costmap(grid, res, origin, {"robot_radius": tiny, "inflation_radius": tiny})
     costs = cm.costs()
     out: list[np.ndarray | None] = []
     start = world.home
     for g in goals:
         goal = (g[0], g[1], 0.0)
         try:
-            path = _egm.plan(cm, start, goal, "astar")[:, :2]
+            path = plan(cm, start, goal, "astar")[:, :2]
         except ValueError:
             out.append(None)
             start = goal
@@ -388,7 +410,7 @@ class Mission:
         r = world.robot_size[0]
         limits = world.robot_limits
         config = {
-            "costmap": self._costmap_fields(r),
+            "costmap": self._costmap_config(r),
             # A person standing on the waypoint makes the goal cell inscribed: plan to the
             # free cell nearest the goal within this distance (m; navfn's
             # default_tolerance) and wait there until the goal is free.
@@ -418,14 +440,10 @@ class Mission:
             "static_clear_from": cfg.static_clear_from if clear_static else None,
             "static_clear_margin": cfg.static_clear_margin,
         }
-        return _egm.Navigator(grid, res, origin, config)
+        return Navigator(grid, res, origin, config)
 
     @staticmethod
-    def _costmap_config(robot_radius: float) -> str:
-        return json.dumps(Mission._costmap_fields(robot_radius))
-
-    @staticmethod
-    def _costmap_fields(robot_radius: float) -> dict:
+    def _costmap_config(robot_radius: float) -> dict:
         return {
             # The footprint plus a padding for the 5 cm cells (ROS footprint_padding);
             # DWA checks the raw scan with a wider margin. (+0.08 closed the east
@@ -447,24 +465,23 @@ class Mission:
         """A contact counts as a collision when the robot was translating (commanded or
         measured); a person walking into a standing (or turning) robot is `struck`."""
         cmds = np.asarray(self.cmd_log)
-        items = []
-        for tc, obj, _kind, part in contacts:
-            k = int(np.searchsorted(cmds[:, 0], tc, side="right")) - 1 if len(cmds) else -1
-            v, vm = (cmds[k, 1], cmds[k, 3]) if k >= 0 else (0.0, 0.0)
-            if abs(v) > 0.02 or abs(vm) > 0.05:
+        for c in contacts:
+            k = int(np.searchsorted(cmds[:, 0], c.time, side="right")) - 1 if len(cmds) else -1
+            v, vm = (float(cmds[k, 1]), float(cmds[k, 3])) if k >= 0 else (0.0, 0.0)
+            driving = abs(v) > 0.02 or abs(vm) > 0.05
+            if driving:
                 seg.collisions += 1
-                items.append(f"{tc:.1f}:{obj}:{part}(driving: cmd v={v:.2f}, odom v={vm:.2f})")
+                seg.contacts.append(SegmentContact(c.time, c.object, c.part, True, v, vm))
             else:
                 seg.struck += 1
-                items.append(f"{tc:.1f}:{obj}:{part}(standing)")
-        seg.contacts = "; ".join(items)
+                seg.contacts.append(SegmentContact(c.time, c.object, c.part, False))
 
     # ----- the control loop shared by both phases -----
     def _drive(
         self, world: World, phase: str, locate, update_filter, nav, goals, cpu, estimate=None
     ):
         """Drives through `goals` with the navigator `nav`; `locate()` gives the pose the
-        robot steers by, `update_filter(world, ranges, amin, ainc, now, seg)` runs SLAM or
+        robot steers by, `update_filter(world, scan, now, seg)` runs SLAM or
         AMCL (and records errors), `estimate()` the filter's pose for the logs (default:
         `locate`). A tick: sensors -> fusion -> localization -> `nav.step` -> `world.step`."""
         estimate = estimate or locate
@@ -490,18 +507,16 @@ class Mission:
                 t0 = time.process_time()
                 fusion.add_odometry(now, world.odom_pose)
                 fusion.feed(world.read_sensors())
-                amin, ainc, ranges = fusion.merge(now)
+                scan = fusion.merge(now)
                 t1 = time.process_time()
                 cpu["fusion"] += t1 - t0
-                update_filter(world, ranges, amin, ainc, now, seg)
+                update_filter(world, scan, now, seg)
                 pose = locate(world)
                 est = estimate(world)
                 truth_log.append((now, *world.true_pose))
                 est_log.append((now, *est))
                 if self.rec is not None:
-                    self.rec.tick(
-                        phase, now, world.true_pose, est, world.odom_pose, (amin, ainc, ranges)
-                    )
+                    self.rec.tick(phase, now, world.true_pose, est, world.odom_pose, scan)
                 t2 = time.process_time()
                 v, w, status = nav.step(pose, vel, fusion, now)
                 step_cpu += time.process_time() - t2
@@ -557,21 +572,21 @@ class Mission:
         cfg = self.cfg
         wall = time.perf_counter()
         world = self._world(cfg.seed)
-        grid, origin, res = world.occupancy(resolution=0.05)
+        grid, res, origin = world.occupancy(resolution=0.05)
         nav = self._navigator(world, grid, res, origin, clear_static=False)
         over = {"map_visit_limit": cfg.map_visit_limit}
         if cfg.setup == "LRFB_C":
             # Camera-only: a no-return bin means "nothing within the camera's range".
             over["no_return_range"] = cfg.camera_range
-        slam = _egm.Slam(cfg.mapper, json.dumps(over), particles=cfg.particles, seed=cfg.seed)
+        slam = Slam(cfg.mapper, over, particles=cfg.particles, seed=cfg.seed)
         cpu = dict.fromkeys(MODULES, 0.0)
         # SLAM's frame starts at its first pose; the map is anchored at the known home pose
         # (as an operator places a map), so that map = world frame for phase 2 and the truth.
         home = world.home
 
-        def update(world, ranges, amin, ainc, now, seg):
+        def update(world, scan, now, seg):
             t = time.process_time()
-            if slam.update(world.odom_pose, ranges, amin, ainc, RANGE_MAX, now, 0.05):
+            if slam.update(world.odom_pose, scan):
                 bx, by, _ = compose(home, slam.best_pose)
                 tx, ty, _ = world.true_pose
                 seg._err.append(math.hypot(bx - tx, by - ty))
@@ -627,7 +642,7 @@ class Mission:
         cfg = self.cfg
         wall = time.perf_counter()
         if self.map_yaml is not None:
-            grid, res, origin = _egm.read_map(str(self.map_yaml))
+            grid, res, origin = read_map(str(self.map_yaml))
         elif self.slam_map is not None:
             grid, res, origin = self.slam_map
         else:
@@ -636,26 +651,24 @@ class Mission:
         nav = self._navigator(world, grid, res, origin, clear_static=True)
         if self.rec is not None:
             self.rec.map("navigation", 0.0, grid, res, origin)  # static: once
-        amcl = _egm.Amcl(
+        amcl = Amcl(
             grid,
             res,
             origin,
-            config=json.dumps(
-                {
-                    "update_min_d": 0.1,
-                    "update_min_a": 0.15,
-                    "laser_max_beams": 90,
-                    "laser_sigma_hit": 0.1,
-                    "odom_alpha1": 0.1,
-                    "odom_alpha2": 0.1,
-                    "odom_alpha3": 0.1,
-                    "odom_alpha4": 0.1,
-                    # Random particles when the fit collapses (a walker may push the robot,
-                    # which the wheel odometry does not see).
-                    "recover_alpha_slow": 0.001,
-                    "recover_alpha_fast": 0.1,
-                }
-            ),
+            config={
+                "update_min_d": 0.1,
+                "update_min_a": 0.15,
+                "laser_max_beams": 90,
+                "laser_sigma_hit": 0.1,
+                "odom_alpha1": 0.1,
+                "odom_alpha2": 0.1,
+                "odom_alpha3": 0.1,
+                "odom_alpha4": 0.1,
+                # Random particles when the fit collapses (a walker may push the robot,
+                # which the wheel odometry does not see).
+                "recover_alpha_slow": 0.001,
+                "recover_alpha_fast": 0.1,
+            },
             min_particles=cfg.amcl_min_particles,
             max_particles=cfg.amcl_max_particles,
             seed=cfg.seed,
@@ -669,10 +682,10 @@ class Mission:
         def locate(w):
             return compose(state["map_odom"], w.odom_pose)
 
-        def update(world, ranges, amin, ainc, now, seg):
+        def update(world, scan, now, seg):
             t = time.process_time()
             odom = world.odom_pose
-            if amcl.update(odom, ranges, amin, ainc, RANGE_MAX, 0.05, now):
+            if amcl.update(odom, scan):
                 est, _ = amcl.estimate()
                 state["map_odom"] = compose(est, inverse(odom))
                 seg._ovl.append(amcl.overlap_ratio(world.true_pose, 0.5))

@@ -3,10 +3,13 @@
 
 use pyo3::prelude::*;
 
+mod config;
 mod errors;
 mod fusion;
+mod geometry;
 mod nav;
 mod navigator;
+mod scan;
 mod sim;
 mod slam;
 mod views;
@@ -15,6 +18,8 @@ mod views;
 fn _egm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     errors::register(m)?;
+    geometry::register(m)?;
+    scan::register(m)?;
     slam::register(m)?;
     fusion::register(m)?;
     sim::register(m)?;

@@ -1,8 +1,9 @@
 //! Python binding of the navigation loop, `Navigator`: one `step` per control tick takes
 //! the pose, the velocity and a `FusionViews` (read in place) and returns the command.
 
-use crate::errors::{pose_of, to_py};
-use crate::fusion::dict_json;
+use crate::config::dict_json;
+use crate::errors::to_py;
+use crate::geometry::PoseArg;
 use crate::nav::{behavior_name, map_of};
 use crate::views::PyFusionViews;
 use egm_core::planning::{NavScans, NavStatus, Navigator, NavigatorConfig};
@@ -22,8 +23,8 @@ fn status_name(s: NavStatus) -> &'static str {
     }
 }
 
-/// The navigator on a map (grid (H, W), resolution, origin (x, y, θ), as `Slam.map()`
-/// gives): costmap, A*, DWA, recovery and the goal policy. `config`: a dict of
+/// The navigator on a map (grid (H, W), resolution, origin (x, y, θ) or Pose2, as a
+/// `GridMap` holds): costmap, A*, DWA, recovery and the goal policy. `config`: a dict of
 /// `NavigatorConfig` fields laid over the defaults, nested for the parts
 /// (`{"costmap": {...}, "planner": {...}, "dwa": {...}, "recovery": {...},
 /// "replan_period": 3.0, ...}`); unknown keys are errors.
@@ -36,12 +37,12 @@ pub struct PyNavigator {
 #[pymethods]
 impl PyNavigator {
     #[new]
-    #[pyo3(signature = (grid, resolution, origin=(0.0, 0.0, 0.0), config=None))]
+    #[pyo3(signature = (grid, resolution, origin=None, config=None))]
     fn new(
         py: Python<'_>,
         grid: &Bound<'_, PyAny>,
         resolution: f64,
-        origin: (f64, f64, f64),
+        origin: Option<PoseArg>,
         config: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let map = map_of(grid, resolution, origin)?;
@@ -70,19 +71,19 @@ impl PyNavigator {
         self.nav.set_goal(x, y).map_err(to_py)
     }
 
-    /// One control tick at `now` (s): `pose` (x, y, θ) in map, `velocity` (v, ω) of the
+    /// One control tick at `now` (s): `pose` (x, y, θ) or Pose2 in map, `velocity` (v, ω) of the
     /// base, `views` merged this tick at `pose`. Returns (v, ω, status) with status "idle"
     /// (no goal), "moving", "blocked", "waiting" (at an occupied goal), "recovering",
     /// "goal_reached" or "exhausted" (the last two until the next `set_goal`).
     fn step(
         &mut self,
         py: Python<'_>,
-        pose: (f64, f64, f64),
+        pose: PoseArg,
         velocity: (f64, f64),
         views: PyRef<'_, PyFusionViews>,
         now: f64,
     ) -> PyResult<(f64, f64, &'static str)> {
-        let p = pose_of(pose, "pose")?;
+        let p = pose.get("pose")?;
         let nav = &mut self.nav;
         let guard = views.lock()?;
         let v = guard.views();

@@ -2,24 +2,19 @@
 //! camera cloud of a tick in one call, the named views (full 360°, cameras, low band,
 //! full view) out of one merge. The navigator reads the views without a copy.
 
-use crate::errors::{pose_of, to_py};
-use crate::fusion::{dict_json, mount_of, points_of, ranges_of, Points};
-use egm_core::fusion::{FusionViews, FusionViewsConfig, ScanHeader};
+use crate::config::dict_json;
+use crate::errors::to_py;
+use crate::fusion::{mount_of, points_of, Points};
+use crate::geometry::PoseArg;
+use crate::scan::PyLaserScan;
+use egm_core::fusion::{FusionViews, FusionViewsConfig};
 use egm_core::{EgmError, LaserScan};
-use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::sync::{Mutex, MutexGuard};
 
-/// A scan as (angle_min, angle_increment, ranges float32 array).
-pub type ScanTuple<'py> = (f32, f32, Bound<'py, PyArray1<f32>>);
-
-fn scan_tuple<'py>(py: Python<'py>, s: &LaserScan) -> ScanTuple<'py> {
-    (
-        s.angle_min,
-        s.angle_increment,
-        PyArray1::from_slice(py, &s.ranges),
-    )
+fn scan_obj(s: &LaserScan) -> PyLaserScan {
+    PyLaserScan { scan: s.clone() }
 }
 
 /// Every sensor of a robot → the named scans of a control tick. `config`: a dict of
@@ -66,13 +61,13 @@ impl PyFusionViews {
     }
 
     /// An odometry sample (base_link in odom, (x, y, θ)); not newer than the last: ignored.
-    fn add_odometry(&mut self, stamp: f64, pose: (f64, f64, f64)) -> PyResult<()> {
-        let p = pose_of(pose, "odom pose")?;
+    fn add_odometry(&mut self, stamp: f64, pose: PoseArg) -> PyResult<()> {
+        let p = pose.get("odom pose")?;
         self.lock()?.add_odometry(stamp, p).map_err(to_py)
     }
 
     /// The readings of `World.read_sensors()` (dicts with type "lidar" or "camera", sensor,
-    /// stamp, mount, odom_pose, and ranges + header or points): an unknown sensor is
+    /// stamp, mount, odom_pose, and a LaserScan `scan` or `points`): an unknown sensor is
     /// registered from its first reading; clouds are projected with the GIL released.
     fn feed(&mut self, py: Python<'_>, readings: &Bound<'_, PyList>) -> PyResult<()> {
         let mut guard = self.lock()?;
@@ -108,24 +103,20 @@ impl PyFusionViews {
                 .map_err(to_py)?;
             }
             let stamp: f64 = item(d, "stamp")?.extract()?;
-            let odom: (f64, f64, f64) = item(d, "odom_pose")?.extract()?;
+            let odom: PoseArg = item(d, "odom_pose")?.extract()?;
             inner
-                .add_odometry(stamp, pose_of(odom, "odom_pose")?)
+                .add_odometry(stamp, odom.get("odom_pose")?)
                 .map_err(to_py)?;
             if lidar {
-                let header = ScanHeader {
-                    stamp,
-                    angle_min: item(d, "angle_min")?.extract()?,
-                    angle_increment: item(d, "angle_increment")?.extract()?,
-                    range_min: item(d, "range_min")?.extract()?,
-                    range_max: item(d, "range_max")?.extract()?,
-                };
-                let ranges = ranges_of(py, &item(d, "ranges")?)?;
-                let v = match ranges.as_slice() {
-                    Ok(s) => inner.add_ranges(&id, header, s),
-                    Err(_) => inner.add_ranges(&id, header, &ranges.as_array().to_vec()),
-                };
-                v.map_err(to_py)?;
+                let scan = item(d, "scan")?;
+                let scan = scan.cast::<PyLaserScan>().map_err(|_| {
+                    to_py(EgmError::invalid(
+                        "sensor reading scan",
+                        scan.repr().map(|s| s.to_string()).unwrap_or_default(),
+                        "must be a LaserScan",
+                    ))
+                })?;
+                inner.add_scan(&id, &scan.get().scan).map_err(to_py)?;
             } else {
                 let pts = points_of(py, &item(d, "points")?)?;
                 let v = match &pts {
@@ -158,33 +149,32 @@ impl PyFusionViews {
         Ok(())
     }
 
-    /// Merges every view at `now`; returns the full 360° scan (angle_min,
-    /// angle_increment, ranges). The other views: `cameras()`, `low()`, `full_view()`.
-    fn merge<'py>(&mut self, py: Python<'py>, now: f64) -> PyResult<ScanTuple<'py>> {
+    /// Merges every view at `now`; returns the full 360° scan (a LaserScan). The other views: `cameras()`, `low()`, `full_view()`.
+    fn merge(&mut self, py: Python<'_>, now: f64) -> PyResult<PyLaserScan> {
         let mut guard = self.lock()?;
         let inner: &mut FusionViews = &mut guard;
         py.detach(|| inner.merge(now).map(|_| ())).map_err(to_py)?;
-        Ok(scan_tuple(py, guard.views().full()))
+        Ok(scan_obj(guard.views().full()))
     }
 
     /// The full 360° scan of the last merge.
-    fn full<'py>(&self, py: Python<'py>) -> PyResult<ScanTuple<'py>> {
-        Ok(scan_tuple(py, self.lock()?.views().full()))
+    fn full(&self) -> PyResult<PyLaserScan> {
+        Ok(scan_obj(self.lock()?.views().full()))
     }
 
     /// The cameras' main band alone (None without cameras).
-    fn cameras<'py>(&self, py: Python<'py>) -> PyResult<Option<ScanTuple<'py>>> {
-        Ok(self.lock()?.views().cameras().map(|s| scan_tuple(py, s)))
+    fn cameras(&self) -> PyResult<Option<PyLaserScan>> {
+        Ok(self.lock()?.views().cameras().map(scan_obj))
     }
 
     /// The cameras' low band minus what the full scan sees (None without).
-    fn low<'py>(&self, py: Python<'py>) -> PyResult<Option<ScanTuple<'py>>> {
-        Ok(self.lock()?.views().low().map(|s| scan_tuple(py, s)))
+    fn low(&self) -> PyResult<Option<PyLaserScan>> {
+        Ok(self.lock()?.views().low().map(scan_obj))
     }
 
     /// The cameras' scan with NaN outside the full-view fans (None without cameras).
-    fn full_view<'py>(&self, py: Python<'py>) -> PyResult<Option<ScanTuple<'py>>> {
-        Ok(self.lock()?.views().full_view().map(|s| scan_tuple(py, s)))
+    fn full_view(&self) -> PyResult<Option<PyLaserScan>> {
+        Ok(self.lock()?.views().full_view().map(scan_obj))
     }
 
     #[getter]
