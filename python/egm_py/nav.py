@@ -9,6 +9,10 @@
 * ``plan(costmap, start, goal, ...)`` → path (N, 3); ``path_blocked(costmap, path)``.
 * ``Dwa(config=None)``: ``step(costmap, pose, velocity, path, scan_points) -> (v, w,
   status)``; ``Recovery(config=None)``: ``update(t, pose, status, costmap)``.
+* ``Navigator(grid, resolution, origin=None, config=None)``: the whole navigation loop
+  (costmap, A*, DWA, recovery, goal policy; one nested config); ``set_goal(x, y)``, then
+  per tick ``step(pose, velocity, fusion_views, now) -> (v, w, status)``; ``stats()``,
+  ``cpu()``, ``path()``.
 * ``overlap_ratio(particles, true_pose, radius=0.5)``: the paper's overlap ratio (eqs.
   11–12) of any particle cloud, AMCL's own count.
 
@@ -17,6 +21,24 @@ Configs are dicts of the Rust structs' fields (ROS names), laid over the default
 ``egm_py.LaserScan``.
 """
 
-from egm_py._egm import Amcl, Costmap, Dwa, Recovery, overlap_ratio, path_blocked, plan
+from egm_py._egm import (
+    Amcl,
+    Costmap,
+    Dwa,
+    Navigator,
+    Recovery,
+    overlap_ratio,
+    path_blocked,
+    plan,
+)
 
-__all__ = ["Amcl", "Costmap", "Dwa", "Recovery", "overlap_ratio", "path_blocked", "plan"]
+__all__ = [
+    "Amcl",
+    "Costmap",
+    "Dwa",
+    "Navigator",
+    "Recovery",
+    "overlap_ratio",
+    "path_blocked",
+    "plan",
+]
