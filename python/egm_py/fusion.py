@@ -13,10 +13,16 @@ The compiled core (see ``crates/egm-py/src/fusion.rs``):
   as data arrives, ``merge(now)`` → the 360° ``LaserScan``, ``status()`` → one dict per
   sensor.
 
+* ``FusionViews(config=None)``: a mission's fusion front end. ``feed(World.read_sensors())``
+  and ``add_odometry`` as data arrives, ``merge(now)`` -> the full 360° ``LaserScan``; then
+  ``cameras()``, ``low()`` (the low band minus what the full scan sees) and ``full_view()``
+  (the cameras' scan within the fans where they see the robot's whole height). Each cloud
+  is projected once per band.
+
 A mount is a ``Pose2``, ``(x, y, yaw)``, ``(x, y, z, roll, pitch, yaw)`` or a dict of those
 keys.
 """
 
-from egm_py._egm import LaserScan, ScanMerger, filter_scan, project_cloud
+from egm_py._egm import FusionViews, LaserScan, ScanMerger, filter_scan, project_cloud
 
-__all__ = ["LaserScan", "ScanMerger", "filter_scan", "project_cloud"]
+__all__ = ["FusionViews", "LaserScan", "ScanMerger", "filter_scan", "project_cloud"]

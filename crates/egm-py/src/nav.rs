@@ -20,7 +20,7 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArray
 use pyo3::prelude::*;
 
 /// An [`OccupancyMap`] from a (H, W) float32 or float64 array.
-fn map_of(
+pub(crate) fn map_of(
     grid: &Bound<'_, PyAny>,
     resolution: f64,
     origin: Option<PoseArg>,
@@ -516,7 +516,7 @@ impl PyDwa {
     }
 }
 
-fn behavior_name(b: RecoveryBehavior) -> &'static str {
+pub(crate) fn behavior_name(b: RecoveryBehavior) -> &'static str {
     match b {
         RecoveryBehavior::ClearCostmap => "clear_costmap",
         RecoveryBehavior::Rotate => "rotate",

@@ -1,0 +1,209 @@
+//! Python binding of the mission's fusion front end, `FusionViews`: every LiDAR scan and
+//! camera cloud of a tick in one call, the named views (full 360°, cameras, low band,
+//! full view) out of one merge. The navigator reads the views without a copy.
+
+use crate::config::dict_json;
+use crate::errors::to_py;
+use crate::fusion::{mount_of, points_of, Points};
+use crate::geometry::PoseArg;
+use crate::scan::PyLaserScan;
+use egm_core::fusion::{FusionViews, FusionViewsConfig};
+use egm_core::{EgmError, LaserScan};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use std::sync::{Mutex, MutexGuard};
+
+fn scan_obj(s: &LaserScan) -> PyLaserScan {
+    PyLaserScan { scan: s.clone() }
+}
+
+/// Every sensor of a robot → the named scans of a control tick. `config`: a dict of
+/// `FusionViewsConfig` fields (range_min, range_max, camera_band, camera_range, low_band,
+/// low_range, low_seen_by_main, full_view_half_angle, sensor_timeout).
+#[pyclass(module = "egm_py._egm", name = "FusionViews")]
+pub struct PyFusionViews {
+    // A Mutex for Sync (the merger's filters are Send only), as `ScanMerger`'s binding.
+    inner: Mutex<FusionViews>,
+}
+
+impl PyFusionViews {
+    pub(crate) fn lock(&self) -> PyResult<MutexGuard<'_, FusionViews>> {
+        self.inner
+            .lock()
+            .map_err(|_| pyo3::exceptions::PyRuntimeError::new_err("FusionViews poisoned"))
+    }
+}
+
+fn item<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Bound<'py, PyAny>> {
+    d.get_item(key)?.ok_or_else(|| {
+        to_py(EgmError::invalid(
+            "sensor reading",
+            key,
+            "missing key (a reading of World.read_sensors)",
+        ))
+    })
+}
+
+#[pymethods]
+impl PyFusionViews {
+    #[new]
+    #[pyo3(signature = (config=None))]
+    fn new(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let cfg: FusionViewsConfig = match dict_json(py, config)? {
+            None => FusionViewsConfig::default(),
+            Some(j) => {
+                egm_core::overlay::overlay_json(&FusionViewsConfig::default(), &j).map_err(to_py)?
+            }
+        };
+        Ok(PyFusionViews {
+            inner: Mutex::new(FusionViews::new(cfg).map_err(to_py)?),
+        })
+    }
+
+    /// An odometry sample (base_link in odom, (x, y, θ)); not newer than the last: ignored.
+    fn add_odometry(&mut self, stamp: f64, pose: PoseArg) -> PyResult<()> {
+        let p = pose.get("odom pose")?;
+        self.lock()?.add_odometry(stamp, p).map_err(to_py)
+    }
+
+    /// The readings of `World.read_sensors()` (dicts with type "lidar" or "camera", sensor,
+    /// stamp, mount, odom_pose, and a LaserScan `scan` or `points`): an unknown sensor is
+    /// registered from its first reading; clouds are projected with the GIL released.
+    fn feed(&mut self, py: Python<'_>, readings: &Bound<'_, PyList>) -> PyResult<()> {
+        let mut guard = self.lock()?;
+        let inner: &mut FusionViews = &mut guard;
+        for r in readings.iter() {
+            let d = r.cast::<PyDict>().map_err(|_| {
+                to_py(EgmError::invalid(
+                    "sensor reading",
+                    r.repr().map(|s| s.to_string()).unwrap_or_default(),
+                    "must be a dict",
+                ))
+            })?;
+            let id: String = item(d, "sensor")?.extract()?;
+            let kind: String = item(d, "type")?.extract()?;
+            let lidar = match kind.as_str() {
+                "lidar" => true,
+                "camera" => false,
+                other => {
+                    return Err(to_py(EgmError::invalid(
+                        "sensor reading type",
+                        other,
+                        "expected \"lidar\" or \"camera\"",
+                    )))
+                }
+            };
+            if !inner.knows(&id) {
+                let mount = mount_of(&item(d, "mount")?)?;
+                if lidar {
+                    inner.add_lidar(&id, mount)
+                } else {
+                    inner.add_camera(&id, mount)
+                }
+                .map_err(to_py)?;
+            }
+            let stamp: f64 = item(d, "stamp")?.extract()?;
+            let odom: PoseArg = item(d, "odom_pose")?.extract()?;
+            inner
+                .add_odometry(stamp, odom.get("odom_pose")?)
+                .map_err(to_py)?;
+            if lidar {
+                let scan = item(d, "scan")?;
+                let scan = scan.cast::<PyLaserScan>().map_err(|_| {
+                    to_py(EgmError::invalid(
+                        "sensor reading scan",
+                        scan.repr().map(|s| s.to_string()).unwrap_or_default(),
+                        "must be a LaserScan",
+                    ))
+                })?;
+                inner.add_scan(&id, &scan.get().scan).map_err(to_py)?;
+            } else {
+                let pts = points_of(py, &item(d, "points")?)?;
+                let v = match &pts {
+                    Points::F32(a) => {
+                        let owned: Vec<f32>;
+                        let flat = match a.as_slice() {
+                            Ok(s) => s,
+                            Err(_) => {
+                                owned = a.as_array().iter().copied().collect();
+                                &owned
+                            }
+                        };
+                        py.detach(|| inner.add_cloud(&id, flat.as_chunks::<3>().0, stamp))
+                    }
+                    Points::F64(a) => {
+                        let owned: Vec<f64>;
+                        let flat = match a.as_slice() {
+                            Ok(s) => s,
+                            Err(_) => {
+                                owned = a.as_array().iter().copied().collect();
+                                &owned
+                            }
+                        };
+                        py.detach(|| inner.add_cloud(&id, flat.as_chunks::<3>().0, stamp))
+                    }
+                };
+                v.map_err(to_py)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Merges every view at `now`; returns the full 360° scan (a LaserScan). The other views: `cameras()`, `low()`, `full_view()`.
+    fn merge(&mut self, py: Python<'_>, now: f64) -> PyResult<PyLaserScan> {
+        let mut guard = self.lock()?;
+        let inner: &mut FusionViews = &mut guard;
+        py.detach(|| inner.merge(now).map(|_| ())).map_err(to_py)?;
+        Ok(scan_obj(guard.views().full()))
+    }
+
+    /// The full 360° scan of the last merge.
+    fn full(&self) -> PyResult<PyLaserScan> {
+        Ok(scan_obj(self.lock()?.views().full()))
+    }
+
+    /// The cameras' main band alone (None without cameras).
+    fn cameras(&self) -> PyResult<Option<PyLaserScan>> {
+        Ok(self.lock()?.views().cameras().map(scan_obj))
+    }
+
+    /// The cameras' low band minus what the full scan sees (None without).
+    fn low(&self) -> PyResult<Option<PyLaserScan>> {
+        Ok(self.lock()?.views().low().map(scan_obj))
+    }
+
+    /// The cameras' scan with NaN outside the full-view fans (None without cameras).
+    fn full_view(&self) -> PyResult<Option<PyLaserScan>> {
+        Ok(self.lock()?.views().full_view().map(scan_obj))
+    }
+
+    #[getter]
+    fn has_lidar(&self) -> PyResult<bool> {
+        Ok(self.lock()?.views().has_lidar())
+    }
+
+    #[getter]
+    fn has_camera(&self) -> PyResult<bool> {
+        Ok(self.lock()?.views().cameras().is_some())
+    }
+
+    /// Ids of the registered sensors, in registration order.
+    fn sensor_ids(&self) -> PyResult<Vec<String>> {
+        Ok(self
+            .lock()?
+            .merger()
+            .sensor_ids()
+            .map(String::from)
+            .collect())
+    }
+
+    /// The full merge's sensors that were used in the last merge.
+    fn used(&self) -> PyResult<usize> {
+        Ok(self.lock()?.merger().status().used)
+    }
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyFusionViews>()?;
+    Ok(())
+}

@@ -1,0 +1,362 @@
+"""The mission runner: phase 1 (mapping) and phase 2 (navigation), both driven by one
+control loop (`Mission._drive`)."""
+
+from __future__ import annotations
+
+import math
+import re
+import time
+from pathlib import Path
+
+import numpy as np
+
+from egm_py import Slam, read_map
+from egm_py.geometry import Pose2, compose_array, wrap_angle
+from egm_py.mission.config import MissionConfig
+from egm_py.mission.metrics import MODULES, PhaseResult, Segment, SegmentContact
+from egm_py.mission.reference import path_length, shortest_paths
+from egm_py.mission.sensors import fusion_views
+from egm_py.nav import Amcl, Navigator, overlap_ratio
+from egm_py.sim import World, scenario_path
+
+
+class Mission:
+    """Runs the two phases; `run()` returns (mapping, navigation) PhaseResults."""
+
+    def __init__(
+        self, config: MissionConfig, out: str | Path | None = None, log=None, recorder=None
+    ):
+        config.validate()
+        self.cfg = config
+        self.out = Path(out) if out is not None else None
+        self.log = log or (lambda msg: None)
+        #: An `egm_py.recording.Recorder` (or None): poses, scans, particles and maps.
+        self.rec = recorder
+        self.dt = 1.0 / config.control_rate
+        self.map_yaml: Path | None = None
+        self.slam_map = None
+
+    # ----- helpers -----
+    def _world(self, seed: int) -> World:
+        return World.from_file(str(scenario_path(self.cfg.scenario)), self.cfg.setup, seed)
+
+    def _band(self, world: World) -> tuple[float, float]:
+        if self.cfg.height_band is not None:
+            return tuple(self.cfg.height_band)
+        return (0.05, world.robot_size[1] + 0.05)
+
+    def _goals(self, world: World) -> list[tuple[float, float]]:
+        wps = list(world.waypoints)
+        return wps[: self.cfg.waypoints] if self.cfg.waypoints else wps
+
+    def _navigator(self, world: World, grid, res: float, origin, clear_static: bool):
+        """The Rust navigator (costmap on `grid`, A*, DWA, recovery, goal policy) with the
+        mission's settings. `clear_static`: the static layer is a saved map, which the
+        cameras may correct (`static_clear_from`)."""
+        cfg = self.cfg
+        r = world.robot_size[0]
+        limits = world.robot_limits
+        config = {
+            "costmap": self._costmap_config(r),
+            # A person standing on the waypoint makes the goal cell inscribed: plan to the
+            # free cell nearest the goal within this distance (m; navfn's
+            # default_tolerance) and wait there until the goal is free.
+            "planner": {"goal_tolerance": 1.0},
+            "dwa": {
+                "max_vel_x": cfg.max_speed,
+                "acc_lim_x": limits["max_acc_v"],  # the base's own limits
+                "acc_lim_theta": limits["max_acc_w"],
+                "max_vel_theta": 1.0,
+                "sim_period": self.dt,
+                "xy_goal_tolerance": min(0.15, cfg.goal_tolerance),
+                "yaw_goal_tolerance": math.pi,  # waypoints have no heading
+                # The raw scan check: keep 4 cm beyond the footprint; a robot found inside
+                # that margin (a localization jump beside a corner) may drive out of it,
+                # never nearer than 1 cm (the mask's cells).
+                "robot_radius": r + 0.04,
+                "footprint_radius": r + 0.01,
+                # Turn on the spot onto a path that starts behind or beside the robot
+                # (after a waypoint, a wait or a recovery) instead of driving a loop.
+                "rotate_to_path": math.pi / 4,
+            },
+            "recovery": {"progress_timeout": 8.0, "footprint_radius": r + 0.02},
+            "replan_period": cfg.replan_period,
+            "goal_tolerance": cfg.goal_tolerance,
+            "dwa_scan_range": cfg.dwa_scan_range,
+            "low_clear_from": cfg.low_clear_from,
+            "static_clear_from": cfg.static_clear_from if clear_static else None,
+            "static_clear_margin": cfg.static_clear_margin,
+        }
+        return Navigator(grid, res, origin, config)
+
+    @staticmethod
+    def _costmap_config(robot_radius: float) -> dict:
+        return {
+            # The footprint plus a padding for the 5 cm cells (ROS footprint_padding);
+            # DWA checks the raw scan with a wider margin. (+0.08 closed the east
+            # room's 0.85 m passage to 15 cm.)
+            "robot_radius": robot_radius + 0.03,
+            # costmap_2d's inflation (0.55 m for this base, factor 10): paths keep to
+            # the middle of a passage without bowing round furniture. The wider band
+            # used before (r + 0.45 m, factor 6) drove 0.95 m further in the complex
+            # office (median of 30 paired seeds), 0.5 m in the others, and kept no
+            # goal or collision more (docs/concepts.md).
+            "inflation_radius": robot_radius + 0.28,
+            "cost_scaling_factor": 10.0,
+            # See people early enough to replan around them.
+            "obstacle_range": 4.0,
+            "raytrace_range": 5.0,
+        }
+
+    def _classify_contacts(self, seg: Segment, contacts) -> None:
+        """A contact counts as a collision when the robot was translating (commanded or
+        measured); a person walking into a standing (or turning) robot is `struck`."""
+        cmds = np.asarray(self.cmd_log)
+        for c in contacts:
+            k = int(np.searchsorted(cmds[:, 0], c.time, side="right")) - 1 if len(cmds) else -1
+            v, vm = (float(cmds[k, 1]), float(cmds[k, 3])) if k >= 0 else (0.0, 0.0)
+            driving = abs(v) > 0.02 or abs(vm) > 0.05
+            if driving:
+                seg.collisions += 1
+                seg.contacts.append(SegmentContact(c.time, c.object, c.part, True, v, vm))
+            else:
+                seg.struck += 1
+                seg.contacts.append(SegmentContact(c.time, c.object, c.part, False))
+
+    # ----- the control loop shared by both phases -----
+    def _drive(
+        self, world: World, phase: str, locate, update_filter, nav, goals, cpu, estimate=None
+    ):
+        """Drives through `goals` with the navigator `nav`; `locate()` gives the pose the
+        robot steers by, `update_filter(world, scan, now, seg)` runs SLAM or
+        AMCL (and records errors), `estimate()` the filter's pose for the logs (default:
+        `locate`). A tick: sensors -> fusion -> localization -> `nav.step` -> `world.step`."""
+        estimate = estimate or locate
+        cfg = self.cfg
+        fusion = fusion_views(self._band(world), cfg)
+        segments: list[Segment] = []
+        reference = shortest_paths(world, goals)
+        truth_log, est_log, self.cmd_log = [], [], []
+        prev_odom = world.odom_pose
+        prev_name = "home"
+        vel = (0.0, 0.0)
+        step_cpu = 0.0
+        for gi, goal in enumerate(goals):
+            seg = Segment(phase, gi, f"{prev_name}→P{gi}", goal)
+            seg.shortest, seg._reference = path_length(reference[gi]), reference[gi]
+            prev_name = f"P{gi}"
+            t_start = world.time
+            contacts0 = len(world.contacts)
+            n_cmd0 = len(self.cmd_log)
+            nav.set_goal(*goal)
+            while True:
+                now = world.time
+                t0 = time.process_time()
+                fusion.add_odometry(now, world.odom_pose)
+                fusion.feed(world.read_sensors())
+                scan = fusion.merge(now)
+                t1 = time.process_time()
+                cpu["fusion"] += t1 - t0
+                update_filter(world, scan, now, seg)
+                pose = locate(world)
+                est = estimate(world)
+                truth_log.append((now, *world.true_pose))
+                est_log.append((now, *est))
+                if self.rec is not None:
+                    self.rec.tick(phase, now, world.true_pose, est, world.odom_pose, scan)
+                t2 = time.process_time()
+                v, w, status = nav.step(pose, vel, fusion, now)
+                step_cpu += time.process_time() - t2
+                if status in ("goal_reached", "exhausted"):
+                    seg.end = status
+                    break
+                if now - t_start > cfg.segment_timeout:
+                    seg.end = "timeout"
+                    break
+                self.cmd_log.append((now, v, w, vel[0], vel[1]))
+                t5 = time.process_time()
+                world.step(v, w, self.dt)
+                cpu["sim"] += time.process_time() - t5
+                odom = world.odom_pose
+                d = math.hypot(odom[0] - prev_odom[0], odom[1] - prev_odom[1])
+                seg.distance += d
+                # Velocity for DWA from odometry (the base's twist), signed by direction.
+                fwd = math.cos(math.atan2(odom[1] - prev_odom[1], odom[0] - prev_odom[0]) - odom[2])
+                vel = (
+                    math.copysign(d, fwd) / self.dt,
+                    wrap_angle(odom[2] - prev_odom[2]) / self.dt,
+                )
+                prev_odom = odom
+            stats = nav.stats()
+            seg.replans, seg.recoveries = stats["replans"], stats["recoveries"]
+            seg.static_freed = stats["static_freed"]
+            world.step(0.0, 0.0, self.dt)  # brake command between legs
+            vel = (0.0, 0.0)
+            prev_odom = world.odom_pose
+            seg.time = world.time - t_start
+            tx, ty, _ = world.true_pose
+            seg.final_error = math.hypot(tx - goal[0], ty - goal[1])
+            seg.reached = seg.end == "goal_reached" and seg.final_error <= cfg.goal_tolerance
+            self._classify_contacts(seg, world.contacts[contacts0:])
+            cmds = np.asarray(self.cmd_log[n_cmd0:])
+            if len(cmds):
+                seg.v_mean, seg.v_std = float(cmds[:, 1].mean()), float(cmds[:, 1].std())
+                seg.w_std = float(cmds[:, 2].std())
+            seg.close()
+            segments.append(seg)
+            self.log(
+                f"[{phase}] {seg.name}: {'reached' if seg.reached else 'FAILED (' + seg.end + ')'}"
+                f" d={seg.distance:.2f} m t={seg.time:.1f} s err={seg.loc_error_mean:.3f} m"
+                f" overlap={seg.overlap_mean:.2f} collisions={seg.collisions} struck={seg.struck}"
+                + (f" freed={seg.static_freed}" if seg.static_freed else "")
+            )
+        # The navigator's own CPU split: costmap + global planning, and the rest of the step
+        # (DWA, goal policy, recovery, the call itself).
+        split = nav.cpu()
+        cpu["planning"] += split["costmap"] + split["planning"]
+        cpu["dwa"] += step_cpu - split["costmap"] - split["planning"]
+        return segments, np.asarray(truth_log), np.asarray(est_log)
+
+    # ----- phase 1 -----
+    def run_mapping(self) -> PhaseResult:
+        cfg = self.cfg
+        wall = time.perf_counter()
+        world = self._world(cfg.seed)
+        grid, res, origin = world.occupancy(resolution=0.05)
+        nav = self._navigator(world, grid, res, origin, clear_static=False)
+        over = {"map_visit_limit": cfg.map_visit_limit}
+        if cfg.setup == "LRFB_C":
+            # Camera-only: a no-return bin means "nothing within the camera's range".
+            over["no_return_range"] = cfg.camera_range
+        slam = Slam(cfg.mapper, over, particles=cfg.particles, seed=cfg.seed)
+        cpu = dict.fromkeys(MODULES, 0.0)
+        # SLAM's frame starts at its first pose; the map is anchored at the known home pose
+        # (as an operator places a map), so that map = world frame for phase 2 and the truth.
+        home = Pose2(*world.home)
+
+        def update(world, scan, now, seg):
+            t = time.process_time()
+            if slam.update(world.odom_pose, scan):
+                bx, by, _ = home * slam.best_pose
+                tx, ty, _ = world.true_pose
+                seg._err.append(math.hypot(bx - tx, by - ty))
+                cpu["slam"] += time.process_time() - t
+                # The overlap ratio of the SLAM particles (Table 5), in the world frame.
+                parts = compose_array(home, slam.particles)
+                seg._ovl.append(overlap_ratio(parts, world.true_pose))
+                if self.rec is not None:
+                    self.rec.particles("mapping", now, parts)
+                    if self.rec.wants_map("mapping", now):
+                        grid, res, origin = slam.map()
+                        self.rec.map("mapping", now, grid, res, home * origin)
+            else:
+                cpu["slam"] += time.process_time() - t
+
+        segments, truth, est = self._drive(
+            world,
+            "mapping",
+            lambda w: w.true_pose,
+            update,
+            nav,
+            self._goals(world),
+            cpu,
+            estimate=lambda w: (home * slam.best_pose).to_tuple(),
+        )
+        # The estimate of phase 1 is SLAM's trajectory (best particle at each processed scan).
+        traj = slam.trajectory()
+        for row in traj:
+            row[1:] = (home * row[1:]).to_tuple()
+        grid, res, origin = slam.map()
+        origin = (home * origin).to_tuple()
+        self.slam_map = (grid, res, origin)
+        if self.rec is not None:
+            self.rec.map("mapping", world.time, grid, res, origin)
+        if self.out is not None:
+            self.out.mkdir(parents=True, exist_ok=True)
+            self.map_yaml = self.out / "map.yaml"
+            slam.save_map(str(self.map_yaml))
+            text = re.sub(
+                r"^origin: .*$",
+                f"origin: [{origin[0]!r}, {origin[1]!r}, {origin[2]!r}]",
+                self.map_yaml.read_text(),
+                flags=re.M,
+            )
+            self.map_yaml.write_text(text)
+        res = PhaseResult("mapping", segments, cpu, truth, traj if len(traj) else est)
+        res.wall_time = time.perf_counter() - wall
+        res.commands = np.asarray(self.cmd_log).reshape(-1, 5)
+        return res
+
+    # ----- phase 2 -----
+    def run_navigation(self) -> PhaseResult:
+        cfg = self.cfg
+        wall = time.perf_counter()
+        if self.map_yaml is not None:
+            grid, res, origin = read_map(str(self.map_yaml))
+        elif self.slam_map is not None:
+            grid, res, origin = self.slam_map
+        else:
+            raise ValueError("run_navigation needs a map: run_mapping first")
+        world = self._world(cfg.seed + 1)
+        nav = self._navigator(world, grid, res, origin, clear_static=True)
+        if self.rec is not None:
+            self.rec.map("navigation", 0.0, grid, res, origin)  # static: once
+        amcl = Amcl(
+            grid,
+            res,
+            origin,
+            config={
+                "update_min_d": 0.1,
+                "update_min_a": 0.15,
+                "laser_max_beams": 90,
+                "laser_sigma_hit": 0.1,
+                "odom_alpha1": 0.1,
+                "odom_alpha2": 0.1,
+                "odom_alpha3": 0.1,
+                "odom_alpha4": 0.1,
+                # Random particles when the fit collapses (a walker may push the robot,
+                # which the wheel odometry does not see).
+                "recover_alpha_slow": 0.001,
+                "recover_alpha_fast": 0.1,
+            },
+            min_particles=cfg.amcl_min_particles,
+            max_particles=cfg.amcl_max_particles,
+            seed=cfg.seed,
+        )
+        home = Pose2(*world.home)
+        amcl.set_initial_pose(home, np.diag([0.05**2, 0.05**2, 0.03**2]))
+        cpu = dict.fromkeys(MODULES, 0.0)
+        # map <- odom correction, refreshed at each AMCL update (as ROS amcl's tf).
+        state = {"map_odom": home * Pose2(*world.odom_pose).inverse()}
+
+        def locate(w):
+            return (state["map_odom"] * w.odom_pose).to_tuple()
+
+        def update(world, scan, now, seg):
+            t = time.process_time()
+            odom = world.odom_pose
+            if amcl.update(odom, scan):
+                est, _ = amcl.estimate()
+                state["map_odom"] = Pose2(*est) * Pose2(*odom).inverse()
+                seg._ovl.append(amcl.overlap_ratio(world.true_pose, 0.5))
+                if self.rec is not None:
+                    self.rec.particles(
+                        "navigation", now, np.column_stack([amcl.particles(), amcl.weights()])
+                    )
+            cpu["amcl"] += time.process_time() - t
+            p, tp = locate(world), world.true_pose
+            seg._err.append(math.hypot(p[0] - tp[0], p[1] - tp[1]))
+
+        segments, truth, est = self._drive(
+            world, "navigation", locate, update, nav, self._goals(world), cpu
+        )
+        res = PhaseResult("navigation", segments, cpu, truth, est)
+        res.wall_time = time.perf_counter() - wall
+        res.commands = np.asarray(self.cmd_log).reshape(-1, 5)
+        self.final_particles = amcl.particles()
+        return res
+
+    def run(self) -> tuple[PhaseResult, PhaseResult | None]:
+        mapping = self.run_mapping()
+        nav = self.run_navigation() if self.cfg.navigate else None
+        return mapping, nav
