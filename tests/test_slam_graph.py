@@ -96,18 +96,13 @@ def test_cli_slam_preset_graph_reads_a_ros2_mcap(tmp_path):
     with Ros2McapWriter(path) as w:
         for i in range(n):
             s = log.scan(i)
-            t = s["stamp"]
-            w.write("/odom", t, msgs.odometry(t, s["odom"]))
+            t = s.stamp
+            w.write("/odom", t, msgs.odometry(t, tuple(log.odom[i])))
             w.write(
                 "/scan",
                 t,
                 msgs.laser_scan(
-                    t,
-                    s["angle_min"],
-                    s["angle_increment"],
-                    s["range_min"],
-                    s["range_max"],
-                    s["ranges"],
+                    t, s.angle_min, s.angle_increment, s.range_min, s.range_max, s.ranges
                 ),
             )
     out = tmp_path / "run"
