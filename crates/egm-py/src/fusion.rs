@@ -36,7 +36,7 @@ fn filter_configs(py: Python<'_>, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Ve
 
 /// A mounting pose from `(x, y, yaw)`, `(x, y, z, roll, pitch, yaw)` or a dict with those
 /// keys (missing ones are 0). Finiteness is checked by the Rust side, naming the field.
-fn mount_of(obj: &Bound<'_, PyAny>) -> PyResult<Pose3> {
+pub(crate) fn mount_of(obj: &Bound<'_, PyAny>) -> PyResult<Pose3> {
     if let Ok(p) = obj.cast::<PyPose2>() {
         let p = p.get().p;
         return Ok(Pose3 {
@@ -100,12 +100,12 @@ fn mount_of(obj: &Bound<'_, PyAny>) -> PyResult<Pose3> {
 }
 
 /// An (n, 3) point array, float32 or float64 (anything else is converted to float64).
-enum Points<'py> {
+pub(crate) enum Points<'py> {
     F32(PyReadonlyArray2<'py, f32>),
     F64(PyReadonlyArray2<'py, f64>),
 }
 
-fn points_of<'py>(py: Python<'py>, obj: &Bound<'py, PyAny>) -> PyResult<Points<'py>> {
+pub(crate) fn points_of<'py>(py: Python<'py>, obj: &Bound<'py, PyAny>) -> PyResult<Points<'py>> {
     let np = py.import("numpy")?;
     let arr = if obj.cast::<PyUntypedArray>().is_ok() {
         obj.clone()

@@ -8,9 +8,11 @@ mod errors;
 mod fusion;
 mod geometry;
 mod nav;
+mod navigator;
 mod scan;
 mod sim;
 mod slam;
+mod views;
 
 #[pymodule]
 fn _egm(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -22,5 +24,7 @@ fn _egm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     fusion::register(m)?;
     sim::register(m)?;
     nav::register(m)?;
+    views::register(m)?;
+    navigator::register(m)?;
     Ok(())
 }

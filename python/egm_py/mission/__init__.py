@@ -19,7 +19,7 @@ timeout), collisions (World contacts), localization error against ground truth, 
 ratio (fraction of AMCL particles within 0.5 m of the truth) and CPU time per module.
 
 Modules: `config` (MissionConfig), `metrics` (Segment, SegmentContact, PhaseResult),
-`sensors` (Fusion), `reference` (shortest_paths), `runner` (Mission).
+`sensors` (fusion_views), `reference` (shortest_paths), `runner` (Mission).
 """
 
 from egm_py.mission.config import MissionConfig
@@ -30,22 +30,20 @@ from egm_py.mission.reference import (
     path_length,
     shortest_paths,
 )
-from egm_py.mission.runner import Mission, free_prefix, scan_points
-from egm_py.mission.sensors import Fusion, unseen_by_main
+from egm_py.mission.runner import Mission
+from egm_py.mission.sensors import RANGE_MAX, fusion_views
 
 __all__ = [
     "MODULES",
+    "RANGE_MAX",
     "REFERENCE_CLEARANCE",
     "REFERENCE_RESOLUTION",
-    "Fusion",
     "Mission",
     "MissionConfig",
     "PhaseResult",
     "Segment",
     "SegmentContact",
-    "free_prefix",
+    "fusion_views",
     "path_length",
-    "scan_points",
     "shortest_paths",
-    "unseen_by_main",
 ]

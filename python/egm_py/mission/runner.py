@@ -10,73 +10,14 @@ from pathlib import Path
 
 import numpy as np
 
-from egm_py import LaserScan, Slam, read_map
+from egm_py import Slam, read_map
+from egm_py.geometry import Pose2, compose_array, wrap_angle
 from egm_py.mission.config import MissionConfig
 from egm_py.mission.metrics import MODULES, PhaseResult, Segment, SegmentContact
 from egm_py.mission.reference import path_length, shortest_paths
-from egm_py.mission.sensors import Fusion
-from egm_py.nav import Amcl, Costmap, Dwa, Recovery, path_blocked, plan
+from egm_py.mission.sensors import fusion_views
+from egm_py.nav import Amcl, Navigator, overlap_ratio
 from egm_py.sim import World, scenario_path
-
-
-def compose(a, b):
-    """a ∘ b for (x, y, θ) poses."""
-    c, s = math.cos(a[2]), math.sin(a[2])
-    return (a[0] + c * b[0] - s * b[1], a[1] + s * b[0] + c * b[1], wrap(a[2] + b[2]))
-
-
-def inverse(a):
-    c, s = math.cos(a[2]), math.sin(a[2])
-    return (-c * a[0] - s * a[1], s * a[0] - c * a[1], wrap(-a[2]))
-
-
-def wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
-
-
-def compose_particles(a, particles: np.ndarray) -> np.ndarray:
-    """a ∘ p for every row (x, y, θ, ...) of `particles` (extra columns kept)."""
-    out = np.array(particles, dtype=np.float64, copy=True)
-    c, s = math.cos(a[2]), math.sin(a[2])
-    x, y = out[:, 0].copy(), out[:, 1].copy()
-    out[:, 0] = a[0] + c * x - s * y
-    out[:, 1] = a[1] + s * x + c * y
-    out[:, 2] = (out[:, 2] + a[2] + math.pi) % (2 * math.pi) - math.pi
-    return out
-
-
-def overlap_ratio(particles: np.ndarray, truth, radius: float = 0.5) -> float:
-    """Fraction of particles within `radius` of the true position (eqs. 11–12)."""
-    d = np.hypot(particles[:, 0] - truth[0], particles[:, 1] - truth[1])
-    return float(np.mean(d <= radius)) if len(d) else math.nan
-
-
-def scan_points(pose, scan: LaserScan, max_range: float) -> np.ndarray:
-    """Finite returns of `scan` (in base_link, the robot at `pose`) within `max_range` as
-    map points (M, 2)."""
-    a, ranges = scan.angles(), scan.ranges
-    ok = np.isfinite(ranges) & (ranges < max_range)
-    r = ranges[ok].astype(np.float64)
-    a = a[ok] + pose[2]
-    return np.column_stack([pose[0] + r * np.cos(a), pose[1] + r * np.sin(a)])
-
-
-def free_prefix(costmap, path: np.ndarray, stop_short: float) -> np.ndarray | None:
-    """`path` up to `stop_short` (m, along it) before its first pose in lethal or inscribed
-    space (unknown counts as free, as for the planner; inscribed poses at its start, where
-    the robot escapes the margin it stands in, do not count); None when that leaves
-    nothing."""
-    costs = [costmap.cost_at(x, y) for x, y, _ in path]
-    lead = next((i for i, c in enumerate(costs) if c != 253), len(costs))
-    k = next(
-        (i for i, c in enumerate(costs) if i >= lead and (c is None or 253 <= c < 255)),
-        None,
-    )
-    if k is None:
-        return path
-    along = np.r_[0.0, np.cumsum(np.hypot(*np.diff(path[: k + 1, :2], axis=0).T))]
-    keep = int(np.searchsorted(along, along[-1] - stop_short, side="right"))
-    return path[:keep] if keep >= 2 else None
 
 
 class Mission:
@@ -108,26 +49,45 @@ class Mission:
         wps = list(world.waypoints)
         return wps[: self.cfg.waypoints] if self.cfg.waypoints else wps
 
-    def _dwa(self, robot_radius: float) -> Dwa:
-        return Dwa(
-            {
-                "max_vel_x": self.cfg.max_speed,
-                "acc_lim_x": 1.0,  # the simulated base's limits
-                "acc_lim_theta": 2.0,
+    def _navigator(self, world: World, grid, res: float, origin, clear_static: bool):
+        """The Rust navigator (costmap on `grid`, A*, DWA, recovery, goal policy) with the
+        mission's settings. `clear_static`: the static layer is a saved map, which the
+        cameras may correct (`static_clear_from`)."""
+        cfg = self.cfg
+        r = world.robot_size[0]
+        limits = world.robot_limits
+        config = {
+            "costmap": self._costmap_config(r),
+            # A person standing on the waypoint makes the goal cell inscribed: plan to the
+            # free cell nearest the goal within this distance (m; navfn's
+            # default_tolerance) and wait there until the goal is free.
+            "planner": {"goal_tolerance": 1.0},
+            "dwa": {
+                "max_vel_x": cfg.max_speed,
+                "acc_lim_x": limits["max_acc_v"],  # the base's own limits
+                "acc_lim_theta": limits["max_acc_w"],
                 "max_vel_theta": 1.0,
                 "sim_period": self.dt,
-                "xy_goal_tolerance": min(0.15, self.cfg.goal_tolerance),
+                "xy_goal_tolerance": min(0.15, cfg.goal_tolerance),
                 "yaw_goal_tolerance": math.pi,  # waypoints have no heading
-                # The raw scan check: keep 4 cm beyond the footprint; a robot found
-                # inside that margin (a localization jump beside a corner) may drive
-                # out of it, never nearer than 1 cm (the mask's cells).
-                "robot_radius": robot_radius + 0.04,
-                "footprint_radius": robot_radius + 0.01,
+                # The raw scan check: keep 4 cm beyond the footprint; a robot found inside
+                # that margin (a localization jump beside a corner) may drive out of it,
+                # never nearer than 1 cm (the mask's cells).
+                "robot_radius": r + 0.04,
+                "footprint_radius": r + 0.01,
                 # Turn on the spot onto a path that starts behind or beside the robot
                 # (after a waypoint, a wait or a recovery) instead of driving a loop.
                 "rotate_to_path": math.pi / 4,
-            }
-        )
+            },
+            "recovery": {"progress_timeout": 8.0, "footprint_radius": r + 0.02},
+            "replan_period": cfg.replan_period,
+            "goal_tolerance": cfg.goal_tolerance,
+            "dwa_scan_range": cfg.dwa_scan_range,
+            "low_clear_from": cfg.low_clear_from,
+            "static_clear_from": cfg.static_clear_from if clear_static else None,
+            "static_clear_margin": cfg.static_clear_margin,
+        }
+        return Navigator(grid, res, origin, config)
 
     @staticmethod
     def _costmap_config(robot_radius: float) -> dict:
@@ -165,49 +125,22 @@ class Mission:
 
     # ----- the control loop shared by both phases -----
     def _drive(
-        self,
-        world: World,
-        phase: str,
-        locate,
-        update_filter,
-        costmap,
-        goals,
-        cpu,
-        estimate=None,
-        clear_static: bool = False,
+        self, world: World, phase: str, locate, update_filter, nav, goals, cpu, estimate=None
     ):
-        """Drives through `goals`; `locate()` gives the pose the robot steers by,
-        `update_filter(odom, scan, now)` runs SLAM or AMCL (and records errors), `estimate()`
-        the filter's pose for the logs (default: `locate`). `clear_static`: the costmap's
-        static layer is a saved map, which the cameras may correct (`static_clear_from`)."""
+        """Drives through `goals` with the navigator `nav`; `locate()` gives the pose the
+        robot steers by, `update_filter(world, scan, now, seg)` runs SLAM or
+        AMCL (and records errors), `estimate()` the filter's pose for the logs (default:
+        `locate`). A tick: sensors -> fusion -> localization -> `nav.step` -> `world.step`."""
         estimate = estimate or locate
         cfg = self.cfg
-        clear_static = clear_static and cfg.static_clear_from is not None
-        r_robot = world.robot_size[0]
-        fusion = Fusion(self._band(world), cfg.camera_range, cfg.low_band, cfg.low_range)
-        dwa = self._dwa(r_robot)
-        recovery = Recovery({"progress_timeout": 8.0, "footprint_radius": r_robot + 0.02})
-        # A person standing on the waypoint makes the goal cell inscribed: plan to the free
-        # cell nearest the goal within this distance (m; navfn's default_tolerance) and wait
-        # there, replanning every tick, until the goal is free. The segment still needs the
-        # goal itself.
-        occupied_goal_tolerance = 1.0
-        occupied_goal_clear_period = 4.0
-        # ... and counts as reached only this much (m) inside the goal tolerance by the
-        # estimate, which may be ~0.1 m off (else the truth often lies just outside).
-        occupied_goal_margin = 0.1
-        # ... and DWA drives to within this (m) of the path's end (the free edge), not
-        # within its usual goal tolerance, which stops it up to 0.15 m further out.
-        occupied_goal_approach = 0.05
-        free_goal_approach = dwa.config()["xy_goal_tolerance"]
-        blocked_stop_short = 0.3
+        fusion = fusion_views(self._band(world), cfg)
         segments: list[Segment] = []
         reference = shortest_paths(world, goals)
         truth_log, est_log, self.cmd_log = [], [], []
         prev_odom = world.odom_pose
         prev_name = "home"
         vel = (0.0, 0.0)
-        dwa_approach = free_goal_approach
+        step_cpu = 0.0
         for gi, goal in enumerate(goals):
             seg = Segment(phase, gi, f"{prev_name}→P{gi}", goal)
             seg.shortest, seg._reference = path_length(reference[gi]), reference[gi]
@@ -215,16 +148,11 @@ class Mission:
             t_start = world.time
             contacts0 = len(world.contacts)
             n_cmd0 = len(self.cmd_log)
-            path = None
-            last_plan = -math.inf
-            dwa.reset()
-            recovery.reset()
-            rec_active = False
-            wait_since = None  # waiting next to an occupied goal since (s)
+            nav.set_goal(*goal)
             while True:
                 now = world.time
                 t0 = time.process_time()
-                fusion.odometry(now, world.odom_pose)
+                fusion.add_odometry(now, world.odom_pose)
                 fusion.feed(world.read_sensors())
                 scan = fusion.merge(now)
                 t1 = time.process_time()
@@ -237,100 +165,11 @@ class Mission:
                 if self.rec is not None:
                     self.rec.tick(phase, now, world.true_pose, est, world.odom_pose, scan)
                 t2 = time.process_time()
-                costmap.update_scan(scan, pose)
-                cams = fusion.merge_cameras(now)
-                if cams is not None and fusion.has_lidar:  # else the merged scan is this
-                    costmap.update_scan(cams, pose, source=2)
-                if cams is not None and clear_static:
-                    seg.static_freed += costmap.clear_static(
-                        fusion.full_view(cams),
-                        pose,
-                        cfg.static_clear_from,
-                        cfg.static_clear_margin,
-                    )
-                low = fusion.merge_low(now, scan)
-                if low is not None:
-                    costmap.update_scan(low, pose, source=1, clear_from=cfg.low_clear_from)
-                gpose = (goal[0], goal[1], math.atan2(goal[1] - pose[1], goal[0] - pose[0]))
-                short = path is not None and math.dist(path[-1, :2], goal) > 1e-6
-                need = path is None or short or now - last_plan >= cfg.replan_period
-                if not need:
-                    k = int(np.argmin(np.hypot(path[:, 0] - pose[0], path[:, 1] - pose[1])))
-                    path = path[k:]
-                    need = path_blocked(costmap, path)
-                if need:
-                    try:
-                        path = plan(
-                            costmap, pose, gpose, "astar", goal_tolerance=occupied_goal_tolerance
-                        )
-                        seg.replans += 1
-                    except ValueError:
-                        # The goal is cut off (a person in a passage): keep the last path up
-                        # to just before the blockage and wait there, replanning every tick,
-                        # rather than stop dead and spin (the waiting below).
-                        if path is not None:
-                            path = free_prefix(costmap, path, blocked_stop_short)
-                    last_plan = now
-                t3 = time.process_time()
-                cpu["planning"] += t3 - t2
-                # The plan ends short of the goal: someone stands on it or in the way.
-                ends_short = (
-                    path is not None and len(path) > 0 and math.dist(path[-1, :2], goal) > 1e-6
-                )
-                if path is not None and len(path) > 0:
-                    approach = occupied_goal_approach if ends_short else free_goal_approach
-                    if approach != dwa_approach:
-                        dwa.reconfigure({"xy_goal_tolerance": approach})
-                        dwa.reset()  # releases a goal latched with the old tolerance
-                        dwa_approach = approach
-                    pts = scan_points(pose, scan, cfg.dwa_scan_range)
-                    v, w, status = dwa.step(costmap, pose, vel, path, pts)
-                else:
-                    v, w, status = 0.0, 0.0, "no_valid_trajectory"
-                t4 = time.process_time()
-                cpu["dwa"] += t4 - t3
-                # Within the goal tolerance by the estimate, with room for its error.
-                near_goal = math.dist(pose[:2], goal) <= cfg.goal_tolerance - occupied_goal_margin
-                if status == "goal_reached" and ends_short and near_goal:
-                    # Someone stands on the goal and the robot is as close as they allow,
-                    # well within the goal tolerance: the waypoint is reached (waiting would
-                    # make a person who waits for the robot wait for ever).
-                    seg.end = "goal_reached"
+                v, w, status = nav.step(pose, vel, fusion, now)
+                step_cpu += time.process_time() - t2
+                if status in ("goal_reached", "exhausted"):
+                    seg.end = status
                     break
-                if status == "goal_reached" and ends_short:
-                    # At the edge of whoever stands on the goal or in the way (the path ends
-                    # short of the goal): wait for them to leave (the
-                    # segment timeout bounds it; recovery stays idle, this is no fault), and
-                    # forget the scan obstacles now and then in case it is a ghost.
-                    v, w = 0.0, 0.0
-                    wait_since = now if wait_since is None else wait_since
-                    if now - wait_since >= occupied_goal_clear_period:
-                        costmap.clear_obstacles()
-                        wait_since = now
-                elif status == "goal_reached":
-                    seg.end = "goal_reached"
-                    break
-                else:
-                    wait_since = None
-                kind, rv, rw, behavior = recovery.update(now, pose, status, costmap)
-                if kind == "command" and not rec_active and near_goal:
-                    # No progress for the recovery's timeout, within the goal tolerance by
-                    # the estimate (with room for its error): as near as the local planner
-                    # gets (a walker waiting beside the goal). The robot stands: reached.
-                    seg.end = "goal_reached"
-                    break
-                if kind == "command":
-                    v, w = rv, rw
-                    if not rec_active:
-                        seg.recoveries += 1
-                    rec_active = True
-                elif kind == "finished":
-                    path, rec_active = None, False
-                elif kind == "exhausted":
-                    seg.end = "exhausted"  # every behaviour tried: give the goal up
-                    break
-                else:
-                    rec_active = False
                 if now - t_start > cfg.segment_timeout:
                     seg.end = "timeout"
                     break
@@ -343,8 +182,14 @@ class Mission:
                 seg.distance += d
                 # Velocity for DWA from odometry (the base's twist), signed by direction.
                 fwd = math.cos(math.atan2(odom[1] - prev_odom[1], odom[0] - prev_odom[0]) - odom[2])
-                vel = (math.copysign(d, fwd) / self.dt, wrap(odom[2] - prev_odom[2]) / self.dt)
+                vel = (
+                    math.copysign(d, fwd) / self.dt,
+                    wrap_angle(odom[2] - prev_odom[2]) / self.dt,
+                )
                 prev_odom = odom
+            stats = nav.stats()
+            seg.replans, seg.recoveries = stats["replans"], stats["recoveries"]
+            seg.static_freed = stats["static_freed"]
             world.step(0.0, 0.0, self.dt)  # brake command between legs
             vel = (0.0, 0.0)
             prev_odom = world.odom_pose
@@ -365,6 +210,11 @@ class Mission:
                 f" overlap={seg.overlap_mean:.2f} collisions={seg.collisions} struck={seg.struck}"
                 + (f" freed={seg.static_freed}" if seg.static_freed else "")
             )
+        # The navigator's own CPU split: costmap + global planning, and the rest of the step
+        # (DWA, goal policy, recovery, the call itself).
+        split = nav.cpu()
+        cpu["planning"] += split["costmap"] + split["planning"]
+        cpu["dwa"] += step_cpu - split["costmap"] - split["planning"]
         return segments, np.asarray(truth_log), np.asarray(est_log)
 
     # ----- phase 1 -----
@@ -372,9 +222,8 @@ class Mission:
         cfg = self.cfg
         wall = time.perf_counter()
         world = self._world(cfg.seed)
-        r_robot = world.robot_size[0]
         grid, res, origin = world.occupancy(resolution=0.05)
-        costmap = Costmap(grid, res, origin, self._costmap_config(r_robot))
+        nav = self._navigator(world, grid, res, origin, clear_static=False)
         over = {"map_visit_limit": cfg.map_visit_limit}
         if cfg.setup == "LRFB_C":
             # Camera-only: a no-return bin means "nothing within the camera's range".
@@ -383,23 +232,23 @@ class Mission:
         cpu = dict.fromkeys(MODULES, 0.0)
         # SLAM's frame starts at its first pose; the map is anchored at the known home pose
         # (as an operator places a map), so that map = world frame for phase 2 and the truth.
-        home = world.home
+        home = Pose2(*world.home)
 
         def update(world, scan, now, seg):
             t = time.process_time()
             if slam.update(world.odom_pose, scan):
-                bx, by, _ = compose(home, slam.best_pose)
+                bx, by, _ = home * slam.best_pose
                 tx, ty, _ = world.true_pose
                 seg._err.append(math.hypot(bx - tx, by - ty))
                 cpu["slam"] += time.process_time() - t
                 # The overlap ratio of the SLAM particles (Table 5), in the world frame.
-                parts = compose_particles(home, slam.particles)
+                parts = compose_array(home, slam.particles)
                 seg._ovl.append(overlap_ratio(parts, world.true_pose))
                 if self.rec is not None:
                     self.rec.particles("mapping", now, parts)
                     if self.rec.wants_map("mapping", now):
                         grid, res, origin = slam.map()
-                        self.rec.map("mapping", now, grid, res, compose(home, origin))
+                        self.rec.map("mapping", now, grid, res, home * origin)
             else:
                 cpu["slam"] += time.process_time() - t
 
@@ -408,17 +257,17 @@ class Mission:
             "mapping",
             lambda w: w.true_pose,
             update,
-            costmap,
+            nav,
             self._goals(world),
             cpu,
-            estimate=lambda w: compose(home, slam.best_pose),
+            estimate=lambda w: (home * slam.best_pose).to_tuple(),
         )
         # The estimate of phase 1 is SLAM's trajectory (best particle at each processed scan).
         traj = slam.trajectory()
         for row in traj:
-            row[1:] = compose(home, tuple(row[1:]))
+            row[1:] = (home * row[1:]).to_tuple()
         grid, res, origin = slam.map()
-        origin = compose(home, origin)
+        origin = (home * origin).to_tuple()
         self.slam_map = (grid, res, origin)
         if self.rec is not None:
             self.rec.map("mapping", world.time, grid, res, origin)
@@ -449,8 +298,7 @@ class Mission:
         else:
             raise ValueError("run_navigation needs a map: run_mapping first")
         world = self._world(cfg.seed + 1)
-        r_robot = world.robot_size[0]
-        costmap = Costmap(grid, res, origin, self._costmap_config(r_robot))
+        nav = self._navigator(world, grid, res, origin, clear_static=True)
         if self.rec is not None:
             self.rec.map("navigation", 0.0, grid, res, origin)  # static: once
         amcl = Amcl(
@@ -475,21 +323,21 @@ class Mission:
             max_particles=cfg.amcl_max_particles,
             seed=cfg.seed,
         )
-        home = world.home
+        home = Pose2(*world.home)
         amcl.set_initial_pose(home, np.diag([0.05**2, 0.05**2, 0.03**2]))
         cpu = dict.fromkeys(MODULES, 0.0)
         # map <- odom correction, refreshed at each AMCL update (as ROS amcl's tf).
-        state = {"map_odom": compose(home, inverse(world.odom_pose))}
+        state = {"map_odom": home * Pose2(*world.odom_pose).inverse()}
 
         def locate(w):
-            return compose(state["map_odom"], w.odom_pose)
+            return (state["map_odom"] * w.odom_pose).to_tuple()
 
         def update(world, scan, now, seg):
             t = time.process_time()
             odom = world.odom_pose
             if amcl.update(odom, scan):
                 est, _ = amcl.estimate()
-                state["map_odom"] = compose(est, inverse(odom))
+                state["map_odom"] = Pose2(*est) * Pose2(*odom).inverse()
                 seg._ovl.append(amcl.overlap_ratio(world.true_pose, 0.5))
                 if self.rec is not None:
                     self.rec.particles(
@@ -500,7 +348,7 @@ class Mission:
             seg._err.append(math.hypot(p[0] - tp[0], p[1] - tp[1]))
 
         segments, truth, est = self._drive(
-            world, "navigation", locate, update, costmap, self._goals(world), cpu, clear_static=True
+            world, "navigation", locate, update, nav, self._goals(world), cpu
         )
         res = PhaseResult("navigation", segments, cpu, truth, est)
         res.wall_time = time.perf_counter() - wall
