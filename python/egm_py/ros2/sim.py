@@ -126,13 +126,9 @@ class SimNode(Node):
         pub = self._sensor_pub(r)
         frame = topic_name(r["sensor"])
         if r["type"] == "lidar":
+            ls = r["scan"]  # an egm_py.LaserScan
             scan = core.Scan(
-                r["ranges"],
-                r["angle_min"],
-                r["angle_increment"],
-                r["range_min"],
-                r["range_max"],
-                r["stamp"],
+                ls.ranges, ls.angle_min, ls.angle_increment, ls.range_min, ls.range_max, ls.stamp
             )
             pub.publish(msgs.scan_msg(scan, frame))
         else:
