@@ -26,9 +26,8 @@ def write_map(path, grid, resolution, origin) -> None:
 
 
 @pytest.mark.xfail(
-    reason="known regression, issue 16: since the Python API change (LaserScan, Pose2) the"
-    " localize node's AMCL drifts 3-5 m from the truth over DDS; it converged to 0.05-0.07 m"
-    " before. Still run, so a fix shows as XPASS.",
+    reason="flaky under CPU load (issue 16): on a loaded 2-core machine the sim's scans reach"
+    " AMCL late and it drifted 3-5 m; on a quiet machine it converges to 0.05-0.07 m (XPASS)",
     strict=False,
 )
 def test_localize_converges_from_a_rough_initial_pose(ros2):  # noqa: F811
