@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from egm_py import Slam, synthetic_drive
+from egm_py.atomic import AtomicOutput
 from egm_py.cli_slam import map_log
 from egm_py.progress import Progress
 
@@ -45,8 +46,16 @@ def run_demo(args) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    if args.seeds < 1:
+        raise ValueError(f"--seeds {args.seeds}: must be >= 1")
+    if args.particles < 1:
+        raise ValueError(f"--particles {args.particles}: must be >= 1")
+    final = Path(args.out)
+    with AtomicOutput(final, (), (), "demo") as out:
+        return _demo(args, out, final, plt)
+
+
+def _demo(args, out: Path, final: Path, plt) -> int:
     log, truth = synthetic_drive(0)
     odom = np.column_stack([truth[:, 0], log.odom])
     rows = []
@@ -84,5 +93,5 @@ def run_demo(args) -> int:
         s = summary[preset]
         print(f"  {preset:4s} {s['median']:.3f} m [{s['min']:.3f}, {s['max']:.3f}]")
     print(f"  odometry alone {summary['odometry']['ate_m']:.3f} m")
-    print(f"wrote {out}/: map_egm.png, map_gm.png, trajectories.png, demo.json")
+    print(f"wrote {final}/: map_egm.png, map_gm.png, trajectories.png, demo.json")
     return 0

@@ -38,6 +38,12 @@ def run_experiment(args) -> int:
 
     if args.seeds < 1:
         raise ValueError(f"--seeds {args.seeds}: must be >= 1")
+    if args.first_seed < 0:
+        raise ValueError(f"--first-seed {args.first_seed}: must be >= 0")
+    if args.waypoints is not None and args.waypoints < 1:
+        raise ValueError(f"--waypoints {args.waypoints}: must be >= 1")
+    if args.hexagon_particles < 1:
+        raise ValueError(f"--hexagon-particles {args.hexagon_particles}: must be >= 1")
     opt = Options(
         seeds=args.seeds,
         first_seed=args.first_seed,

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from egm_py.atomic import AtomicOutput
 from egm_py.mission import (
     MODULES,
     RANGE_MAX,
@@ -219,7 +220,6 @@ def plot_trajectory(path: Path, grid, res, origin, phases, waypoints, home) -> N
 
 
 def run_mission(args) -> int:
-    from egm_py import read_map
 
     cfg = MissionConfig(
         scenario=args.scenario,
@@ -234,7 +234,34 @@ def run_mission(args) -> int:
         segment_timeout=args.timeout,
         waypoints=args.waypoints,
     )
-    out = Path(args.out)
+    if args.seed < 0:
+        raise ValueError(f"--seed {args.seed}: must be >= 0")
+    from egm_py.atomic import check_input
+    from egm_py.sim import scenario_path
+
+    cfg.validate()
+    scenario = check_input(scenario_path(cfg.scenario), "scenario")
+    final = Path(args.out)
+    inputs = [scenario]
+    with AtomicOutput(final, inputs, MISSION_OUTPUTS, "mission") as out:
+        return _run(args, cfg, out, final)
+
+
+#: What `egm mission` writes into --out.
+MISSION_OUTPUTS = (
+    "segments.csv",
+    "summary.md",
+    "map.yaml",
+    "map.pgm",
+    "map.png",
+    "trajectory.png",
+    "recording.npz",
+)
+
+
+def _run(args, cfg: MissionConfig, out: Path, final: Path) -> int:
+    from egm_py import read_map
+
     t0 = time.perf_counter()
 
     def log(msg: str) -> None:
@@ -279,5 +306,5 @@ def run_mission(args) -> int:
         f" overlap {t['overlap_mean'] * 100:.1f}%"
     )
     extra = ", recording.npz (egm view / egm export)" if rec is not None else ""
-    print(f"wrote {out}/: segments.csv, summary.md, map.yaml/pgm, map.png, trajectory.png{extra}")
+    print(f"wrote {final}/: segments.csv, summary.md, map.yaml/pgm, map.png, trajectory.png{extra}")
     return 0

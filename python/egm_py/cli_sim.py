@@ -4,12 +4,22 @@ from __future__ import annotations
 
 
 def run_world(args) -> int:
+    from pathlib import Path
+
+    from egm_py.atomic import AtomicOutput, check_input
     from egm_py.sim import World, render_top_view, scenario_path
 
-    world = World.from_file(str(scenario_path(args.scenario)), setup="FB_L", seed=0)
+    scenario = check_input(scenario_path(args.scenario), "scenario")
+    if not (args.time >= 0 and args.time < float("inf")):
+        raise ValueError(f"--time {args.time}: must be finite and >= 0")
+    out = Path(args.out)
+    if out.is_dir():
+        raise IsADirectoryError(f"--out {out}: is a directory, expected a PNG file name")
+    world = World.from_file(str(scenario), setup="FB_L", seed=0)
     if args.time > 0:
         world.step(0.0, 0.0, args.time)
-    out = render_top_view(world, args.out)
+    with AtomicOutput(out.parent, [scenario], [out.name], "world", owns_folder=False) as tmp:
+        render_top_view(world, tmp / out.name)
     print(out)
     return 0
 

@@ -10,7 +10,8 @@ import time
 from pathlib import Path
 
 from egm_py import Slam, evaluate_relations, slam_presets, write_kitti
-from egm_py.logs import open_log
+from egm_py.atomic import AtomicOutput, check_input
+from egm_py.logs import open_log, stamp_report
 from egm_py.progress import Progress
 
 
@@ -87,18 +88,35 @@ def format_relations(r: dict) -> str:
     )
 
 
+#: What `egm slam` writes into --out.
+SLAM_OUTPUTS = ("map.yaml", "map.pgm", "map.png", "trajectory.tum", "trajectory.kitti", "run.json")
+
+
 def run_slam(args) -> int:
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    t_read = time.perf_counter()
-    layout = tuple(args.beam_layout) if args.beam_layout else None
-    log = open_log(args.log, args.scan_topic, args.odom_topic, layout, fov_deg=args.fov)
-    t_read = time.perf_counter() - t_read
+    # Everything that can be checked is checked before the work starts.
+    check_input(args.log, "log", kind="any")
+    if args.relations is not None:
+        check_input(args.relations, "--relations")
+    if args.seed < 0:
+        raise ValueError(f"--seed {args.seed}: must be >= 0")
+    if args.particles is not None and args.particles < 1:
+        raise ValueError(f"--particles {args.particles}: must be >= 1")
+    inputs = [args.log, args.relations]
     try:
         config = json.loads(args.config) if args.config else None
     except json.JSONDecodeError as e:
         raise ValueError(f"--config {args.config!r}: not a JSON object ({e})") from e
-    slam = Slam(args.preset, config=config, particles=args.particles, seed=args.seed)
+    with AtomicOutput(args.out, inputs, SLAM_OUTPUTS, "slam") as tmp:
+        slam = Slam(args.preset, config=config, particles=args.particles, seed=args.seed)
+        return _map_into(args, slam, tmp, Path(args.out))
+
+
+def _map_into(args, slam: Slam, tmp: Path, final: Path) -> int:
+    out = tmp
+    t_read = time.perf_counter()
+    layout = tuple(args.beam_layout) if args.beam_layout else None
+    log = open_log(args.log, args.scan_topic, args.odom_topic, layout, fov_deg=args.fov)
+    t_read = time.perf_counter() - t_read
     progress = Progress(len(log), "egm slam", enabled=True if args.progress else None)
     wall = map_log(log, slam, progress)
     slam.save_map(str(out / "map.yaml"), str(out / "map.png"))
@@ -106,8 +124,11 @@ def run_slam(args) -> int:
     write_kitti(str(out / "trajectory.kitti"), slam.trajectory())
     stats = json.loads(slam.stats_json())
     summary = json.loads(slam.summary_json())
-    stamps = log.stamps
-    span = float(stamps.max() - stamps.min()) if len(stamps) else 0.0
+    inputs = json.loads(slam.input_report_json())
+    stamps = stamp_report(log.stamps)
+    # Time the log covers: the sum of its forward steps (stamps that run backwards or
+    # repeat add nothing), so the real-time factor stays meaningful.
+    span = stamps["forward_span_s"]
     tiles, tile_bytes = slam.map_memory()
     run = {
         "log": str(args.log),
@@ -117,6 +138,9 @@ def run_slam(args) -> int:
         "flaser_fov_deg": args.fov,
         "config": slam.config(),
         "scans": len(log),
+        "range_max": _range_max_report(log, args),
+        "stamps": stamps,
+        "inputs": inputs,
         "timing": {
             "read_s": t_read,
             "slam_s": wall,
@@ -127,6 +151,7 @@ def run_slam(args) -> int:
         "host": platform.node(),
     }
     rtf = run["timing"]["real_time_factor"]
+    rt = f"(x{rtf:.0f} real time) " if rtf else ""
     if summary["backend"] == "graph":
         # Nodes, submaps, edges, closures searched / found / rejected, optimisation time.
         run["graph"] = summary
@@ -136,7 +161,7 @@ def run_slam(args) -> int:
         print(
             f"{len(log)} scans, {summary['nodes']} nodes, {summary['submaps']} submaps, "
             f"{summary['closures_found']} closures ({summary['closures_rejected']} rejected) "
-            f"in {wall:.1f} s (x{rtf:.0f} real time) -> {out}/"
+            f"in {wall:.1f} s " + rt + f"-> {final}/"
         )
     else:
         run["updates"] = summary["updates"]
@@ -146,8 +171,9 @@ def run_slam(args) -> int:
         run["per_update"] = stats
         print(
             f"{len(log)} scans, {run['updates']} updates, {run['resamples']} resamplings "
-            f"in {wall:.1f} s (x{rtf:.0f} real time) -> {out}/"
+            f"in {wall:.1f} s " + rt + f"-> {final}/"
         )
+    _warn_inputs(stamps, inputs)
     if args.relations:
         r = json.loads(evaluate_relations(str(out / "trajectory.tum"), args.relations))
         run["relations"] = r
@@ -156,7 +182,51 @@ def run_slam(args) -> int:
     return 0
 
 
+def _range_max_report(log, args) -> dict:
+    """The range_max the scans carry and where it came from (a log may say how it was chosen)."""
+    info = getattr(log, "range_max_info", None)
+    if callable(info):
+        info = info()
+    if isinstance(info, str):
+        return json.loads(info)
+    if isinstance(info, dict):
+        return info
+    rmax = float(log.scan(0).range_max) if len(log) else None
+    return {"value": rmax, "source": "declared by the log's messages"}
+
+
+def _warn_inputs(stamps: dict, inputs: dict) -> None:
+    """One warning line per input problem the run noticed (details in run.json)."""
+    import sys
+
+    if stamps["backwards"] or stamps["repeated"]:
+        print(
+            f"egm slam: warning: {stamps['backwards']} scan stamps run backwards and"
+            f" {stamps['repeated']} repeat (first at scan {stamps['first_backwards_scan']}"
+            f" / {stamps['first_repeated_scan']}); scans are processed in file order"
+            " (run.json: stamps)",
+            file=sys.stderr,
+        )
+    n = inputs.get("odometry_jumps_total", 0)
+    if n:
+        first = inputs["odometry_jumps"][0]
+        print(
+            f"egm slam: warning: {n} scans not mapped for an implausible odometry jump"
+            f" (first: scan {first['scan_index']}, {first['jump_m']:.3g} m,"
+            f" {first['action']}); bounds: config odometry_bounds (run.json: inputs)",
+            file=sys.stderr,
+        )
+    if inputs.get("beams_outside_map_bound", 0):
+        print(
+            f"egm slam: warning: {inputs['beams_outside_map_bound']} beams fell outside the"
+            " map's memory bound (config memory_limit_mib) and were not mapped",
+            file=sys.stderr,
+        )
+
+
 def run_eval(args) -> int:
+    check_input(args.trajectory, "trajectory")
+    check_input(args.relations, "relations")
     r = json.loads(evaluate_relations(args.trajectory, args.relations))
     print(json.dumps(r, indent=1) if args.json else format_relations(r))
     return 0

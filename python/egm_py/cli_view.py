@@ -23,8 +23,9 @@ def register(sub) -> None:
 
 def run_view(args) -> int:
     from egm_py import view
+    from egm_py.atomic import AtomicOutput, check_input
 
-    run = Path(args.run_dir)
+    run = check_input(args.run_dir, "run directory", kind="any")
     rec = Recording.load(run)
     static = args.static
     if not static and not view.have_rerun():
@@ -34,14 +35,23 @@ def run_view(args) -> int:
             file=sys.stderr,
         )
         static = True
+    run_dir = run if run.is_dir() else run.parent
     if static:
-        out = Path(args.out) if args.out else run / "view"
-        files = view.write_static(rec, out)
-        files += view.write_trajectories(rec, out)
+        out = Path(args.out) if args.out else run_dir / "view"
+        names = [out.name]
     else:
-        out = Path(args.out) if args.out else run / "run.rrd"
-        files = [view.write_rrd(rec, out)]
-        files += view.write_trajectories(rec, out.parent / "view")
+        out = Path(args.out) if args.out else run_dir / "run.rrd"
+        names = [out.name, "view"]
+    inputs = [run, *run_dir.glob("*.npz")]
+    # Written beside the final place, moved there when complete.
+    with AtomicOutput(out.parent, inputs, names, "view", owns_folder=False) as tmp:
+        if static:
+            files = view.write_static(rec, tmp / out.name)
+            files += view.write_trajectories(rec, tmp / out.name)
+        else:
+            files = [view.write_rrd(rec, tmp / out.name)]
+            files += view.write_trajectories(rec, tmp / "view")
+        files = [out.parent / Path(f).relative_to(tmp) for f in files]
     summary = ", ".join(f"{n} ({len(ph)} ticks)" for n, ph in rec.phases.items())
     print(f"{rec.path}: {summary}")
     for f in files:

@@ -3,11 +3,49 @@ optional `rosbags` package), both as an `egm_py.LaserLog`."""
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
 
 from egm_py._egm import LaserLog
+
+#: Message types the bag reader accepts on the scan and odometry topics.
+SCAN_TYPES = ("sensor_msgs/msg/LaserScan",)
+ODOM_TYPES = ("nav_msgs/msg/Odometry",)
+#: The most memory (MiB) a bag's scans may take once read (the scans are held in memory
+#: as one float32 array); `EGM_MEMORY_LIMIT_MIB` overrides it.
+DEFAULT_MEMORY_LIMIT_MIB = 4096.0
+_ROS1_MAGIC = b"#ROSBAG V2.0"
+_MCAP_MAGIC = b"\x89MCAP0\r\n"
+
+
+def memory_limit_mib() -> float:
+    """The memory bound of log reading (MiB): `EGM_MEMORY_LIMIT_MIB` or the default."""
+    raw = os.environ.get("EGM_MEMORY_LIMIT_MIB", "")
+    try:
+        v = float(raw) if raw else DEFAULT_MEMORY_LIMIT_MIB
+    except ValueError:
+        raise ValueError(f"EGM_MEMORY_LIMIT_MIB={raw!r}: not a number") from None
+    if not (v > 0 and np.isfinite(v)):
+        raise ValueError(f"EGM_MEMORY_LIMIT_MIB={raw!r}: must be > 0")
+    return v
+
+
+def _sniff(p: Path) -> str:
+    """ "ros1", "mcap", "gzip" or "text" from a file's first bytes."""
+    try:
+        with p.open("rb") as f:
+            head = f.read(16)
+    except OSError as e:
+        raise OSError(f"{p}: cannot read ({e.strerror or e})") from None
+    if head.startswith(_ROS1_MAGIC):
+        return "ros1"
+    if head.startswith(_MCAP_MAGIC):
+        return "mcap"
+    if head.startswith(b"\x1f\x8b"):
+        return "gzip"
+    return "text"
 
 
 def open_log(
@@ -18,21 +56,54 @@ def open_log(
     fov_deg: float = 180.0,
 ) -> LaserLog:
     """A CARMEN log (.clf/.log, optionally gzipped) or a ROS bag (.bag file, a ROS 2 bag
-    folder or a bare ROS 2 .mcap file). `beam_layout` = (angle_min, angle_increment)
-    replaces a bag's scan headers (for bags whose header is known to be wrong). `fov_deg`
-    is the field of view of a CARMEN log's FLASER scans, which the log does not record
-    (ROBOTLASER1 lines and bags carry their own layout). Every scan keeps its own layout:
-    beam counts and angles may change within a log."""
-    p = Path(path)
-    if not p.exists():
-        raise FileNotFoundError(f"{p}: no such file or directory")
-    if p.suffix == ".bag" or p.is_dir() or p.suffix in (".db3", ".mcap"):
+    folder or a bare ROS 2 .mcap file; recognised by content, whatever the name).
+    `beam_layout` = (angle_min, angle_increment) replaces a bag's scan headers (for bags
+    whose header is known to be wrong). `fov_deg` is the field of view of a CARMEN log's
+    FLASER scans, which the log does not record (ROBOTLASER1 lines and bags carry their
+    own layout). Every scan keeps its own layout: beam counts and angles may change
+    within a log."""
+    from egm_py.atomic import check_input
+
+    p = check_input(path, "log", kind="any")
+    if p.is_dir():
+        if not (p / "metadata.yaml").is_file():
+            raise ValueError(
+                f"{p}: is a directory but not a ROS 2 bag folder (no metadata.yaml); give a"
+                " log file, a ROS 1 .bag, a .mcap or a ROS 2 bag folder"
+            )
+        return read_bag(p, scan_topic, odom_topic, beam_layout)
+    kind = _sniff(p)
+    if kind in ("ros1", "mcap") or p.suffix in (".bag", ".db3", ".mcap"):
+        if p.suffix == ".bag" and kind not in ("ros1",):
+            raise ValueError(f"{p}: not a ROS 1 bag (no '#ROSBAG V2.0' header)")
+        if p.suffix == ".mcap" and kind != "mcap" and not (p.parent / "metadata.yaml").exists():
+            raise ValueError(f"{p}: not an MCAP file (no MCAP magic)")
         return read_bag(p, scan_topic, odom_topic, beam_layout)
     return LaserLog.read_carmen(str(p), fov_deg=fov_deg)
 
 
+def stamp_report(stamps) -> dict:
+    """How a log's scan stamps run, for run.json: how many go backwards or repeat (and the
+    first such scan), and the span the forward steps cover (s). Scans are processed in
+    the order given whatever their stamps; these counts say when that order is suspect."""
+    t = np.asarray(stamps, dtype=float)
+    d = np.diff(t)
+    back, rep = np.flatnonzero(d < 0), np.flatnonzero(d == 0)
+    return {
+        "backwards": int(back.size),
+        "repeated": int(rep.size),
+        "first_backwards_scan": int(back[0] + 1) if back.size else None,
+        "first_repeated_scan": int(rep[0] + 1) if rep.size else None,
+        "forward_span_s": float(d[d > 0].sum()) if d.size else 0.0,
+        "handling": "processed in file order; the span and real-time factor count forward steps",
+    }
+
+
 def _yaw(q) -> float:
-    return float(np.arctan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z)))
+    """Yaw of a quaternion of any scale (the form without the unit-norm assumption)."""
+    return float(
+        np.arctan2(2.0 * (q.w * q.z + q.x * q.y), q.w * q.w + q.x * q.x - q.y * q.y - q.z * q.z)
+    )
 
 
 def _stamp(header) -> float:
@@ -76,17 +147,52 @@ def read_bag(
             path = path.parent  # a storage file of a ROS 2 bag: read the bag
         elif path.suffix == ".db3":
             raise ValueError(f"{path}: a ROS 2 .db3 file is read with its bag folder")
-    if path.suffix == ".mcap" and path.is_file():
-        messages = _mcap_messages(path, (scan_topic, odom_topic))
-    else:
-        messages = _rosbags_messages(path, (scan_topic, odom_topic))
-    return _pair_scans(path, messages, scan_topic, odom_topic, beam_layout)
+    if scan_topic == odom_topic:
+        raise ValueError(f"--scan-topic and --odom-topic are both {scan_topic!r}")
+    try:
+        if path.suffix == ".mcap" and path.is_file() or (path.is_file() and _sniff(path) == "mcap"):
+            messages = _mcap_messages(path, (scan_topic, odom_topic))
+        else:
+            messages = _rosbags_messages(path, (scan_topic, odom_topic))
+        return _pair_scans(path, messages, scan_topic, odom_topic, beam_layout)
+    except (ValueError, OSError, ImportError):
+        raise
+    except MemoryError:
+        raise ValueError(
+            f"{path}: cannot read the bag (a length field asks for more memory than there"
+            " is) - damaged or truncated?"
+        ) from None
+    except Exception as e:  # noqa: BLE001 - the readers' own errors, struct/KeyError on damage
+        raise ValueError(
+            f"{path}: cannot read the bag ({type(e).__name__}: {' '.join(str(e).split())})"
+            " - truncated, damaged or of an unsupported version?"
+        ) from e
 
 
-def _check_topics(path: Path, wanted, topics) -> None:
-    for t in wanted:
-        if t not in topics:
-            raise ValueError(f"{path}: topic {t!r} not in the bag (topics: {sorted(topics)})")
+def _check_topics(path: Path, wanted, types: dict[str, str]) -> None:
+    """Both topics exist and carry the expected types (`types`: topic → message type)."""
+    expect = {wanted[0]: SCAN_TYPES, wanted[1]: ODOM_TYPES}
+    for t, ok in expect.items():
+        if t not in types:
+            raise ValueError(f"{path}: topic {t!r} not in the bag (topics: {sorted(types)})")
+        if types[t] not in ok:
+            role = "scan" if ok is SCAN_TYPES else "odometry"
+            fitting = sorted(k for k, v in types.items() if v in ok)
+            raise ValueError(
+                f"{path}: topic {t!r} is {types[t]}, not a {role} topic ({ok[0]});"
+                f" {role} topics in the bag: {fitting or 'none'}"
+            )
+
+
+def _check_size(path: Path, n_scans: int, beams: int) -> None:
+    """Refuses a bag whose scans would not fit the memory bound, before reading them."""
+    need = n_scans * beams * 4 * 2 / 2**20  # the ranges, and their copy when stacked
+    limit = memory_limit_mib()
+    if need > limit:
+        raise ValueError(
+            f"{path}: {n_scans} scans of {beams} beams need about {need:.0f} MiB, more than"
+            f" the limit of {limit:.0f} MiB (EGM_MEMORY_LIMIT_MIB)"
+        )
 
 
 def _rosbags_messages(path: Path, topics: tuple[str, str]):
@@ -97,12 +203,23 @@ def _rosbags_messages(path: Path, topics: tuple[str, str]):
         raise ImportError("reading bags needs the optional package: pip install 'egm[bags]'") from e
 
     with AnyReader([path]) as reader:
-        _check_topics(path, topics, {c.topic for c in reader.connections})
+        _check_topics(path, topics, {c.topic: c.msgtype for c in reader.connections})
         conns = [c for c in reader.connections if c.topic in topics]
-        messages = list(reader.messages(connections=conns))
-        for k in _write_order(reader, conns, len(messages)):
-            conn, _t, raw = messages[k]
-            yield conn.topic, reader.deserialize(raw, conn.msgtype)
+        n = sum(c.msgcount for c in conns)
+        order = _write_order(reader, conns, n)
+        # Each message is decoded as it is read and kept in its compact form only (a pose,
+        # or the ranges as float32): the raw bytes are never all held at once.
+        rank = np.empty(len(order), dtype=np.int64)
+        rank[np.asarray(order, dtype=np.int64)] = np.arange(len(order))
+        kept = []
+        for k, (conn, _t, raw) in enumerate(reader.messages(connections=conns)):
+            msg = reader.deserialize(raw, conn.msgtype)
+            if conn.topic == topics[0] and not kept:
+                _check_size(path, n, len(msg.ranges))
+            kept.append((int(rank[k]) if k < len(rank) else k, conn.topic, _compact(msg)))
+        kept.sort(key=lambda e: e[0])
+        for _, topic, msg in kept:
+            yield topic, msg
 
 
 def _mcap_messages(path: Path, topics: tuple[str, str]):
@@ -117,7 +234,22 @@ def _mcap_messages(path: Path, topics: tuple[str, str]):
         reader = make_reader(f)
         summary = reader.get_summary()
         if summary is not None:
-            _check_topics(path, topics, {c.topic for c in summary.channels.values()})
+            schemas = summary.schemas
+            _check_topics(
+                path,
+                topics,
+                {
+                    c.topic: getattr(schemas.get(c.schema_id), "name", "?")
+                    for c in summary.channels.values()
+                },
+            )
+            # Decompressed, the chunks must fit the bound (a small file may be a bomb).
+            raw = sum(ci.uncompressed_size for ci in summary.chunk_indexes)
+            if raw / 2**20 > memory_limit_mib():
+                raise ValueError(
+                    f"{path}: its chunks hold {raw / 2**20:.0f} MiB uncompressed, more than the"
+                    f" limit of {memory_limit_mib():.0f} MiB (EGM_MEMORY_LIMIT_MIB)"
+                )
         store = get_typestore(Stores.EMPTY)
         known: set[int] = set()
         for schema, channel, message in reader.iter_messages(
@@ -135,22 +267,63 @@ def _mcap_messages(path: Path, topics: tuple[str, str]):
             yield channel.topic, store.deserialize_cdr(message.data, schema.name)
 
 
+class _Scan:
+    """What the reader keeps of a LaserScan message."""
+
+    __slots__ = ("angle_increment", "angle_min", "header", "range_max", "range_min", "ranges")
+
+    def __init__(self, msg) -> None:
+        self.header = _Header(msg.header.stamp.sec, msg.header.stamp.nanosec)
+        self.angle_min, self.angle_increment = msg.angle_min, msg.angle_increment
+        self.range_min, self.range_max = msg.range_min, msg.range_max
+        self.ranges = np.asarray(msg.ranges, dtype=np.float32)
+
+
+class _Header:
+    __slots__ = ("stamp",)
+
+    def __init__(self, sec: int, nanosec: int) -> None:
+        self.stamp = _Stamp(sec, nanosec)
+
+
+class _Stamp:
+    __slots__ = ("nanosec", "sec")
+
+    def __init__(self, sec: int, nanosec: int) -> None:
+        self.sec, self.nanosec = sec, nanosec
+
+
+def _compact(msg):
+    """A scan as `_Scan`; other messages (odometry) as they are."""
+    return _Scan(msg) if hasattr(msg, "ranges") else msg
+
+
 def _pair_scans(path: Path, messages, scan_topic, odom_topic, beam_layout) -> LaserLog:
     """Scans of `messages` ((topic, message) in acquisition order), each with the latest
     odometry pose before it (scans before the first odometry take that first pose)."""
     scans = []
     last_odom = None
+    waiting = []  # scans before the first odometry
+    held, limit = 0, memory_limit_mib() * 2**20
     for topic, msg in messages:
         if topic == scan_topic:
             header = (msg.angle_min, msg.angle_increment, msg.range_min, msg.range_max)
             ranges = np.asarray(msg.ranges, dtype=np.float32)
+            held += 2 * ranges.nbytes + 200  # the ranges, their stacked copy, the record
+            if held > limit:
+                raise ValueError(
+                    f"{path}: after {len(scans)} scans the log needs more than the limit of"
+                    f" {limit / 2**20:.0f} MiB (EGM_MEMORY_LIMIT_MIB)"
+                )
             scans.append([_stamp(msg.header), last_odom, ranges, header])
+            if last_odom is None:
+                waiting.append(scans[-1])
         elif topic == odom_topic:
             p = msg.pose.pose
             last_odom = (p.position.x, p.position.y, _yaw(p.orientation))
-            for sc in scans:
-                if sc[1] is None:
-                    sc[1] = last_odom
+            for sc in waiting:
+                sc[1] = last_odom
+            waiting = []
     if not scans:
         raise ValueError(f"{path}: no messages on {scan_topic!r}")
     if last_odom is None:

@@ -3,7 +3,7 @@
 
 use crate::errors::to_py;
 use egm_core::{EgmError, LaserScan};
-use numpy::{PyArray1, PyReadonlyArray1, PyUntypedArray, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyReadonlyArray1, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
 /// One scan: `ranges` (float32, one per beam; +inf no return, -inf closer than range_min,
@@ -23,24 +23,12 @@ pub struct PyLaserScan {
 
 /// Ranges from any 1-D array-like, as float32 (converted when needed).
 pub fn ranges_of<'py>(
-    py: Python<'py>,
+    _py: Python<'py>,
     obj: &Bound<'py, PyAny>,
 ) -> PyResult<PyReadonlyArray1<'py, f32>> {
-    if let Ok(a) = obj.extract::<PyReadonlyArray1<'py, f32>>() {
-        return Ok(a);
-    }
-    let arr = py
-        .import("numpy")?
-        .call_method1("asarray", (obj, "float32"))?;
-    let untyped = arr.cast::<PyUntypedArray>()?;
-    if untyped.ndim() != 1 {
-        return Err(to_py(EgmError::ShapeMismatch {
-            what: "ranges: array dimensions (one range per beam)".into(),
-            expected: 1,
-            got: untyped.ndim(),
-        }));
-    }
-    Ok(arr.extract()?)
+    // One conversion path for every array argument: other numeric dtypes and lists are
+    // converted, anything else is named (crate::errors::array_arg).
+    crate::errors::array_arg(obj, "ranges")
 }
 
 impl PyLaserScan {

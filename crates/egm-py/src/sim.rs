@@ -1,6 +1,6 @@
 //! Python bindings for the sim area: `World` (egm_sim::World) with numpy readings.
 
-use crate::errors::to_py;
+use crate::errors::{guard, to_py};
 use crate::geometry::{grid_map, PoseArg};
 use crate::scan::PyLaserScan;
 use egm_core::geometry::Pose3;
@@ -50,15 +50,18 @@ impl PyWorld {
         } else {
             egm_sim::SensorSetup::by_name(setup).map_err(to_py)?
         };
-        let inner =
-            egm_sim::World::new(sc, setup, egm_sim::WorldConfig::default(), seed).map_err(to_py)?;
+        let inner = guard("World.from_file", || {
+            egm_sim::World::new(sc, setup, egm_sim::WorldConfig::default(), seed).map_err(to_py)
+        })?;
         Ok(PyWorld { inner })
     }
 
     /// Advances by `dt` s commanding (v m/s, w rad/s); the GIL is released meanwhile.
     fn step(&mut self, py: Python<'_>, v: f64, w: f64, dt: f64) -> PyResult<()> {
         let inner = &mut self.inner;
-        py.detach(|| inner.step(v, w, dt)).map_err(to_py)
+        guard("World.step", || {
+            py.detach(|| inner.step(v, w, dt)).map_err(to_py)
+        })
     }
 
     /// Readings produced since the last call: a list of dicts, in time order.

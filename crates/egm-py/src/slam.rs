@@ -2,7 +2,7 @@
 //! `evaluate_relations`, map and trajectory writers.
 
 use crate::config;
-use crate::errors::{pose_of, to_py};
+use crate::errors::{array_arg, guard, pose_of, to_py};
 use crate::geometry::{grid_map, tuple, PoseArg};
 use crate::scan::PyLaserScan;
 use egm_core::eval::relations_error;
@@ -24,6 +24,8 @@ use std::path::PathBuf;
 #[pyclass(module = "egm_py._egm")]
 pub struct LaserLog {
     records: Vec<LaserRecord>,
+    /// How a CARMEN log's range_max was chosen (JSON), for run.json.
+    range_max_info: Option<String>,
 }
 
 #[pymethods]
@@ -42,11 +44,15 @@ impl LaserLog {
             range_max,
             flaser_fov: fov_deg.to_radians(),
         };
-        let log = py
-            .detach(|| carmen::read_carmen(&path, &options))
-            .map_err(to_py)?;
+        let log = guard("LaserLog.read_carmen", || {
+            py.detach(|| carmen::read_carmen(&path, &options))
+                .map_err(to_py)
+        })?;
         Ok(LaserLog {
             records: log.lasers,
+            range_max_info: log
+                .range_max_choice
+                .and_then(|c| serde_json::to_string(&c).ok()),
         })
     }
 
@@ -58,8 +64,8 @@ impl LaserLog {
     #[pyo3(signature = (stamps, odom, ranges, angle_min, angle_increment, range_min, range_max, mount=None))]
     #[allow(clippy::too_many_arguments)]
     fn from_arrays(
-        stamps: PyReadonlyArray1<'_, f64>,
-        odom: PyReadonlyArray2<'_, f64>,
+        stamps: &Bound<'_, PyAny>,
+        odom: &Bound<'_, PyAny>,
         ranges: &Bound<'_, PyAny>,
         angle_min: &Bound<'_, PyAny>,
         angle_increment: &Bound<'_, PyAny>,
@@ -67,6 +73,8 @@ impl LaserLog {
         range_max: &Bound<'_, PyAny>,
         mount: Option<PoseArg>,
     ) -> PyResult<Self> {
+        let stamps: PyReadonlyArray1<'_, f64> = array_arg(stamps, "stamps")?;
+        let odom: PyReadonlyArray2<'_, f64> = array_arg(odom, "odom")?;
         let n = stamps.len();
         if odom.shape() != [n, 3] {
             return Err(shape_err(
@@ -113,11 +121,21 @@ impl LaserLog {
                 laser_mount: mount,
             });
         }
-        Ok(LaserLog { records })
+        Ok(LaserLog {
+            records,
+            range_max_info: None,
+        })
     }
 
     fn __len__(&self) -> usize {
         self.records.len()
+    }
+
+    /// How a CARMEN log's `range_max` was chosen, as JSON (value, source: given /
+    /// saturation / above_largest, scans_at_value, scans, readings_above); None for logs
+    /// whose scans declare it.
+    fn range_max_info(&self) -> Option<String> {
+        self.range_max_info.clone()
     }
 
     /// Scan stamps (s), shape (n,).
@@ -179,15 +197,9 @@ fn scan_rows(ranges: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<Vec<f32>>> {
     items
         .iter()
         .enumerate()
-        .map(|(i, r)| match r.extract::<PyReadonlyArray1<'_, f32>>() {
-            Ok(a) => Ok(a.as_array().to_vec()),
-            Err(_) => r.extract::<Vec<f32>>().map_err(|_| {
-                to_py(EgmError::invalid(
-                    format!("ranges[{i}]"),
-                    r.get_type().to_string(),
-                    "must be a 1-D array of numbers",
-                ))
-            }),
+        .map(|(i, r)| {
+            let a: PyReadonlyArray1<'_, f32> = array_arg(r, &format!("ranges[{i}]"))?;
+            Ok(a.as_array().to_vec())
         })
         .collect()
 }
@@ -236,6 +248,14 @@ impl Backend {
         match self {
             Backend::Rbpf(_) => Ok(()),
             Backend::Graph(g) => g.finish(),
+        }
+    }
+
+    /// What the filter noticed about its inputs (the graph back end checks none yet).
+    fn input_report(&self) -> egm_core::slam::InputReport {
+        match self {
+            Backend::Rbpf(s) => s.input_report().clone(),
+            Backend::Graph(_) => Default::default(),
         }
     }
 
@@ -355,8 +375,10 @@ impl PySlam {
             None => Pose2::IDENTITY,
         };
         let (slam, scan) = (&mut self.slam, scan.valid()?);
-        py.detach(|| slam.process(odom, scan, &mount))
-            .map_err(to_py)
+        guard("Slam.update", || {
+            py.detach(|| slam.process(odom, scan, &mount))
+                .map_err(to_py)
+        })
     }
 
     /// Processes scans `start..end` of a log (GIL released). Returns the updates done.
@@ -371,14 +393,24 @@ impl PySlam {
         let end = end.unwrap_or(log.records.len()).min(log.records.len());
         let slam = &mut self.slam;
         let recs = &log.records[start.min(end)..end];
-        py.detach(|| {
-            let mut n = 0;
-            for r in recs {
-                n += slam.process(r.odom, &r.scan, &r.laser_mount)? as usize;
-            }
-            Ok(n)
+        guard("Slam.process_log", || {
+            py.detach(|| {
+                let mut n = 0;
+                for r in recs {
+                    n += slam.process(r.odom, &r.scan, &r.laser_mount)? as usize;
+                }
+                Ok(n)
+            })
+            .map_err(to_py)
         })
-        .map_err(to_py)
+    }
+
+    /// What the filter noticed about its inputs, as JSON: stamps that ran backwards or
+    /// repeated, scans skipped for an implausible odometry jump (with their index), beams
+    /// left out by the map's memory bound.
+    fn input_report_json(&self) -> PyResult<String> {
+        serde_json::to_string(&self.slam.input_report())
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
     }
 
     /// Brings the estimate up to date: the graph's last optimisation (the readers of the
@@ -568,11 +600,13 @@ fn evaluate_relations(
     } else {
         stamped_poses(&trajectory.extract()?)?
     };
-    py.detach(|| {
-        let rels = relations::read_relations(&relations_path)?;
-        relations_error(&traj, &rels)
+    guard("evaluate_relations", || {
+        py.detach(|| {
+            let rels = relations::read_relations(&relations_path)?;
+            relations_error(&traj, &rels)
+        })
+        .map_err(to_py)
     })
-    .map_err(to_py)
     .and_then(|r| {
         serde_json::to_string(&r)
             .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
@@ -605,7 +639,10 @@ fn synthetic_drive<'py>(
         .collect();
     let n = truth.len() / 4;
     Ok((
-        LaserLog { records },
+        LaserLog {
+            records,
+            range_max_info: None,
+        },
         PyArray1::from_vec(py, truth).reshape([n, 4])?,
     ))
 }

@@ -108,6 +108,16 @@ pub struct Scenario {
     pub clearance: f64,
 }
 
+/// The longest room side a scenario may declare (m). The world raster at the finest
+/// resolution and the sensors' ray casts stay affordable inside it.
+pub const MAX_ROOM_SIDE: f64 = 500.0;
+/// How far outside the room (m) walls, objects and walking paths may reach.
+pub const MAX_OUTSIDE: f64 = 50.0;
+/// The most wall pieces and object parts a scenario may have.
+pub const MAX_PARTS: usize = 200_000;
+/// The largest scenario file (bytes).
+pub const MAX_FILE_BYTES: u64 = 16 << 20;
+
 /// Object types a file may use.
 pub const OBJECT_TYPES: &[&str] = &[
     "desk",
@@ -614,7 +624,7 @@ impl Scenario {
     /// Reads and validates a scenario file (robot radius 0.27 m for the free-space checks).
     pub fn from_file(path: impl AsRef<Path>) -> Result<Scenario> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| EgmError::io(path, e))?;
+        let text = egm_core::io::read_text_limited(path, MAX_FILE_BYTES)?;
         Scenario::from_toml_str(&text, path, crate::robot::RobotConfig::default().radius)
     }
 
@@ -644,6 +654,22 @@ impl Scenario {
             objects: Vec::new(),
             clearance: raw.clearance,
         };
+        for (k, v) in sc.size.iter().enumerate() {
+            if *v > MAX_ROOM_SIDE {
+                return Err(bad(
+                    path,
+                    &format!("size[{k}]"),
+                    format!("{v} m: beyond the bound of {MAX_ROOM_SIDE} m per side"),
+                ));
+            }
+        }
+        if sc.wall_thickness > MAX_OUTSIDE || sc.wall_height > MAX_OUTSIDE {
+            return Err(bad(
+                path,
+                "wall_thickness / wall_height",
+                format!("beyond the bound of {MAX_OUTSIDE} m"),
+            ));
+        }
         if !(sc.clearance.is_finite() && sc.clearance >= 0.0) {
             return Err(bad(
                 path,
@@ -677,6 +703,16 @@ impl Scenario {
                 &format!("{key}.height"),
                 w.height.unwrap_or(sc.wall_height),
             )?;
+            for (end, p) in [("from", w.from), ("to", w.to)] {
+                sc.check_reach(path, &format!("{key}.{end}"), p[0], p[1])?;
+            }
+            if thickness > MAX_OUTSIDE || height > MAX_OUTSIDE {
+                return Err(bad(
+                    path,
+                    &key,
+                    format!("thickness / height beyond the bound of {MAX_OUTSIDE} m"),
+                ));
+            }
             if (w.to[0] - w.from[0]).hypot(w.to[1] - w.from[1]) < 1e-6 {
                 return Err(bad(path, &key, "from and to are the same point"));
             }
@@ -703,12 +739,51 @@ impl Scenario {
         Ok(sc)
     }
 
+    /// (x, y) must be finite and within [`MAX_OUTSIDE`] of the room.
+    fn check_reach(&self, path: &Path, key: &str, x: f64, y: f64) -> Result<()> {
+        let inside =
+            |v: f64, side: f64| v.is_finite() && v >= -MAX_OUTSIDE && v <= side + MAX_OUTSIDE;
+        if inside(x, self.size[0]) && inside(y, self.size[1]) {
+            return Ok(());
+        }
+        Err(bad(
+            path,
+            key,
+            format!(
+                "({x}, {y}) is more than {MAX_OUTSIDE} m outside the room [0, {}]×[0, {}] (or not finite)",
+                self.size[0], self.size[1]
+            ),
+        ))
+    }
+
     /// Checks numbers, part bands, and that home and every waypoint leave the robot free.
     pub fn validate(&self, path: &Path, robot_radius: f64) -> Result<()> {
         for (i, o) in self.objects.iter().enumerate() {
             let key = format!("objects ({} {:?})", o.kind, o.name);
             if !o.pose.is_finite() {
                 return Err(bad(path, &format!("{key}.pose"), "must be finite"));
+            }
+            self.check_reach(path, &format!("{key}.pose"), o.pose.x, o.pose.y)?;
+            if let Some(m) = &o.motion {
+                for (k, q) in m.points.iter().enumerate() {
+                    self.check_reach(path, &format!("{key}.path[{k}]"), q[0], q[1])?;
+                }
+            }
+            for p in &o.parts {
+                let reach = match &p.shape {
+                    Shape::Box { half_x, half_y } => half_x.hypot(*half_y),
+                    Shape::Circle { radius } => *radius,
+                    Shape::Polygon { points } => {
+                        points.iter().map(|q| q[0].hypot(q[1])).fold(0.0, f64::max)
+                    }
+                } + p.offset.translation_norm();
+                if !(reach.is_finite() && reach <= MAX_ROOM_SIDE) {
+                    return Err(bad(
+                        path,
+                        &format!("{key}.parts.{}", p.name),
+                        format!("reaches {reach} m from the object: beyond the bound of {MAX_ROOM_SIDE} m"),
+                    ));
+                }
             }
             if let Some(t) = o.appear_at {
                 if !(t.is_finite() && t >= 0.0) {
@@ -756,6 +831,14 @@ impl Scenario {
                 }
             }
             let _ = i;
+        }
+        let parts: usize = self.objects.iter().map(|o| o.parts.len()).sum();
+        if parts > MAX_PARTS {
+            return Err(bad(
+                path,
+                "objects",
+                format!("{parts} parts in all: beyond the bound of {MAX_PARTS}"),
+            ));
         }
         let home_ok = self.home.is_finite();
         if !home_ok {

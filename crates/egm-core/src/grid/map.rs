@@ -19,6 +19,9 @@ pub struct OccupancyMap {
 
 impl OccupancyMap {
     pub const UNKNOWN: f32 = -1.0;
+    /// The most cells a map may have (1 GiB of f32): a map file, a world raster or a
+    /// costmap beyond it is refused with its estimate before anything is allocated.
+    pub const MAX_CELLS: usize = 1 << 28;
 
     pub fn new(width: usize, height: usize, resolution: f64, origin: Pose2) -> Result<Self> {
         if !(resolution.is_finite() && resolution > 0.0) {
@@ -26,6 +29,19 @@ impl OccupancyMap {
                 "resolution",
                 resolution,
                 "must be finite and > 0",
+            ));
+        }
+        let cells = width.saturating_mul(height);
+        if cells > Self::MAX_CELLS {
+            return Err(EgmError::invalid(
+                "map size",
+                format!("{width} x {height} cells at {resolution} m"),
+                format!(
+                    "needs about {:.0} MiB, beyond the bound of {} cells ({} MiB)",
+                    cells as f64 * 4.0 / 1048576.0,
+                    Self::MAX_CELLS,
+                    (Self::MAX_CELLS * 4) >> 20
+                ),
             ));
         }
         if width == 0 || height == 0 {

@@ -7,4 +7,4 @@ mod slam_grid;
 
 pub use map::OccupancyMap;
 pub use raycast::for_each_cell_on_ray;
-pub use slam_grid::{Cell, SlamGrid, TILE_CELLS};
+pub use slam_grid::{Cell, SlamGrid, TILE_CELLS, TILE_MARGIN};

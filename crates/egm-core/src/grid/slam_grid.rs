@@ -14,6 +14,10 @@ const TILE_SHIFT: i32 = 3;
 /// Cells along a tile's edge.
 pub const TILE_CELLS: i32 = 1 << TILE_SHIFT;
 const TILE_MASK: i32 = TILE_CELLS - 1;
+/// Tiles added beyond the needed area on each side when the table grows.
+pub const TILE_MARGIN: i32 = 16;
+/// Cell coordinates stay within ±this (≈ 2.7e8 cells), so tile arithmetic never overflows.
+const MAX_CELL: i32 = 1 << 28;
 const CELLS_PER_TILE: usize = (TILE_CELLS * TILE_CELLS) as usize;
 /// Sub-cell position unit: a cell edge is 65536 units.
 const SUB: f64 = 65536.0;
@@ -89,6 +93,8 @@ pub struct SlamGrid {
     ntx: i32,
     nty: i32,
     tiles: Vec<Option<Arc<Tile>>>,
+    /// The most slots the tile table may hold (its memory bound).
+    max_slots: usize,
 }
 
 impl SlamGrid {
@@ -105,7 +111,15 @@ impl SlamGrid {
             ntx: 0,
             nty: 0,
             tiles: Vec::new(),
+            max_slots: 1 << 26,
         }
+    }
+
+    /// The same grid whose tile table holds at most `slots` slots (8 bytes each): beams
+    /// that would grow it beyond are not mapped ([`SlamGrid::integrate`] counts them).
+    pub fn with_max_slots(mut self, slots: usize) -> Self {
+        self.max_slots = slots.max(1);
+        self
     }
 
     /// The same grid whose cells halve their counts when the visits reach `limit` (≥ 2;
@@ -176,8 +190,13 @@ impl SlamGrid {
         )
     }
 
-    /// Makes sure tiles covering cells `[x0, x1] × [y0, y1]` have slots (with margin).
-    pub fn reserve(&mut self, x0: i32, y0: i32, x1: i32, y1: i32) {
+    /// Makes sure tiles covering cells `[x0, x1] × [y0, y1]` have slots (with margin if the
+    /// memory bound allows, else without). Returns false, changing nothing, when even the
+    /// bare area would exceed the bound or the coordinates are out of range.
+    pub fn reserve(&mut self, x0: i32, y0: i32, x1: i32, y1: i32) -> bool {
+        if [x0, y0, x1, y1].iter().any(|v| v.abs() > MAX_CELL) {
+            return false;
+        }
         let (ta, tb) = (x0 >> TILE_SHIFT, x1 >> TILE_SHIFT);
         let (ua, ub) = (y0 >> TILE_SHIFT, y1 >> TILE_SHIFT);
         if self.ntx > 0
@@ -186,29 +205,38 @@ impl SlamGrid {
             && tb < self.tx0 + self.ntx
             && ub < self.ty0 + self.nty
         {
-            return;
+            return true;
         }
-        const MARGIN: i32 = 16;
-        let (nx0, ny0, nx1, ny1) = if self.ntx == 0 {
-            (ta - MARGIN, ua - MARGIN, tb + MARGIN, ub + MARGIN)
-        } else {
-            (
-                if ta < self.tx0 { ta - MARGIN } else { self.tx0 },
-                if ua < self.ty0 { ua - MARGIN } else { self.ty0 },
-                if tb >= self.tx0 + self.ntx {
-                    tb + MARGIN
-                } else {
-                    self.tx0 + self.ntx - 1
-                },
-                if ub >= self.ty0 + self.nty {
-                    ub + MARGIN
-                } else {
-                    self.ty0 + self.nty - 1
-                },
-            )
-        };
-        let (ntx, nty) = (nx1 - nx0 + 1, ny1 - ny0 + 1);
-        let mut tiles = vec![None; (ntx * nty) as usize];
+        for margin in [TILE_MARGIN, 0] {
+            let (nx0, ny0, nx1, ny1) = if self.ntx == 0 {
+                (ta - margin, ua - margin, tb + margin, ub + margin)
+            } else {
+                (
+                    if ta < self.tx0 { ta - margin } else { self.tx0 },
+                    if ua < self.ty0 { ua - margin } else { self.ty0 },
+                    if tb >= self.tx0 + self.ntx {
+                        tb + margin
+                    } else {
+                        self.tx0 + self.ntx - 1
+                    },
+                    if ub >= self.ty0 + self.nty {
+                        ub + margin
+                    } else {
+                        self.ty0 + self.nty - 1
+                    },
+                )
+            };
+            let (ntx, nty) = (nx1 - nx0 + 1, ny1 - ny0 + 1);
+            if (ntx as i64) * (nty as i64) <= self.max_slots as i64 {
+                self.grow_to(nx0, ny0, ntx, nty);
+                return true;
+            }
+        }
+        false
+    }
+
+    fn grow_to(&mut self, nx0: i32, ny0: i32, ntx: i32, nty: i32) {
+        let mut tiles = vec![None; (ntx as usize) * (nty as usize)];
         for ty in 0..self.nty {
             for tx in 0..self.ntx {
                 let old = (ty * self.ntx + tx) as usize;
@@ -283,17 +311,32 @@ impl SlamGrid {
 
     /// Integrates one scan: cells along each beam are free, the end cell of a hit is
     /// occupied. `endpoints` are world points; `hit[i]` says whether beam i ended on an
-    /// obstacle (else it only clears free space up to its end).
-    pub fn integrate(&mut self, origin: (f64, f64), endpoints: &[(f64, f64)], hit: &[bool]) {
+    /// obstacle (else it only clears free space up to its end). When the scan's area does
+    /// not fit the table's memory bound, only the beams inside the table as it is are
+    /// mapped; returns the number of beams left out.
+    pub fn integrate(
+        &mut self,
+        origin: (f64, f64),
+        endpoints: &[(f64, f64)],
+        hit: &[bool],
+    ) -> usize {
         let (ox, oy) = self.world_to_cell(origin.0, origin.1);
         let (mut x0, mut y0, mut x1, mut y1) = (ox, oy, ox, oy);
         for &(x, y) in endpoints {
             let (cx, cy) = self.world_to_cell(x, y);
             (x0, y0, x1, y1) = (x0.min(cx), y0.min(cy), x1.max(cx), y1.max(cy));
         }
-        self.reserve(x0, y0, x1, y1);
+        let all_fit = self.reserve(x0, y0, x1, y1);
+        if !all_fit && self.tile_index(ox, oy).is_none() {
+            return endpoints.len();
+        }
+        let mut dropped = 0;
         for (&(x, y), &is_hit) in endpoints.iter().zip(hit) {
             let (cx, cy) = self.world_to_cell(x, y);
+            if !all_fit && self.tile_index(cx, cy).is_none() {
+                dropped += 1;
+                continue;
+            }
             super::for_each_cell_on_ray(ox, oy, cx, cy, |fx, fy| self.mark_free(fx, fy));
             if is_hit {
                 self.mark_hit(cx, cy, x, y);
@@ -301,6 +344,7 @@ impl SlamGrid {
                 self.mark_free(cx, cy);
             }
         }
+        dropped
     }
 
     /// Number of allocated tiles and how many of them this grid alone holds.
@@ -468,6 +512,24 @@ mod tests {
             g.integrate((0.0, 0.0), &[(1.0, 0.0)], &[true]);
         }
         let (cx, cy) = g.world_to_cell(1.0, 0.0);
+        assert_eq!(g.cell(cx, cy).and_then(Cell::occupancy), Some(1.0));
+    }
+
+    /// Regression (issue 15): a corrupt pose far away grew the table to gigabytes, and a
+    /// larger one overflowed the tile arithmetic (index out of bounds). The table now stays
+    /// within its slot bound and the far beams are counted, not mapped.
+    #[test]
+    fn far_or_absurd_endpoints_do_not_grow_the_table_beyond_its_bound() {
+        let mut g = SlamGrid::new(0.05, 0.2).with_max_slots(10_000);
+        assert_eq!(g.integrate((0.0, 0.0), &[(1.0, 0.0)], &[true]), 0);
+        for far in [1e5, 1e9, 1e300, f64::MAX, -1e12] {
+            let dropped = g.integrate((0.0, 0.0), &[(1.0, 0.5), (far, far)], &[true, true]);
+            assert_eq!(dropped, 1, "{far}");
+            assert!(g.ntx as usize * g.nty as usize <= 10_000);
+            // The origin far away: nothing can be mapped, nothing panics.
+            assert_eq!(g.integrate((far, 0.0), &[(far, 1.0)], &[true]), 1);
+        }
+        let (cx, cy) = g.world_to_cell(1.0, 0.5);
         assert_eq!(g.cell(cx, cy).and_then(Cell::occupancy), Some(1.0));
     }
 }

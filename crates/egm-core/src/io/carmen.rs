@@ -6,10 +6,13 @@
 //! −89.75° + i·0.5°), an odd count includes both ends (181 at −90° + i·1°, 361 at
 //! −90° + i·0.5°). ROBOTLASER1 lines carry their own start angle, angular resolution and
 //! laser pose, and every scan keeps its own layout: beam counts may change within a log.
-//! No-return readings are the sensor's maximum: unless the
-//! caller gives `range_max`, the largest reading of the log becomes `range_max` (so those
-//! readings are "no hit", REP 117) when it occurs on at least 1% of the scans; otherwise
-//! `range_max` is just above it.
+//! No-return readings are the sensor's maximum: unless the caller gives `range_max`, it is
+//! derived robustly (see [`RangeMaxChoice`]): readings beyond twice the 99th percentile of
+//! the scans' maxima are spikes; below that, the largest value that is the maximum of at
+//! least 1% of the scans is the sensor's no-return value and becomes `range_max` (REP 117:
+//! such readings are "no hit"); without one, `range_max` lies just above the largest
+//! non-spike reading (every reading up to it is a hit). Spikes lie beyond `range_max`, so
+//! they are never hits. The choice is kept in [`CarmenLog::range_max_choice`].
 
 use crate::error::{EgmError, Result};
 use crate::geometry::Pose2;
@@ -41,6 +44,22 @@ pub struct CarmenLog {
     pub odometry: Vec<OdomRecord>,
     /// Lines of kinds this reader skips (e.g. `PARAM`, `TRUEPOS`), counted by kind.
     pub skipped: Vec<(String, usize)>,
+    /// How the FLASER scans' `range_max` was chosen (`None`: no FLASER scans).
+    pub range_max_choice: Option<RangeMaxChoice>,
+}
+
+/// The `range_max` given to scans whose lines do not declare one, and why.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RangeMaxChoice {
+    pub value: f32,
+    /// "given" (by the caller), "saturation" (the no-return value found in the log) or
+    /// "above_largest" (no such value: every reading is a hit).
+    pub source: &'static str,
+    /// Scans whose maximum is `value` (for "saturation").
+    pub scans_at_value: usize,
+    pub scans: usize,
+    /// Readings beyond `value` (spikes; read as no return).
+    pub readings_above: usize,
 }
 
 #[derive(Debug, Clone)]
@@ -309,10 +328,27 @@ pub fn parse_carmen(text: &str, path: &Path, options: &CarmenOptions) -> Result<
             reason: "no laser messages (FLASER, RLASER or ROBOTLASER1) in the log".into(),
         });
     }
-    let range_max = match options.range_max {
-        Some(r) => r,
-        None => derive_range_max(&log.lasers),
+    let flaser: Vec<&LaserRecord> = log
+        .lasers
+        .iter()
+        .zip(&fov_of_scan)
+        .filter(|(_, own)| own.is_none())
+        .map(|(r, _)| r)
+        .collect();
+    let choice = match options.range_max {
+        Some(r) => RangeMaxChoice {
+            value: r,
+            source: "given",
+            scans_at_value: 0,
+            scans: flaser.len(),
+            readings_above: count_above(&flaser, r),
+        },
+        None => derive_range_max(&flaser),
     };
+    let range_max = choice.value;
+    if !flaser.is_empty() {
+        log.range_max_choice = Some(choice);
+    }
     for (rec, own) in log.lasers.iter_mut().zip(&fov_of_scan) {
         if own.is_none() {
             rec.scan.range_max = range_max;
@@ -322,22 +358,71 @@ pub fn parse_carmen(text: &str, path: &Path, options: &CarmenOptions) -> Result<
     Ok(log)
 }
 
-/// The log's no-return value: its largest finite reading if at least 1% of the scans
-/// contain it, else a value just above the largest reading (every reading is then a hit).
-fn derive_range_max(lasers: &[LaserRecord]) -> f32 {
-    let max = lasers
+fn count_above(lasers: &[&LaserRecord], v: f32) -> usize {
+    lasers
         .iter()
-        .flat_map(|l| l.scan.ranges.iter().copied())
-        .filter(|r| r.is_finite())
-        .fold(0.0f32, f32::max);
-    let scans_at_max = lasers
-        .iter()
-        .filter(|l| l.scan.ranges.contains(&max))
-        .count();
-    if max > 0.0 && scans_at_max * 100 >= lasers.len() {
-        max
-    } else {
-        max.max(1.0) * 1.0001
+        .map(|l| {
+            l.scan
+                .ranges
+                .iter()
+                .filter(|&&r| r.is_finite() && r > v)
+                .count()
+        })
+        .sum()
+}
+
+/// The log's no-return value, robust to rare corrupt spikes (see the module docs).
+fn derive_range_max(lasers: &[&LaserRecord]) -> RangeMaxChoice {
+    let n = lasers.len();
+    let scan_max = |l: &LaserRecord, cap: f32| {
+        l.scan
+            .ranges
+            .iter()
+            .copied()
+            .filter(|r| r.is_finite() && *r <= cap)
+            .fold(0.0f32, f32::max)
+    };
+    let mut maxima: Vec<f32> = lasers.iter().map(|l| scan_max(l, f32::MAX)).collect();
+    maxima.sort_by(f32::total_cmp);
+    let p99 = maxima
+        .get(((n.saturating_sub(1)) as f64 * 0.99) as usize)
+        .copied()
+        .unwrap_or(0.0);
+    let cutoff = 2.0 * p99.max(0.5);
+    // The scans' maxima without the spikes, and how many scans end at each.
+    let mut kept: Vec<f32> = lasers.iter().map(|l| scan_max(l, cutoff)).collect();
+    kept.sort_by(f32::total_cmp);
+    let mut saturation = None;
+    let mut i = 0;
+    while i < kept.len() {
+        let mut j = i;
+        while j < kept.len() && kept[j] == kept[i] {
+            j += 1;
+        }
+        if kept[i] > 0.0 && (j - i) * 100 >= n {
+            saturation = Some((kept[i], j - i));
+        }
+        i = j;
+    }
+    match saturation {
+        Some((v, k)) => RangeMaxChoice {
+            value: v,
+            source: "saturation",
+            scans_at_value: k,
+            scans: n,
+            readings_above: count_above(lasers, v),
+        },
+        None => {
+            let top = kept.last().copied().unwrap_or(0.0);
+            let v = top.max(1.0) * 1.0001;
+            RangeMaxChoice {
+                value: v,
+                source: "above_largest",
+                scans_at_value: 0,
+                scans: n,
+                readings_above: count_above(lasers, v),
+            }
+        }
     }
 }
 
@@ -501,5 +586,36 @@ mod tests {
             let e = parse_carmen(line, Path::new("t.clf"), &opts).expect_err("bad fov");
             assert!(e.to_string().contains("flaser_fov"), "{e}");
         }
+    }
+
+    /// Regression (issue 15): a few corrupt spikes made the largest reading the no-return
+    /// value's stand-in, so every real no-return became a far hit.
+    #[test]
+    fn rare_spikes_do_not_move_range_max() {
+        let mut s = String::new();
+        for k in 0..300 {
+            let spike = if k % 100 == 7 { 500.0 } else { 2.5 };
+            s += &format!("FLASER 4 1.0 81.9 {spike} 3.0 0 0 0 0 0 0 {k} h {k}\n");
+        }
+        let log = parse(&s).expect("parses");
+        let c = log.range_max_choice.clone().expect("choice");
+        assert_eq!(
+            (c.value, c.source, c.readings_above),
+            (81.9, "saturation", 3)
+        );
+        let scan = &log.lasers[7].scan;
+        assert!(!scan.is_hit(81.9) && !scan.is_hit(500.0) && scan.is_hit(3.0));
+        // Without a saturation value, spikes still stay beyond range_max.
+        let mut s = String::new();
+        for k in 0..300 {
+            let far = if k == 5 { 1e6 } else { 4.0 + k as f64 * 0.001 };
+            s += &format!("FLASER 3 1.0 {far} 2.0 0 0 0 0 0 0 {k} h {k}\n");
+        }
+        let c = parse(&s).expect("parses").range_max_choice.expect("choice");
+        assert_eq!(c.source, "above_largest");
+        assert!(
+            c.value > 4.29 && c.value < 4.31 && c.readings_above == 1,
+            "{c:?}"
+        );
     }
 }

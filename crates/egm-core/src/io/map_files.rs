@@ -78,6 +78,9 @@ pub fn write_png(map: &OccupancyMap, path: &Path) -> Result<()> {
     w.finish().map_err(bad)
 }
 
+/// The smallest cell size (m) a map file may declare.
+pub const MIN_RESOLUTION: f64 = 1e-3;
+
 fn yaml_value<'a>(text: &'a str, key: &str) -> Option<(usize, &'a str)> {
     text.lines().enumerate().find_map(|(i, l)| {
         let l = l.split('#').next().unwrap_or("").trim();
@@ -89,8 +92,30 @@ fn yaml_value<'a>(text: &'a str, key: &str) -> Option<(usize, &'a str)> {
 /// Reads a map_server YAML + PGM (P5 binary or P2 ASCII) map.
 pub fn read_map(yaml_path: &Path) -> Result<OccupancyMap> {
     let text = super::read_text(yaml_path)?;
+    parse_map(&text, yaml_path, |img| {
+        let limit = OccupancyMap::MAX_CELLS as u64 * 4 + (1 << 20);
+        let len = std::fs::metadata(img)
+            .map_err(|e| EgmError::io(img, e))?
+            .len();
+        if len > limit {
+            return Err(EgmError::BadFile {
+                path: img.to_path_buf(),
+                reason: format!("{} MiB: larger than any map this reader accepts", len >> 20),
+            });
+        }
+        std::fs::read(img).map_err(|e| EgmError::io(img, e))
+    })
+}
+
+/// A map from its YAML text (`yaml_path` names it and locates the image) and a loader of
+/// the image's bytes.
+pub fn parse_map(
+    text: &str,
+    yaml_path: &Path,
+    load_image: impl FnOnce(&Path) -> Result<Vec<u8>>,
+) -> Result<OccupancyMap> {
     let field = |key: &str| {
-        yaml_value(&text, key).ok_or_else(|| EgmError::BadFile {
+        yaml_value(text, key).ok_or_else(|| EgmError::BadFile {
             path: yaml_path.to_path_buf(),
             reason: format!("missing field `{key}`"),
         })
@@ -106,6 +131,15 @@ pub fn read_map(yaml_path: &Path) -> Result<OccupancyMap> {
     };
     let (_, image) = field("image")?;
     let resolution = num("resolution")?;
+    if !(resolution.is_finite() && resolution >= MIN_RESOLUTION) {
+        let (line, v) = field("resolution")?;
+        return Err(EgmError::Parse {
+            path: yaml_path.to_path_buf(),
+            line,
+            token: v.to_string(),
+            reason: format!("`resolution` must be a finite cell size >= {MIN_RESOLUTION} m"),
+        });
+    }
     let (oline, origin_txt) = field("origin")?;
     let origin: Vec<f64> = origin_txt
         .trim_matches(|c| c == '[' || c == ']')
@@ -126,13 +160,14 @@ pub fn read_map(yaml_path: &Path) -> Result<OccupancyMap> {
             reason: "`origin` must be [x, y, yaw]".into(),
         });
     }
-    let occ = yaml_value(&text, "occupied_thresh")
+    let occ = yaml_value(text, "occupied_thresh")
         .map_or(Ok(OCCUPIED_THRESH as f64), |_| num("occupied_thresh"))?;
     let free =
-        yaml_value(&text, "free_thresh").map_or(Ok(YAML_FREE_THRESH), |_| num("free_thresh"))?;
-    let negate = yaml_value(&text, "negate").is_some_and(|(_, v)| v == "1" || v == "true");
+        yaml_value(text, "free_thresh").map_or(Ok(YAML_FREE_THRESH), |_| num("free_thresh"))?;
+    let negate = yaml_value(text, "negate").is_some_and(|(_, v)| v == "1" || v == "true");
     let img_path = yaml_path.parent().unwrap_or(Path::new(".")).join(image);
-    let (w, h, px) = read_pgm(&img_path)?;
+    let bytes = load_image(&img_path)?;
+    let (w, h, px) = parse_pgm(&bytes, &img_path)?;
     let mut map = OccupancyMap::new(
         w,
         h,
@@ -156,8 +191,8 @@ pub fn read_map(yaml_path: &Path) -> Result<OccupancyMap> {
     Ok(map)
 }
 
-fn read_pgm(path: &Path) -> Result<(usize, usize, Vec<u8>)> {
-    let bytes = std::fs::read(path).map_err(|e| EgmError::io(path, e))?;
+/// A PGM image (P5 or P2, 8 bit): (width, height, pixels scaled to 0..255, row 0 on top).
+pub fn parse_pgm(bytes: &[u8], path: &Path) -> Result<(usize, usize, Vec<u8>)> {
     let bad = |reason: &str| EgmError::BadFile {
         path: path.to_path_buf(),
         reason: reason.to_string(),
@@ -191,9 +226,18 @@ fn read_pgm(path: &Path) -> Result<(usize, usize, Vec<u8>)> {
     if w == 0 || h == 0 || maxval == 0 || maxval > 255 {
         return Err(bad("PGM must be 8-bit with non-zero size"));
     }
+    let cells = w
+        .checked_mul(h)
+        .filter(|&n| n <= OccupancyMap::MAX_CELLS)
+        .ok_or_else(|| {
+            bad(&format!(
+                "PGM of {w} x {h} pixels: beyond the bound of {} cells",
+                OccupancyMap::MAX_CELLS
+            ))
+        })?;
     let px: Vec<u8> = if fields[0] == "P5" {
         let data = bytes
-            .get(i + 1..i + 1 + w * h)
+            .get(i + 1..i + 1 + cells)
             .ok_or_else(|| bad("PGM pixel data is truncated"))?;
         data.iter()
             .map(|&v| (v as usize * 255 / maxval) as u8)
@@ -207,7 +251,7 @@ fn read_pgm(path: &Path) -> Result<(usize, usize, Vec<u8>)> {
             })
             .collect::<std::result::Result<_, _>>()
             .map_err(|_| bad("PGM pixel value is not a number"))?;
-        if vals.len() < w * h {
+        if vals.len() < cells {
             return Err(bad("PGM pixel data is truncated"));
         }
         vals

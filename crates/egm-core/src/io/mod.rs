@@ -8,25 +8,76 @@ pub mod relations;
 pub mod tum;
 
 use crate::error::{EgmError, Result};
-use std::io::Read;
+use std::io::{BufRead, Read};
 use std::path::Path;
 
-/// Reads a whole text file, transparently un-gzipping it when it starts with the gzip magic.
-pub fn read_text(path: &Path) -> Result<String> {
-    let bytes = std::fs::read(path).map_err(|e| EgmError::io(path, e))?;
-    let bytes = if bytes.starts_with(&[0x1f, 0x8b]) {
-        let mut out = Vec::new();
-        flate2::read::MultiGzDecoder::new(&bytes[..])
-            .read_to_end(&mut out)
-            .map_err(|e| EgmError::io(path, e))?;
-        out
+/// The largest text file (after decompression) [`read_text`] reads whole: trajectories,
+/// relations and map YAML files are far smaller; anything larger is refused before it
+/// takes the memory.
+pub const MAX_TEXT_BYTES: u64 = 256 << 20;
+
+/// Opens a file for reading, un-gzipping it when it starts with the gzip magic. A
+/// directory is refused with a clear message.
+pub fn open_text(path: &Path) -> Result<Box<dyn Read + Send>> {
+    if path.is_dir() {
+        return Err(EgmError::BadFile {
+            path: path.to_path_buf(),
+            reason: "is a directory, expected a file".into(),
+        });
+    }
+    let file = std::fs::File::open(path).map_err(|e| EgmError::io(path, e))?;
+    let mut reader = std::io::BufReader::new(file);
+    let head = reader.fill_buf().map_err(|e| EgmError::io(path, e))?;
+    if head.starts_with(&[0x1f, 0x8b]) {
+        Ok(Box::new(flate2::bufread::MultiGzDecoder::new(reader)))
     } else {
-        bytes
-    };
-    String::from_utf8(bytes).map_err(|e| EgmError::BadFile {
+        Ok(Box::new(reader))
+    }
+}
+
+/// Reads a whole text file (gzip is detected), at most `limit` bytes after decompression,
+/// in chunks: a decompression bomb or an endless stream (a FIFO, /dev/zero) stops at the
+/// limit or at the first NUL byte (binary data) instead of taking the memory.
+pub fn read_text_limited(path: &Path, limit: u64) -> Result<String> {
+    let mut r = open_text(path)?;
+    let mut out = Vec::new();
+    let mut buf = vec![0u8; 1 << 16];
+    loop {
+        let n = match r.read(&mut buf) {
+            Ok(0) => break,
+            Ok(n) => n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(EgmError::io(path, e)),
+        };
+        if let Some(k) = buf[..n].iter().position(|&b| b == 0) {
+            return Err(EgmError::BadFile {
+                path: path.to_path_buf(),
+                reason: format!(
+                    "binary data (a NUL byte at offset {}): not a text file",
+                    out.len() + k
+                ),
+            });
+        }
+        if out.len() as u64 + n as u64 > limit {
+            return Err(EgmError::BadFile {
+                path: path.to_path_buf(),
+                reason: format!(
+                    "more than {} MiB of text (decompressed): beyond the limit for this kind of file",
+                    limit >> 20
+                ),
+            });
+        }
+        out.extend_from_slice(&buf[..n]);
+    }
+    String::from_utf8(out).map_err(|e| EgmError::BadFile {
         path: path.to_path_buf(),
         reason: format!("not UTF-8 text ({e})"),
     })
+}
+
+/// [`read_text_limited`] with [`MAX_TEXT_BYTES`].
+pub fn read_text(path: &Path) -> Result<String> {
+    read_text_limited(path, MAX_TEXT_BYTES)
 }
 
 /// Rows of `N` finite numbers, one per line (`#` comments and blank lines skipped), each

@@ -1,7 +1,7 @@
 //! Freiburg benchmark relation files: `t1 t2 x y z roll pitch yaw` per line, the motion
 //! `pose(t1)⁻¹ ⊕ pose(t2)` between the robot poses at two laser timestamps.
 
-use crate::error::Result;
+use crate::error::{EgmError, Result};
 use crate::geometry::Pose2;
 use std::path::Path;
 
@@ -20,12 +20,27 @@ pub fn read_relations(path: &Path) -> Result<Vec<Relation>> {
 pub fn parse_relations(text: &str, path: &Path) -> Result<Vec<Relation>> {
     let rows =
         super::parse_rows::<8>(text, path, false, "t1 t2 x y z roll pitch yaw", "relations")?;
-    Ok(rows
-        .into_iter()
-        .map(|(_, v)| Relation {
-            t1: v[0],
-            t2: v[1],
-            delta: Pose2::new(v[2], v[3], v[7]),
+    rows.into_iter()
+        .map(|(line, v)| {
+            // roll and pitch: a planar relation has none.
+            for (name, a) in [("roll", v[5]), ("pitch", v[6])] {
+                if a.abs() > super::tum::MAX_TILT {
+                    return Err(EgmError::Parse {
+                        path: path.to_path_buf(),
+                        line,
+                        token: a.to_string(),
+                        reason: format!(
+                            "{name} of {a} rad: not a planar relation (at most {:.0}°)",
+                            super::tum::MAX_TILT.to_degrees()
+                        ),
+                    });
+                }
+            }
+            Ok(Relation {
+                t1: v[0],
+                t2: v[1],
+                delta: Pose2::new(v[2], v[3], v[7]),
+            })
         })
-        .collect())
+        .collect()
 }

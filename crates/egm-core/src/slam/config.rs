@@ -2,6 +2,7 @@
 //! (`crates/egm-core/presets/*.json`) laid over [`SlamConfig::default`].
 
 use super::motion::MotionModel;
+use super::plausibility::OdometryBounds;
 use super::resampling::ResamplingScheme;
 use crate::error::{EgmError, Result};
 use crate::matching::MatcherConfig;
@@ -108,6 +109,13 @@ pub struct SlamConfig {
     /// forget a person who stood still and left, once the cell has been seen free again
     /// (like OctoMap's clamping).
     pub map_visit_limit: u8,
+    /// Odometry jumps beyond these bounds are never mapped (see [`OdometryBounds`]).
+    pub odometry_bounds: OdometryBounds,
+    /// The memory (MiB) the filter may plan for: a configuration whose estimate
+    /// ([`SlamConfig::memory_estimate`]) exceeds it is refused, and each particle map's
+    /// tile table may grow to a quarter of it (shared by the particles); beams beyond that
+    /// bound are not mapped and are counted.
+    pub memory_limit_mib: f64,
 }
 
 impl Default for SlamConfig {
@@ -133,9 +141,16 @@ impl Default for SlamConfig {
             seed: 0,
             map_occupied_threshold: 0.25,
             map_visit_limit: u8::MAX,
+            odometry_bounds: OdometryBounds::default(),
+            memory_limit_mib: 4096.0,
         }
     }
 }
+
+/// The smallest cell edge the filter accepts (m).
+pub const MIN_RESOLUTION: f64 = 1e-3;
+/// The longest usable range (m).
+pub const MAX_USABLE_RANGE: f64 = 1000.0;
 
 const PRESETS: &[(&str, &str)] = &[
     ("gm", include_str!("../../presets/gm.json")),
@@ -189,7 +204,42 @@ impl SlamConfig {
             ));
         }
         pos("resolution", self.resolution)?;
+        if self.resolution < MIN_RESOLUTION {
+            return Err(EgmError::invalid(
+                "resolution",
+                self.resolution,
+                format!("must be >= {MIN_RESOLUTION} m"),
+            ));
+        }
         pos("usable_range", self.usable_range)?;
+        if self.usable_range > MAX_USABLE_RANGE {
+            return Err(EgmError::invalid(
+                "usable_range",
+                self.usable_range,
+                format!("must be <= {MAX_USABLE_RANGE} m"),
+            ));
+        }
+        pos("memory_limit_mib", self.memory_limit_mib)?;
+        self.odometry_bounds.validate()?;
+        let need = self.memory_estimate();
+        let limit = self.memory_limit_mib * MIB;
+        if need > limit {
+            return Err(EgmError::invalid(
+                "particles x map area",
+                format!(
+                    "{} particles x {:.0} m x {:.0} m at {} m cells",
+                    self.particles,
+                    2.0 * self.usable_range,
+                    2.0 * self.usable_range,
+                    self.resolution
+                ),
+                format!(
+                    "needs about {:.0} MiB, more than memory_limit_mib {:.0}",
+                    need / MIB,
+                    self.memory_limit_mib
+                ),
+            ));
+        }
         pos("obs_gain", self.obs_gain)?;
         if self.obs_gain_particles == Some(0) {
             return Err(EgmError::invalid(
@@ -248,6 +298,28 @@ impl SlamConfig {
     }
 }
 
+const MIB: f64 = 1048576.0;
+
+impl SlamConfig {
+    /// Bytes the filter needs at least: every particle's map covering one scan (a square
+    /// of 2 · usable_range, in tile slots), plus the particle itself. A log's area adds to
+    /// this; the per-particle bound on it is [`SlamConfig::max_table_slots`].
+    pub fn memory_estimate(&self) -> f64 {
+        let tiles = 2.0 * self.usable_range / self.resolution / crate::grid::TILE_CELLS as f64
+            + 2.0 * crate::grid::TILE_MARGIN as f64
+            + 1.0;
+        let per_particle = tiles * tiles * 8.0 + 512.0;
+        self.particles as f64 * per_particle
+    }
+
+    /// The most tile slots one particle's map table may hold: a quarter of
+    /// `memory_limit_mib` over the particles (8 bytes a slot).
+    pub fn max_table_slots(&self) -> usize {
+        let bytes = self.memory_limit_mib * MIB / 4.0;
+        (bytes / 8.0 / self.particles.max(1) as f64).max(1.0) as usize
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -278,5 +350,21 @@ mod tests {
         assert!(SlamConfig::from_json(r#"{"obs_gain_particles": 0}"#).is_err());
         assert!(SlamConfig::from_json(r#"{"map_visit_limit": 1}"#).is_err());
         assert!(SlamConfig::from_json(r#"{"map_visit_limit": 256}"#).is_err());
+    }
+
+    #[test]
+    fn near_zero_resolution_and_huge_particle_counts_are_refused_with_the_estimate() {
+        let e = SlamConfig::from_json(r#"{"resolution": 1e-9}"#).expect_err("tiny cells");
+        assert!(e.to_string().contains("resolution"), "{e}");
+        let e = SlamConfig::from_json(r#"{"particles": 1000000}"#).expect_err("too many");
+        let msg = e.to_string();
+        assert!(
+            msg.contains("MiB") && msg.contains("memory_limit_mib"),
+            "{msg}"
+        );
+        // The paper's 1000 particles fit the default bound.
+        assert!(SlamConfig::from_json(r#"{"particles": 1000}"#).is_ok());
+        let e = SlamConfig::from_json(r#"{"odometry_bounds": {"max_speed": -1}}"#);
+        assert!(e.is_err());
     }
 }

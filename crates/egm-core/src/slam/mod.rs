@@ -5,11 +5,15 @@
 
 mod config;
 mod motion;
+mod plausibility;
 mod rbpf;
 mod resampling;
 mod trajectory;
 
-pub use config::{JitterConfig, ResamplingConfig, ResamplingPolicy, SlamConfig};
+pub use config::{
+    JitterConfig, ResamplingConfig, ResamplingPolicy, SlamConfig, MAX_USABLE_RANGE, MIN_RESOLUTION,
+};
 pub use motion::MotionModel;
+pub use plausibility::{InputReport, Jump, OdometryBounds, OnImplausible, SkippedScan};
 pub use rbpf::{Particle, Slam, UpdateStats};
 pub use resampling::{effective_sample_size, normalize_log_weights, resample, ResamplingScheme};

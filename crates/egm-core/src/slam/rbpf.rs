@@ -1,6 +1,7 @@
 //! The particle filter (the paper's Algorithm 1 over GMapping's structure).
 
 use super::config::{ResamplingPolicy, SlamConfig};
+use super::plausibility::{InputReport, OnImplausible, SkippedScan};
 use super::resampling::{effective_sample_size, normalize_log_weights, resample};
 use super::trajectory::TrajectoryNode;
 use crate::error::{EgmError, Result};
@@ -96,13 +97,20 @@ pub struct Slam {
     keyframe_scans: Vec<usize>,
     stats: Vec<UpdateStats>,
     weights: Vec<f64>,
+    /// Stamp of the last scan fed, and of the last accepted odometry.
+    last_stamp: Option<f64>,
+    last_odom_stamp: f64,
+    /// The reading right after an implausible jump, to tell a reset from a glitch.
+    after_jump: Option<(Pose2, f64)>,
+    report: InputReport,
 }
 
 impl Slam {
     pub fn new(cfg: SlamConfig) -> Result<Self> {
         cfg.validate()?;
         let grid = SlamGrid::new(cfg.resolution, score_config(&cfg).occupied_threshold)
-            .with_visit_limit(cfg.map_visit_limit);
+            .with_visit_limit(cfg.map_visit_limit)
+            .with_max_slots(cfg.max_table_slots());
         let root = TrajectoryNode::new(Pose2::IDENTITY, None);
         let particles = (0..cfg.particles)
             .map(|_| Particle {
@@ -123,6 +131,10 @@ impl Slam {
             scans: Vec::new(),
             keyframe_scans: Vec::new(),
             stats: Vec::new(),
+            last_stamp: None,
+            last_odom_stamp: 0.0,
+            after_jump: None,
+            report: InputReport::default(),
         })
     }
 
@@ -149,6 +161,56 @@ impl Slam {
                 "must be finite",
             ));
         }
+        let index = self.scans.len();
+        self.report.note_stamp(index, self.last_stamp, scan.stamp);
+        self.last_stamp = Some(scan.stamp);
+        let mut reanchor = false;
+        if let Some(prev) = self.last_odom {
+            let b = self.cfg.odometry_bounds;
+            if let Some(j) = b.check(&prev, self.last_odom_stamp, &odom, scan.stamp) {
+                if b.on_violation == OnImplausible::Error {
+                    return Err(b.error(index, scan.stamp, &j));
+                }
+                // Two consecutive readings that agree after a jump: the odometry was reset.
+                let reset = self
+                    .after_jump
+                    .is_some_and(|(p, t)| b.check(&p, t, &odom, scan.stamp).is_none());
+                self.report.note_jump(SkippedScan {
+                    scan_index: index,
+                    stamp: scan.stamp,
+                    jump_m: j.distance,
+                    turn_rad: j.turn,
+                    action: if reset { "reanchored" } else { "skipped" },
+                });
+                if reset {
+                    self.after_jump = None;
+                    reanchor = true;
+                } else {
+                    self.after_jump = Some((odom, scan.stamp));
+                    // Not mapped; the scan keeps the pose of the last accepted odometry.
+                    self.scans.push(ScanRecord {
+                        stamp: scan.stamp,
+                        odom: prev,
+                        updates: self.keyframe_scans.len(),
+                        refined: None,
+                    });
+                    return Ok(false);
+                }
+            } else {
+                self.after_jump = None;
+            }
+        }
+        if reanchor {
+            // Continue from the new frame as if the robot had not moved over the jump: the
+            // recorded odometry of the earlier scans is moved into the new frame with it.
+            let prev = self.last_odom.unwrap_or(odom);
+            let shift = odom.compose(&prev.inverse());
+            for s in &mut self.scans {
+                s.odom = shift.compose(&s.odom);
+            }
+            self.last_odom = Some(odom);
+        }
+        self.last_odom_stamp = scan.stamp;
         let first = self.last_odom.is_none();
         if let Some(prev) = self.last_odom {
             let delta = odom.relative_to(&prev);
@@ -273,14 +335,24 @@ impl Slam {
             }
         }
         // Map update at each particle's pose; shared tiles are copied on write.
-        self.particles.par_iter_mut().for_each(|p| {
-            let (s, c) = p.pose.theta.sin_cos();
-            let tf = |q: &(f64, f64)| (p.pose.x + c * q.0 - s * q.1, p.pose.y + s * q.0 + c * q.1);
-            let ends: Vec<(f64, f64)> = prepared.rays.iter().map(tf).collect();
-            p.map
-                .integrate(tf(&prepared.origin), &ends, &prepared.ray_hit);
-            p.node = TrajectoryNode::new(p.pose, if first { None } else { Some(p.node.clone()) });
-        });
+        let dropped: usize = self
+            .particles
+            .par_iter_mut()
+            .map(|p| {
+                let (s, c) = p.pose.theta.sin_cos();
+                let tf =
+                    |q: &(f64, f64)| (p.pose.x + c * q.0 - s * q.1, p.pose.y + s * q.0 + c * q.1);
+                let ends: Vec<(f64, f64)> = prepared.rays.iter().map(tf).collect();
+                let dropped = p
+                    .map
+                    .integrate(tf(&prepared.origin), &ends, &prepared.ray_hit);
+                p.node =
+                    TrajectoryNode::new(p.pose, if first { None } else { Some(p.node.clone()) });
+                dropped
+            })
+            .max()
+            .unwrap_or(0);
+        self.report.beams_outside_map_bound += dropped as u64;
         let scores: Vec<f64> = results.iter().map(|r| r.0).collect();
         self.stats.push(UpdateStats {
             scan_index: self.scans.len(),
@@ -326,6 +398,12 @@ impl Slam {
 
     pub fn stats(&self) -> &[UpdateStats] {
         &self.stats
+    }
+
+    /// What the filter noticed about its inputs: stamps out of order, odometry jumps it
+    /// skipped, beams beyond the map's memory bound.
+    pub fn input_report(&self) -> &InputReport {
+        &self.report
     }
 
     pub fn scans_processed(&self) -> usize {
