@@ -322,6 +322,27 @@ def test_particles_beyond_the_memory_bound_are_refused_with_the_estimate(tmp_pat
         _egm.Slam("egm", particles=1_000_000)
 
 
+def test_amcl_particles_beyond_the_bound_are_refused_with_the_estimate():
+    from egm_py import nav
+
+    grid = np.zeros((20, 20), dtype=np.float32)
+    with pytest.raises(ValueError, match=r"max_particles.*MiB"):
+        nav.Amcl(grid, 0.05, max_particles=100_000_000)
+
+
+def test_a_carmen_log_beyond_the_memory_bound_stops_at_its_line(tmp_path, monkeypatch):
+    from egm_py.logs import open_log
+
+    line = "FLASER 180 " + "2.0 " * 180 + "0 0 0 0 0 0 1.0 h 1.0\n"
+    log = tmp_path / "big.clf"
+    log.write_text(line * 2000)
+    monkeypatch.setenv("EGM_MEMORY_LIMIT_MIB", "1")
+    with pytest.raises(ValueError, match=r"big.clf: line \d+: .*memory_limit_mib 1"):
+        open_log(log)
+    monkeypatch.delenv("EGM_MEMORY_LIMIT_MIB")
+    assert len(open_log(log)) == 2000
+
+
 @pytest.mark.parametrize(
     "edit, needle",
     [

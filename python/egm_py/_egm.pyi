@@ -91,7 +91,10 @@ class LaserScan:
 class LaserLog:
     @staticmethod
     def read_carmen(
-        path: str | Path, range_max: float | None = None, fov_deg: float = 180.0
+        path: str | Path,
+        range_max: float | None = None,
+        fov_deg: float = 180.0,
+        memory_limit_mib: float = 4096.0,
     ) -> LaserLog: ...
     @staticmethod
     def from_arrays(

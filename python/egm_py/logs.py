@@ -79,7 +79,7 @@ def open_log(
         if p.suffix == ".mcap" and kind != "mcap" and not (p.parent / "metadata.yaml").exists():
             raise ValueError(f"{p}: not an MCAP file (no MCAP magic)")
         return read_bag(p, scan_topic, odom_topic, beam_layout)
-    return LaserLog.read_carmen(str(p), fov_deg=fov_deg)
+    return LaserLog.read_carmen(str(p), fov_deg=fov_deg, memory_limit_mib=memory_limit_mib())
 
 
 def stamp_report(stamps) -> dict:

@@ -3,6 +3,7 @@
 //! Data flows `io`/sensors → [`fusion`] → [`slam`] (on [`grid`] with [`matching`])
 //! → maps and trajectories that [`eval`] scores. See `DESIGN.md` in the shared folder.
 
+pub mod check;
 pub mod cpu_time;
 pub mod error;
 pub mod eval;

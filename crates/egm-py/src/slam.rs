@@ -31,18 +31,21 @@ pub struct LaserLog {
 #[pymethods]
 impl LaserLog {
     /// Reads a CARMEN log (`FLASER`, `ROBOTLASER1`, `ODOM`; gzip is detected).
-    /// `fov_deg`: the field of view of FLASER scans (which the lines do not record).
+    /// `fov_deg`: the field of view of FLASER scans (which the lines do not record). The
+    /// file is streamed; the parsed log may take at most `memory_limit_mib`.
     #[staticmethod]
-    #[pyo3(signature = (path, range_max=None, fov_deg=180.0))]
+    #[pyo3(signature = (path, range_max=None, fov_deg=180.0, memory_limit_mib=4096.0))]
     fn read_carmen(
         py: Python<'_>,
         path: PathBuf,
         range_max: Option<f32>,
         fov_deg: f64,
+        memory_limit_mib: f64,
     ) -> PyResult<Self> {
         let options = CarmenOptions {
             range_max,
             flaser_fov: fov_deg.to_radians(),
+            memory_limit_mib,
         };
         let log = guard("LaserLog.read_carmen", || {
             py.detach(|| carmen::read_carmen(&path, &options))

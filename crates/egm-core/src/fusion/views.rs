@@ -30,6 +30,7 @@ use super::merger::{MergerConfig, ScanHeader, ScanMerger, SensorConfig};
 use super::odometry::{NoMotion, OdometryBuffer};
 use super::projection::{empty_scan, CloudProjector, CloudScalar, ProjectionConfig};
 use super::status::InputVerdict;
+use crate::check;
 use crate::error::{EgmError, Result};
 use crate::geometry::{Pose2, Pose3};
 use crate::scan::LaserScan;
@@ -82,24 +83,11 @@ impl Default for FusionViewsConfig {
 
 impl FusionViewsConfig {
     pub fn validate(&self) -> Result<()> {
-        let pos = |name: &str, v: f64| -> Result<()> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(EgmError::invalid(name, v, "must be finite and > 0"))
-            }
-        };
-        pos("camera_range", self.camera_range)?;
-        pos("low_range", self.low_range)?;
-        pos("full_view_half_angle", self.full_view_half_angle)?;
-        pos("sensor_timeout", self.sensor_timeout)?;
-        if !(self.low_seen_by_main.is_finite() && self.low_seen_by_main >= 0.0) {
-            return Err(EgmError::invalid(
-                "low_seen_by_main",
-                self.low_seen_by_main,
-                "must be finite and >= 0",
-            ));
-        }
+        check::positive("camera_range", self.camera_range)?;
+        check::positive("low_range", self.low_range)?;
+        check::positive("full_view_half_angle", self.full_view_half_angle)?;
+        check::positive("sensor_timeout", self.sensor_timeout)?;
+        check::non_negative("low_seen_by_main", self.low_seen_by_main)?;
         let band = |name: &str, b: [f64; 2], floor: f64| -> Result<()> {
             if b[0].is_finite() && b[1].is_finite() && floor <= b[0] && b[0] < b[1] {
                 Ok(())

@@ -2,6 +2,7 @@
 //! [`GraphConfig::default`] by the preset `crates/egm-core/presets/graph.json`.
 
 use super::robust::RobustKernel;
+use crate::check;
 use crate::error::{EgmError, Result};
 use serde::{Deserialize, Serialize};
 
@@ -254,47 +255,15 @@ impl GraphConfig {
     }
 
     pub fn validate(&self) -> Result<()> {
-        let pos = |name: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(EgmError::invalid(name, v, "must be finite and > 0"))
-            }
-        };
-        let nonneg = |name: &str, v: f64| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(EgmError::invalid(name, v, "must be finite and >= 0"))
-            }
-        };
-        let count = |name: &str, v: usize, max: usize| {
-            if (1..=max).contains(&v) {
-                Ok(())
-            } else {
-                Err(EgmError::invalid(
-                    name,
-                    v,
-                    format!("must be between 1 and {max}"),
-                ))
-            }
-        };
-        pos("resolution", self.resolution)?;
-        pos("usable_range", self.usable_range)?;
-        nonneg("no_return_range", self.no_return_range)?;
+        check::positive("resolution", self.resolution)?;
+        check::positive("usable_range", self.usable_range)?;
+        check::non_negative("no_return_range", self.no_return_range)?;
         let s = &self.submap;
-        count("submap.nodes_per_submap", s.nodes_per_submap, 100_000)?;
-        let prob = |name: &str, p: f32| {
-            if p.is_finite() && p > 0.0 && p < 1.0 {
-                Ok(())
-            } else {
-                Err(EgmError::invalid(name, p, "must be in (0, 1)"))
-            }
-        };
-        prob("submap.hit_probability", s.hit_probability)?;
-        prob("submap.miss_probability", s.miss_probability)?;
-        prob("submap.min_probability", s.min_probability)?;
-        prob("submap.max_probability", s.max_probability)?;
+        check::count("submap.nodes_per_submap", s.nodes_per_submap, 100_000)?;
+        check::open_unit("submap.hit_probability", s.hit_probability)?;
+        check::open_unit("submap.miss_probability", s.miss_probability)?;
+        check::open_unit("submap.min_probability", s.min_probability)?;
+        check::open_unit("submap.max_probability", s.max_probability)?;
         if !(s.hit_probability > 0.5) {
             return Err(EgmError::invalid(
                 "submap.hit_probability",
@@ -317,8 +286,8 @@ impl GraphConfig {
             ));
         }
         let m = &self.motion_filter;
-        nonneg("motion_filter.distance", m.distance)?;
-        nonneg("motion_filter.angle", m.angle)?;
+        check::non_negative("motion_filter.distance", m.distance)?;
+        check::non_negative("motion_filter.angle", m.angle)?;
         if m.time.is_nan() {
             return Err(EgmError::invalid(
                 "motion_filter.time",
@@ -327,14 +296,14 @@ impl GraphConfig {
             ));
         }
         let l = &self.local_match;
-        pos("local_match.occupied_weight", l.occupied_weight)?;
-        nonneg("local_match.translation_weight", l.translation_weight)?;
-        nonneg("local_match.rotation_weight", l.rotation_weight)?;
-        count("local_match.max_iterations", l.max_iterations, 1000)?;
-        nonneg("local_match.voxel_size", l.voxel_size)?;
+        check::positive("local_match.occupied_weight", l.occupied_weight)?;
+        check::non_negative("local_match.translation_weight", l.translation_weight)?;
+        check::non_negative("local_match.rotation_weight", l.rotation_weight)?;
+        check::count("local_match.max_iterations", l.max_iterations, 1000)?;
+        check::non_negative("local_match.voxel_size", l.voxel_size)?;
         let c = &self.loop_closure;
-        nonneg("loop_closure.max_distance", c.max_distance)?;
-        nonneg("loop_closure.linear_window", c.linear_window)?;
+        check::non_negative("loop_closure.max_distance", c.max_distance)?;
+        check::non_negative("loop_closure.linear_window", c.linear_window)?;
         if !(c.angular_window.is_finite()
             && (0.0..=std::f64::consts::PI).contains(&c.angular_window))
         {
@@ -344,7 +313,7 @@ impl GraphConfig {
                 "must be in [0, π]",
             ));
         }
-        count("loop_closure.depth", c.depth, 12)?;
+        check::count("loop_closure.depth", c.depth, 12)?;
         if !(c.min_score.is_finite() && c.min_score > 0.0 && c.min_score <= 1.0) {
             return Err(EgmError::invalid(
                 "loop_closure.min_score",
@@ -352,25 +321,25 @@ impl GraphConfig {
                 "must be in (0, 1]",
             ));
         }
-        count("loop_closure.every_nth", c.every_nth, 1_000_000)?;
-        pos("loop_closure.max_range", c.max_range)?;
-        count(
+        check::count("loop_closure.every_nth", c.every_nth, 1_000_000)?;
+        check::positive("loop_closure.max_range", c.max_range)?;
+        check::count(
             "loop_closure.max_submaps_per_node",
             c.max_submaps_per_node,
             1_000_000,
         )?;
-        nonneg("loop_closure.voxel_size", c.voxel_size)?;
-        pos("loop_closure.sigma_xy", c.sigma_xy)?;
-        pos("loop_closure.sigma_theta", c.sigma_theta)?;
-        pos("loop_closure.reject_distance", c.reject_distance)?;
+        check::non_negative("loop_closure.voxel_size", c.voxel_size)?;
+        check::positive("loop_closure.sigma_xy", c.sigma_xy)?;
+        check::positive("loop_closure.sigma_theta", c.sigma_theta)?;
+        check::positive("loop_closure.reject_distance", c.reject_distance)?;
         c.kernel.validate("loop_closure.kernel")?;
         let o = &self.optimizer;
-        count("optimizer.every_n_nodes", o.every_n_nodes, 1_000_000)?;
-        count("optimizer.max_iterations", o.max_iterations, 1000)?;
-        pos("optimizer.intra_sigma_xy", o.intra_sigma_xy)?;
-        pos("optimizer.intra_sigma_theta", o.intra_sigma_theta)?;
-        pos("optimizer.consecutive_sigma_xy", o.consecutive_sigma_xy)?;
-        pos(
+        check::count("optimizer.every_n_nodes", o.every_n_nodes, 1_000_000)?;
+        check::count("optimizer.max_iterations", o.max_iterations, 1000)?;
+        check::positive("optimizer.intra_sigma_xy", o.intra_sigma_xy)?;
+        check::positive("optimizer.intra_sigma_theta", o.intra_sigma_theta)?;
+        check::positive("optimizer.consecutive_sigma_xy", o.consecutive_sigma_xy)?;
+        check::positive(
             "optimizer.consecutive_sigma_theta",
             o.consecutive_sigma_theta,
         )?;

@@ -1,6 +1,7 @@
 //! A finished occupancy map, as map_server and nav_msgs/OccupancyGrid know it.
 
-use crate::error::{EgmError, Result};
+use super::GridGeometry;
+use crate::error::Result;
 use crate::geometry::Pose2;
 use serde::{Deserialize, Serialize};
 
@@ -19,45 +20,11 @@ pub struct OccupancyMap {
 
 impl OccupancyMap {
     pub const UNKNOWN: f32 = -1.0;
-    /// The most cells a map may have (1 GiB of f32): a map file, a world raster or a
-    /// costmap beyond it is refused with its estimate before anything is allocated.
-    pub const MAX_CELLS: usize = 1 << 28;
+    /// The most cells a map may have: [`GridGeometry::MAX_CELLS`].
+    pub const MAX_CELLS: usize = GridGeometry::MAX_CELLS;
 
     pub fn new(width: usize, height: usize, resolution: f64, origin: Pose2) -> Result<Self> {
-        if !(resolution.is_finite() && resolution > 0.0) {
-            return Err(EgmError::invalid(
-                "resolution",
-                resolution,
-                "must be finite and > 0",
-            ));
-        }
-        let cells = width.saturating_mul(height);
-        if cells > Self::MAX_CELLS {
-            return Err(EgmError::invalid(
-                "map size",
-                format!("{width} x {height} cells at {resolution} m"),
-                format!(
-                    "needs about {:.0} MiB, beyond the bound of {} cells ({} MiB)",
-                    cells as f64 * 4.0 / 1048576.0,
-                    Self::MAX_CELLS,
-                    (Self::MAX_CELLS * 4) >> 20
-                ),
-            ));
-        }
-        if width == 0 || height == 0 {
-            return Err(EgmError::invalid(
-                "width x height",
-                format!("{width}x{height}"),
-                "a map needs at least one cell",
-            ));
-        }
-        if !origin.is_finite() {
-            return Err(EgmError::invalid(
-                "origin",
-                format!("{origin:?}"),
-                "must be finite",
-            ));
-        }
+        GridGeometry::new(width, height, resolution, origin)?;
         Ok(OccupancyMap {
             width,
             height,
@@ -67,15 +34,22 @@ impl OccupancyMap {
         })
     }
 
-    /// The cell holding the world point (x, y) in `map`, if inside.
+    /// Where the map lies, with its fields checked; the error names the bad one.
+    pub fn geometry(&self) -> Result<GridGeometry> {
+        GridGeometry::new(self.width, self.height, self.resolution, self.origin)
+    }
+
+    /// [`Self::geometry`], and `data` holds one value per cell.
+    pub fn checked_geometry(&self) -> Result<GridGeometry> {
+        let g = self.geometry()?;
+        g.check_len("map.data", self.data.len())?;
+        Ok(g)
+    }
+
+    /// The cell holding the world point (x, y) in `map`, if inside (`None` too for a map
+    /// whose fields are invalid).
     pub fn world_to_cell(&self, x: f64, y: f64) -> Option<(usize, usize)> {
-        let local = Pose2::new(x, y, 0.0).relative_to(&self.origin);
-        let c = (local.x / self.resolution).floor();
-        let r = (local.y / self.resolution).floor();
-        if c < 0.0 || r < 0.0 || c >= self.width as f64 || r >= self.height as f64 {
-            return None;
-        }
-        Some((c as usize, r as usize))
+        self.geometry().ok()?.world_to_cell(x, y)
     }
 
     /// The world point at the centre of cell (col, row).

@@ -69,6 +69,9 @@ pub struct CarmenOptions {
     /// Field of view of FLASER/RLASER scans (rad), which the lines do not record; in
     /// (0, 2π]. ROBOTLASER1 lines use their own.
     pub flaser_fov: f64,
+    /// The most memory (MiB) the parsed log may take; a longer log is refused at the line
+    /// that crosses it, with the estimate, before it takes the machine.
+    pub memory_limit_mib: f64,
 }
 
 impl Default for CarmenOptions {
@@ -76,6 +79,7 @@ impl Default for CarmenOptions {
         CarmenOptions {
             range_max: None,
             flaser_fov: std::f64::consts::PI,
+            memory_limit_mib: 4096.0,
         }
     }
 }
@@ -91,11 +95,9 @@ impl CarmenOptions {
             ));
         }
         if let Some(r) = self.range_max {
-            if !(r.is_finite() && r > 0.0) {
-                return Err(EgmError::invalid("range_max", r, "must be finite and > 0"));
-            }
+            crate::check::positive("range_max", r)?;
         }
-        Ok(())
+        crate::check::positive("memory_limit_mib", self.memory_limit_mib)
     }
 }
 
@@ -117,9 +119,21 @@ pub fn flaser_layout(n: usize, fov: f64) -> (f32, f32) {
     }
 }
 
+/// Reads a CARMEN log file line by line (see [`super::for_each_line`]): the file is never
+/// held whole, only the parsed log, within [`CarmenOptions::memory_limit_mib`].
 pub fn read_carmen(path: &Path, options: &CarmenOptions) -> Result<CarmenLog> {
-    let text = super::read_text(path)?;
-    parse_carmen(&text, path, options)
+    let mut parser = Parser::new(path, options)?;
+    super::for_each_line(path, super::MAX_LINE_BYTES, |n, line| parser.line(n, line))?;
+    parser.finish()
+}
+
+/// [`read_carmen`] on a log already in memory (`path` names it in errors).
+pub fn parse_carmen(text: &str, path: &Path, options: &CarmenOptions) -> Result<CarmenLog> {
+    let mut parser = Parser::new(path, options)?;
+    for (i, line) in text.lines().enumerate() {
+        parser.line(i + 1, line)?;
+    }
+    parser.finish()
 }
 
 struct Tokens<'a> {
@@ -184,6 +198,11 @@ impl<'a> Tokens<'a> {
     }
 }
 
+/// Memory of one parsed scan of `n` readings.
+fn laser_bytes(n: usize) -> usize {
+    n * std::mem::size_of::<f32>() + std::mem::size_of::<LaserRecord>()
+}
+
 fn check_count(t: &Tokens, n: usize, what: &str) -> Result<()> {
     if n == 0 || n > 100_000 {
         return Err(t.err(
@@ -194,20 +213,59 @@ fn check_count(t: &Tokens, n: usize, what: &str) -> Result<()> {
     Ok(())
 }
 
-pub fn parse_carmen(text: &str, path: &Path, options: &CarmenOptions) -> Result<CarmenLog> {
-    options.validate()?;
-    let mut log = CarmenLog::default();
-    let mut skipped: std::collections::BTreeMap<String, usize> = Default::default();
-    // Scans carry a placeholder range_max until the whole log has been read.
-    let mut fov_of_scan: Vec<Option<f32>> = Vec::new();
-    for (i, raw) in text.lines().enumerate() {
+/// The log as it is read, one line at a time.
+struct Parser<'p> {
+    path: &'p Path,
+    options: &'p CarmenOptions,
+    log: CarmenLog,
+    skipped: std::collections::BTreeMap<String, usize>,
+    /// Per scan, the range_max its line declares (ROBOTLASER1) or `None` (FLASER: set once
+    /// the whole log has been read).
+    fov_of_scan: Vec<Option<f32>>,
+    /// Estimated bytes of the parsed log so far.
+    bytes: f64,
+}
+
+impl<'p> Parser<'p> {
+    fn new(path: &'p Path, options: &'p CarmenOptions) -> Result<Self> {
+        options.validate()?;
+        Ok(Parser {
+            path,
+            options,
+            log: CarmenLog::default(),
+            skipped: Default::default(),
+            fov_of_scan: Vec::new(),
+            bytes: 0.0,
+        })
+    }
+
+    /// Counts a record of `bytes` against the memory bound.
+    fn account(&mut self, line: usize, bytes: usize) -> Result<()> {
+        self.bytes += bytes as f64;
+        let limit = self.options.memory_limit_mib * 1048576.0;
+        if self.bytes > limit {
+            return Err(EgmError::BadFile {
+                path: self.path.to_path_buf(),
+                reason: format!(
+                    "line {line}: the log read so far needs about {:.0} MiB, more than \
+                     memory_limit_mib {:.0} (EGM_MEMORY_LIMIT_MIB raises it)",
+                    self.bytes / 1048576.0,
+                    self.options.memory_limit_mib
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    fn line(&mut self, number: usize, raw: &str) -> Result<()> {
+        let (path, options) = (self.path, self.options);
         let line = raw.trim();
         if line.is_empty() || line.starts_with('#') {
-            continue;
+            return Ok(());
         }
         let mut t = Tokens {
             path,
-            line: i + 1,
+            line: number,
             it: line.split_ascii_whitespace(),
         };
         let kind = t.next_str("the message kind")?;
@@ -215,6 +273,7 @@ pub fn parse_carmen(text: &str, path: &Path, options: &CarmenOptions) -> Result<
             "FLASER" | "RLASER" => {
                 let n = t.count("the beam count")?;
                 check_count(&t, n, "the beam count")?;
+                self.account(number, laser_bytes(n))?;
                 let ranges = t.ranges(n)?;
                 let _laser = (t.finite("x")?, t.finite("y")?, t.finite("theta")?);
                 let odom = Pose2::new(
@@ -224,7 +283,7 @@ pub fn parse_carmen(text: &str, path: &Path, options: &CarmenOptions) -> Result<
                 );
                 let stamp = t.finite("ipc_timestamp")?;
                 let (angle_min, angle_increment) = flaser_layout(n, options.flaser_fov);
-                log.lasers.push(LaserRecord {
+                self.log.lasers.push(LaserRecord {
                     scan: LaserScan {
                         stamp,
                         angle_min,
@@ -236,7 +295,7 @@ pub fn parse_carmen(text: &str, path: &Path, options: &CarmenOptions) -> Result<
                     odom,
                     laser_mount: Pose2::IDENTITY,
                 });
-                fov_of_scan.push(None);
+                self.fov_of_scan.push(None);
             }
             "ROBOTLASER1" => {
                 let _laser_type = t.f64("laser_type")?;
@@ -248,6 +307,7 @@ pub fn parse_carmen(text: &str, path: &Path, options: &CarmenOptions) -> Result<
                 let _remission_mode = t.f64("remission_mode")?;
                 let n = t.count("num_readings")?;
                 check_count(&t, n, "num_readings")?;
+                self.account(number, laser_bytes(n))?;
                 let ranges = t.ranges(n)?;
                 let nrem = t.count("num_remissions")?;
                 for k in 0..nrem {
@@ -292,7 +352,7 @@ pub fn parse_carmen(text: &str, path: &Path, options: &CarmenOptions) -> Result<
                         format!("{n} beams at this angular_resolution span more than 360 degrees"),
                     ));
                 }
-                log.lasers.push(LaserRecord {
+                self.log.lasers.push(LaserRecord {
                     scan: LaserScan {
                         stamp,
                         angle_min: start_angle,
@@ -304,7 +364,7 @@ pub fn parse_carmen(text: &str, path: &Path, options: &CarmenOptions) -> Result<
                     odom: robot,
                     laser_mount: laser.relative_to(&robot),
                 });
-                fov_of_scan.push(Some(max_range));
+                self.fov_of_scan.push(Some(max_range));
             }
             "ODOM" => {
                 let pose = Pose2::new(t.finite("x")?, t.finite("y")?, t.finite("theta")?);
@@ -312,50 +372,63 @@ pub fn parse_carmen(text: &str, path: &Path, options: &CarmenOptions) -> Result<
                 let rv = t.finite("rv")?;
                 let _accel = t.f64("accel")?;
                 let stamp = t.finite("ipc_timestamp")?;
-                log.odometry.push(OdomRecord {
+                self.account(number, std::mem::size_of::<OdomRecord>())?;
+                self.log.odometry.push(OdomRecord {
                     stamp,
                     pose,
                     tv,
                     rv,
                 });
             }
-            other => *skipped.entry(other.to_string()).or_default() += 1,
+            other => *self.skipped.entry(other.to_string()).or_default() += 1,
         }
+        Ok(())
     }
-    if log.lasers.is_empty() {
-        return Err(EgmError::BadFile {
-            path: path.to_path_buf(),
-            reason: "no laser messages (FLASER, RLASER or ROBOTLASER1) in the log".into(),
-        });
-    }
-    let flaser: Vec<&LaserRecord> = log
-        .lasers
-        .iter()
-        .zip(&fov_of_scan)
-        .filter(|(_, own)| own.is_none())
-        .map(|(r, _)| r)
-        .collect();
-    let choice = match options.range_max {
-        Some(r) => RangeMaxChoice {
-            value: r,
-            source: "given",
-            scans_at_value: 0,
-            scans: flaser.len(),
-            readings_above: count_above(&flaser, r),
-        },
-        None => derive_range_max(&flaser),
-    };
-    let range_max = choice.value;
-    if !flaser.is_empty() {
-        log.range_max_choice = Some(choice);
-    }
-    for (rec, own) in log.lasers.iter_mut().zip(&fov_of_scan) {
-        if own.is_none() {
-            rec.scan.range_max = range_max;
+
+    fn finish(self) -> Result<CarmenLog> {
+        let Parser {
+            path,
+            options,
+            mut log,
+            skipped,
+            fov_of_scan,
+            ..
+        } = self;
+        if log.lasers.is_empty() {
+            return Err(EgmError::BadFile {
+                path: path.to_path_buf(),
+                reason: "no laser messages (FLASER, RLASER or ROBOTLASER1) in the log".into(),
+            });
         }
+        let flaser: Vec<&LaserRecord> = log
+            .lasers
+            .iter()
+            .zip(&fov_of_scan)
+            .filter(|(_, own)| own.is_none())
+            .map(|(r, _)| r)
+            .collect();
+        let choice = match options.range_max {
+            Some(r) => RangeMaxChoice {
+                value: r,
+                source: "given",
+                scans_at_value: 0,
+                scans: flaser.len(),
+                readings_above: count_above(&flaser, r),
+            },
+            None => derive_range_max(&flaser),
+        };
+        let range_max = choice.value;
+        if !flaser.is_empty() {
+            log.range_max_choice = Some(choice);
+        }
+        for (rec, own) in log.lasers.iter_mut().zip(&fov_of_scan) {
+            if own.is_none() {
+                rec.scan.range_max = range_max;
+            }
+        }
+        log.skipped = skipped.into_iter().collect();
+        Ok(log)
     }
-    log.skipped = skipped.into_iter().collect();
-    Ok(log)
 }
 
 fn count_above(lasers: &[&LaserRecord], v: f32) -> usize {
@@ -617,5 +690,77 @@ mod tests {
             c.value > 4.29 && c.value < 4.31 && c.readings_above == 1,
             "{c:?}"
         );
+    }
+
+    fn temp_log(name: &str, bytes: &[u8]) -> PathBuf {
+        let p = std::env::temp_dir().join(format!("egm-carmen-{}-{name}", std::process::id()));
+        std::fs::write(&p, bytes).expect("write temp log");
+        p
+    }
+
+    #[test]
+    fn streamed_file_reads_as_the_text_does_plain_and_gzipped() {
+        let text = "# c\nODOM 0 0 0 0 0 0 1.0 h 1.0\nFLASER 3 1 2 3 0 0 0 0.1 0 0 1.5 h 1.5\n\
+                    PARAM x 1\nFLASER 3 2 2 2 0 0 0 0.2 0 0 2.0 h 2.0";
+        let want = parse(text).expect("parses");
+        let plain = temp_log("plain.clf", text.as_bytes());
+        let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        std::io::Write::write_all(&mut gz, text.as_bytes()).expect("gzip");
+        let gzipped = temp_log("gz.clf", &gz.finish().expect("gzip"));
+        for p in [plain, gzipped] {
+            let got = read_carmen(&p, &CarmenOptions::default()).expect("reads");
+            assert_eq!(got.lasers.len(), 2);
+            assert_eq!(got.odometry.len(), 1);
+            assert_eq!(got.skipped, want.skipped);
+            for (a, b) in got.lasers.iter().zip(&want.lasers) {
+                assert_eq!(a.scan.ranges, b.scan.ranges);
+                assert_eq!(a.scan.range_max, b.scan.range_max);
+                assert_eq!(a.odom, b.odom);
+            }
+            std::fs::remove_file(&p).ok();
+        }
+    }
+
+    #[test]
+    fn a_log_beyond_the_memory_bound_stops_at_the_line_that_crosses_it() {
+        let line = format!(
+            "FLASER 1000 {} 0 0 0 0 0 0 1.0 h 1.0\n",
+            "1.0 ".repeat(1000)
+        );
+        let p = temp_log("big.clf", line.repeat(300).as_bytes());
+        let opts = CarmenOptions {
+            memory_limit_mib: 1.0, // ~4 kB a scan: the bound falls in line 250 or so
+            ..Default::default()
+        };
+        let e = read_carmen(&p, &opts)
+            .expect_err("over the bound")
+            .to_string();
+        assert!(
+            e.contains("memory_limit_mib 1") && e.contains("line 2"),
+            "{e}"
+        );
+        assert!(read_carmen(&p, &CarmenOptions::default()).is_ok());
+        std::fs::remove_file(&p).ok();
+    }
+
+    #[test]
+    fn binary_and_endless_lines_are_refused_with_their_line_number() {
+        let p = temp_log("nul.clf", b"ODOM 0 0 0 0 0 0 1 h 1\nFLA\0SER\n");
+        let e = read_carmen(&p, &CarmenOptions::default())
+            .expect_err("binary")
+            .to_string();
+        assert!(e.contains("line 2") && e.contains("NUL"), "{e}");
+        std::fs::remove_file(&p).ok();
+        let mut seen = 0;
+        let p = temp_log("long.clf", &vec![b'1'; 5000]);
+        let e = crate::io::for_each_line(&p, 4096, |_, _| {
+            seen += 1;
+            Ok(())
+        })
+        .expect_err("too long")
+        .to_string();
+        assert!(e.contains("line 1") && e.contains("longer than"), "{e}");
+        assert_eq!(seen, 0);
+        std::fs::remove_file(&p).ok();
     }
 }

@@ -80,6 +80,55 @@ pub fn read_text(path: &Path) -> Result<String> {
     read_text_limited(path, MAX_TEXT_BYTES)
 }
 
+/// The longest line [`for_each_line`] accepts: a CARMEN line of 100,000 beams is about
+/// 1.2 MB; a longer "line" is binary data or an endless stream.
+pub const MAX_LINE_BYTES: usize = 16 << 20;
+
+/// Streams a text file (gzip is detected) line by line to `f(line_number, line)`, without
+/// holding the file: memory stays one line, whatever the file's size. A line longer than
+/// `max_line` bytes, a NUL byte (binary data) or invalid UTF-8 stops with the line's number.
+pub fn for_each_line(
+    path: &Path,
+    max_line: usize,
+    mut f: impl FnMut(usize, &str) -> Result<()>,
+) -> Result<()> {
+    let mut r = std::io::BufReader::with_capacity(1 << 16, open_text(path)?);
+    let mut buf = Vec::new();
+    let bad = |line: usize, reason: String| EgmError::BadFile {
+        path: path.to_path_buf(),
+        reason: format!("line {line}: {reason}"),
+    };
+    for line in 1.. {
+        buf.clear();
+        let n = (&mut r)
+            .take(max_line as u64 + 1)
+            .read_until(b'\n', &mut buf)
+            .map_err(|e| EgmError::io(path, e))?;
+        if n == 0 {
+            break;
+        }
+        if buf.len() > max_line {
+            return Err(bad(
+                line,
+                format!("longer than {max_line} bytes: not a text log"),
+            ));
+        }
+        if let Some(k) = buf.iter().position(|&b| b == 0) {
+            return Err(bad(
+                line,
+                format!(
+                    "binary data (a NUL byte at column {}): not a text file",
+                    k + 1
+                ),
+            ));
+        }
+        let text =
+            std::str::from_utf8(&buf).map_err(|e| bad(line, format!("not UTF-8 text ({e})")))?;
+        f(line, text)?;
+    }
+    Ok(())
+}
+
 /// Rows of `N` finite numbers, one per line (`#` comments and blank lines skipped), each
 /// with its 1-based line number: the shape of TUM and relation files (8) and KITTI pose
 /// files (12). `exact` rejects extra fields; `layout` names the fields in the error;

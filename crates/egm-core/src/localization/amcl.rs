@@ -6,6 +6,7 @@
 use super::kld::{kld_limit, Bin, BinCounter};
 use super::likelihood_field::{BeamModel, LikelihoodField};
 use super::motion::OdomStep;
+use crate::check;
 use crate::error::{EgmError, Result};
 use crate::geometry::{normalize_angle, Pose2};
 use crate::grid::OccupancyMap;
@@ -109,30 +110,14 @@ impl Default for AmclConfig {
     }
 }
 
+/// The largest particle cloud AMCL accepts (ROS amcl's default is 5000; global
+/// localization over a whole building needs some 10⁵): beyond it, the cloud alone takes
+/// gigabytes and every update seconds.
+pub const MAX_PARTICLES: usize = 10_000_000;
+
 impl AmclConfig {
     /// Checks every field; the error names the first bad one.
     pub fn validate(&self) -> Result<()> {
-        let pos = |name: &str, v: f64| -> Result<()> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(EgmError::invalid(name, v, "must be finite and > 0"))
-            }
-        };
-        let nonneg = |name: &str, v: f64| -> Result<()> {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(EgmError::invalid(name, v, "must be finite and >= 0"))
-            }
-        };
-        let unit = |name: &str, v: f64| -> Result<()> {
-            if (0.0..=1.0).contains(&v) {
-                Ok(())
-            } else {
-                Err(EgmError::invalid(name, v, "must be in [0, 1]"))
-            }
-        };
         if self.min_particles == 0 {
             return Err(EgmError::invalid("min_particles", 0, "must be >= 1"));
         }
@@ -143,18 +128,31 @@ impl AmclConfig {
                 format!("must be >= min_particles ({})", self.min_particles),
             ));
         }
-        pos("kld_err", self.kld_err)?;
-        nonneg("kld_z", self.kld_z)?;
-        pos("kld_bin_x", self.kld_bin_x)?;
-        pos("kld_bin_y", self.kld_bin_y)?;
-        pos("kld_bin_theta", self.kld_bin_theta)?;
-        nonneg("update_min_d", self.update_min_d)?;
-        nonneg("update_min_a", self.update_min_a)?;
+        if self.max_particles > MAX_PARTICLES {
+            // Two particle buffers and the resampling CDF per particle.
+            let per = 2 * std::mem::size_of::<Particle>() + std::mem::size_of::<f64>();
+            return Err(EgmError::invalid(
+                "max_particles",
+                self.max_particles,
+                format!(
+                    "needs about {:.0} MiB; at most {MAX_PARTICLES} ({:.0} MiB) are allowed",
+                    (self.max_particles as f64 * per as f64) / 1048576.0,
+                    (MAX_PARTICLES * per) as f64 / 1048576.0
+                ),
+            ));
+        }
+        check::positive("kld_err", self.kld_err)?;
+        check::non_negative("kld_z", self.kld_z)?;
+        check::positive("kld_bin_x", self.kld_bin_x)?;
+        check::positive("kld_bin_y", self.kld_bin_y)?;
+        check::positive("kld_bin_theta", self.kld_bin_theta)?;
+        check::non_negative("update_min_d", self.update_min_d)?;
+        check::non_negative("update_min_a", self.update_min_a)?;
         if self.resample_interval == 0 {
             return Err(EgmError::invalid("resample_interval", 0, "must be >= 1"));
         }
-        unit("recover_alpha_slow", self.recover_alpha_slow)?;
-        unit("recover_alpha_fast", self.recover_alpha_fast)?;
+        check::unit("recover_alpha_slow", self.recover_alpha_slow)?;
+        check::unit("recover_alpha_fast", self.recover_alpha_fast)?;
         if self.laser_max_beams == 0 {
             return Err(EgmError::invalid("laser_max_beams", 0, "must be >= 1"));
         }
@@ -172,8 +170,8 @@ impl AmclConfig {
                 "must be finite",
             ));
         }
-        nonneg("laser_z_hit", self.laser_z_hit)?;
-        nonneg("laser_z_rand", self.laser_z_rand)?;
+        check::non_negative("laser_z_hit", self.laser_z_hit)?;
+        check::non_negative("laser_z_rand", self.laser_z_rand)?;
         if self.laser_z_hit + self.laser_z_rand <= 0.0 {
             return Err(EgmError::invalid(
                 "laser_z_hit + laser_z_rand",
@@ -181,12 +179,12 @@ impl AmclConfig {
                 "must be > 0",
             ));
         }
-        pos("laser_sigma_hit", self.laser_sigma_hit)?;
-        pos("laser_likelihood_max_dist", self.laser_likelihood_max_dist)?;
-        nonneg("odom_alpha1", self.odom_alpha1)?;
-        nonneg("odom_alpha2", self.odom_alpha2)?;
-        nonneg("odom_alpha3", self.odom_alpha3)?;
-        nonneg("odom_alpha4", self.odom_alpha4)?;
+        check::positive("laser_sigma_hit", self.laser_sigma_hit)?;
+        check::positive("laser_likelihood_max_dist", self.laser_likelihood_max_dist)?;
+        check::non_negative("odom_alpha1", self.odom_alpha1)?;
+        check::non_negative("odom_alpha2", self.odom_alpha2)?;
+        check::non_negative("odom_alpha3", self.odom_alpha3)?;
+        check::non_negative("odom_alpha4", self.odom_alpha4)?;
         if !self.laser_pose.is_finite() {
             return Err(EgmError::invalid(
                 "laser_pose",
@@ -257,7 +255,6 @@ pub struct Amcl {
     model: BeamModel,
     free_cells: Vec<(f64, f64)>,
     free_cell_size: f64,
-    map_origin_theta: f64,
     particles: Vec<Particle>,
     spare: Vec<Particle>,
     cdf: Vec<f64>,
@@ -276,18 +273,11 @@ impl Amcl {
     /// the default initial pose of ROS amcl (origin, cov xx = yy = 0.25 m², aa = (π/12)²).
     pub fn new(map: &OccupancyMap, cfg: AmclConfig) -> Result<Self> {
         cfg.validate()?;
-        if map.data.len() != map.width * map.height {
-            return Err(EgmError::ShapeMismatch {
-                what: "map.data".into(),
-                expected: map.width * map.height,
-                got: map.data.len(),
-            });
-        }
         let field = LikelihoodField::new(
             map,
             cfg.occupied_thresh,
             cfg.laser_likelihood_max_dist as f32,
-        );
+        )?;
         let model = BeamModel::new(
             field,
             cfg.laser_z_hit,
@@ -310,7 +300,6 @@ impl Amcl {
             model,
             free_cells,
             free_cell_size: map.resolution,
-            map_origin_theta: map.origin.theta,
             particles: Vec::new(),
             spare: Vec::new(),
             cdf: Vec::new(),
@@ -439,12 +428,7 @@ impl Amcl {
         let (cx, cy) = self.free_cells[i];
         let lx = cx + self.rng.gen::<f64>() * self.free_cell_size;
         let ly = cy + self.rng.gen::<f64>() * self.free_cell_size;
-        let origin = Pose2::new(
-            self.model.field().origin.x,
-            self.model.field().origin.y,
-            self.map_origin_theta,
-        );
-        let (x, y) = origin.transform_point(lx, ly);
+        let (x, y) = self.model.field().geometry().origin.transform_point(lx, ly);
         Pose2::new(x, y, self.rng.gen_range(-PI..PI))
     }
 

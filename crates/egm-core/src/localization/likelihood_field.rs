@@ -2,31 +2,26 @@
 //! precomputed once per map, and the beam model of ROS amcl's `likelihood_field` laser model
 //! built on it (Thrun et al., *Probabilistic Robotics*, §6.4).
 
-use super::distance_transform::DistanceTransform;
+use crate::error::Result;
 use crate::geometry::Pose2;
-use crate::grid::OccupancyMap;
+use crate::grid::DistanceTransform;
+use crate::grid::{GridGeometry, OccupancyMap};
 
 /// Distances to the nearest obstacle (m), clamped at `max_dist`, on the map's grid.
 #[derive(Debug, Clone)]
 pub struct LikelihoodField {
-    pub width: usize,
-    pub height: usize,
-    pub resolution: f64,
-    pub origin: Pose2,
     /// Cap of the stored distances (ROS `laser_likelihood_max_dist`); also the distance
     /// given to points outside the map.
     pub max_dist: f32,
     /// Row-major, like [`OccupancyMap::data`].
     dist: Vec<f32>,
-    // map → grid transform, cached for the per-beam lookup.
-    cos_o: f64,
-    sin_o: f64,
-    inv_res: f64,
+    geometry: GridGeometry,
 }
 
 impl LikelihoodField {
     /// Cells with occupancy ≥ `occupied_thresh` are obstacles; unknown (< 0) cells are not.
-    pub fn new(map: &OccupancyMap, occupied_thresh: f32, max_dist: f32) -> Self {
+    pub fn new(map: &OccupancyMap, occupied_thresh: f32, max_dist: f32) -> Result<Self> {
+        let geometry = map.checked_geometry()?;
         let seed: Vec<bool> = map
             .data
             .iter()
@@ -39,32 +34,22 @@ impl LikelihoodField {
             .iter()
             .map(|&d2| (d2.sqrt() * res).min(max_dist))
             .collect();
-        let (sin_o, cos_o) = map.origin.theta.sin_cos();
-        LikelihoodField {
-            width: map.width,
-            height: map.height,
-            resolution: map.resolution,
-            origin: map.origin,
+        Ok(LikelihoodField {
             max_dist,
             dist,
-            cos_o,
-            sin_o,
-            inv_res: 1.0 / map.resolution,
-        }
+            geometry,
+        })
+    }
+
+    /// Where the field lies in `map` (the map's geometry).
+    pub fn geometry(&self) -> &GridGeometry {
+        &self.geometry
     }
 
     /// Index of the cell holding the map point (x, y), if inside.
     #[inline]
     pub fn index(&self, x: f64, y: f64) -> Option<usize> {
-        let dx = x - self.origin.x;
-        let dy = y - self.origin.y;
-        let lx = (self.cos_o * dx + self.sin_o * dy) * self.inv_res;
-        let ly = (-self.sin_o * dx + self.cos_o * dy) * self.inv_res;
-        if lx >= 0.0 && ly >= 0.0 && lx < self.width as f64 && ly < self.height as f64 {
-            Some(ly as usize * self.width + lx as usize)
-        } else {
-            None
-        }
+        self.geometry.index(x, y)
     }
 
     /// Distance (m) from the map point (x, y) to the nearest obstacle; `max_dist` outside.
@@ -151,7 +136,7 @@ mod tests {
 
     #[test]
     fn distance_grows_away_from_the_wall_and_caps() {
-        let f = LikelihoodField::new(&wall_map(), 0.65, 0.5);
+        let f = LikelihoodField::new(&wall_map(), 0.65, 0.5).expect("field");
         // The wall's cells are centred at x = 0.05.
         assert!(f.distance(0.05, 0.5) < 1e-6);
         assert!((f.distance(0.35, 0.5) - 0.3).abs() < 1e-5);
@@ -162,7 +147,7 @@ mod tests {
     #[test]
     fn endpoints_on_the_wall_are_more_likely() {
         let model = BeamModel::new(
-            LikelihoodField::new(&wall_map(), 0.65, 2.0),
+            LikelihoodField::new(&wall_map(), 0.65, 2.0).expect("field"),
             0.95,
             0.05,
             0.2,

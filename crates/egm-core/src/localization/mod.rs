@@ -2,7 +2,6 @@
 //! beam model, KLD-sampling and random-particle recovery.
 
 pub mod amcl;
-pub mod distance_transform;
 pub mod kld;
 pub mod likelihood_field;
 pub mod motion;

@@ -2,10 +2,11 @@
 //! obstacle layer from live scans (marking endpoints, clearing along the ray), and an
 //! inflation layer around every lethal cell. Cost values are costmap_2d's.
 
+use crate::check;
 use crate::error::{EgmError, Result};
 use crate::geometry::{normalize_angle, Pose2};
-use crate::grid::OccupancyMap;
-use crate::localization::distance_transform::DistanceTransform;
+use crate::grid::DistanceTransform;
+use crate::grid::{GridGeometry, OccupancyMap, Ray};
 use crate::scan::LaserScan;
 use serde::{Deserialize, Serialize};
 
@@ -61,14 +62,7 @@ impl Default for CostmapConfig {
 
 impl CostmapConfig {
     pub fn validate(&self) -> Result<()> {
-        let pos = |name: &str, v: f64| -> Result<()> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(EgmError::invalid(name, v, "must be finite and > 0"))
-            }
-        };
-        pos("robot_radius", self.robot_radius)?;
+        check::positive("robot_radius", self.robot_radius)?;
         if !(self.inflation_radius.is_finite() && self.inflation_radius >= self.robot_radius) {
             return Err(EgmError::invalid(
                 "inflation_radius",
@@ -76,13 +70,7 @@ impl CostmapConfig {
                 format!("must be finite and >= robot_radius ({})", self.robot_radius),
             ));
         }
-        if !(self.cost_scaling_factor.is_finite() && self.cost_scaling_factor >= 0.0) {
-            return Err(EgmError::invalid(
-                "cost_scaling_factor",
-                self.cost_scaling_factor,
-                "must be finite and >= 0",
-            ));
-        }
+        check::non_negative("cost_scaling_factor", self.cost_scaling_factor)?;
         if !(self.occupied_thresh > 0.0 && self.occupied_thresh <= 1.0) {
             return Err(EgmError::invalid(
                 "occupied_thresh",
@@ -90,8 +78,8 @@ impl CostmapConfig {
                 "must be in (0, 1]",
             ));
         }
-        pos("obstacle_range", self.obstacle_range)?;
-        pos("raytrace_range", self.raytrace_range)?;
+        check::positive("obstacle_range", self.obstacle_range)?;
+        check::positive("raytrace_range", self.raytrace_range)?;
         Ok(())
     }
 }
@@ -126,21 +114,14 @@ pub struct Costmap {
     win_sq: Vec<f32>,
     #[cfg(test)]
     windowed_runs: usize,
-    cos_o: f64,
-    sin_o: f64,
+    geometry: GridGeometry,
 }
 
 impl Costmap {
     /// Builds the static layer from `map` and inflates it.
     pub fn from_map(map: &OccupancyMap, cfg: CostmapConfig) -> Result<Self> {
         cfg.validate()?;
-        if map.data.len() != map.width * map.height {
-            return Err(EgmError::ShapeMismatch {
-                what: "map.data".into(),
-                expected: map.width * map.height,
-                got: map.data.len(),
-            });
-        }
+        let geometry = map.checked_geometry()?;
         let static_layer = map
             .data
             .iter()
@@ -159,7 +140,6 @@ impl Costmap {
             })
             .collect();
         let n = map.width * map.height;
-        let (sin_o, cos_o) = map.origin.theta.sin_cos();
         let mut cm = Costmap {
             width: map.width,
             height: map.height,
@@ -177,8 +157,7 @@ impl Costmap {
             win_sq: Vec::new(),
             #[cfg(test)]
             windowed_runs: 0,
-            cos_o,
-            sin_o,
+            geometry,
             cfg,
         };
         cm.build_lut();
@@ -323,35 +302,27 @@ impl Costmap {
         self.win_sq = sq;
     }
 
+    /// Where the costmap lies in `map`.
+    pub fn geometry(&self) -> &GridGeometry {
+        &self.geometry
+    }
+
     /// Cell of the map point (x, y), if inside.
     #[inline]
     pub fn world_to_cell(&self, x: f64, y: f64) -> Option<(usize, usize)> {
-        let (lx, ly) = self.world_to_grid(x, y);
-        if lx >= 0.0 && ly >= 0.0 && lx < self.width as f64 && ly < self.height as f64 {
-            Some((lx as usize, ly as usize))
-        } else {
-            None
-        }
+        self.geometry.world_to_cell(x, y)
     }
 
     /// Continuous grid coordinates (cells) of a map point.
     #[inline]
     fn world_to_grid(&self, x: f64, y: f64) -> (f64, f64) {
-        let dx = x - self.origin.x;
-        let dy = y - self.origin.y;
-        (
-            (self.cos_o * dx + self.sin_o * dy) / self.resolution,
-            (-self.sin_o * dx + self.cos_o * dy) / self.resolution,
-        )
+        self.geometry.world_to_grid(x, y)
     }
 
     /// Map point at the centre of cell (col, row).
     #[inline]
     pub fn cell_to_world(&self, col: usize, row: usize) -> (f64, f64) {
-        self.origin.transform_point(
-            (col as f64 + 0.5) * self.resolution,
-            (row as f64 + 0.5) * self.resolution,
-        )
+        self.geometry.cell_to_world(col, row)
     }
 
     #[inline]
@@ -590,21 +561,18 @@ impl Costmap {
         Ok(freed)
     }
 
-    /// Bresenham from grid point 0 to 1, clearing the obstacle layer; stops at the map edge.
+    /// Clears the obstacle layer along the ray from grid point 0 to 1; stops at the map edge.
     fn clear_ray(&mut self, gx0: f64, gy0: f64, gx1: f64, gy1: f64, skip_last: bool, bit: u8) {
-        let (mut x, mut y) = (gx0.floor() as i64, gy0.floor() as i64);
-        let (x1, y1) = (gx1.floor() as i64, gy1.floor() as i64);
-        let dx = (x1 - x).abs();
-        let dy = -(y1 - y).abs();
-        let sx = if x < x1 { 1 } else { -1 };
-        let sy = if y < y1 { 1 } else { -1 };
-        let mut err = dx + dy;
+        let ray = Ray::new(
+            gx0.floor() as i64,
+            gy0.floor() as i64,
+            gx1.floor() as i64,
+            gy1.floor() as i64,
+            !skip_last,
+        );
+        let (sx, sy) = (ray.sx, ray.sy);
         let (w, h) = (self.width as i64, self.height as i64);
-        loop {
-            let last = x == x1 && y == y1;
-            if last && skip_last {
-                break;
-            }
+        for (x, y) in ray {
             if x >= 0 && y >= 0 && x < w && y < h {
                 self.set_obstacle(x as usize, y as usize, bit, false);
             } else if (sx > 0 && x >= w)
@@ -613,18 +581,6 @@ impl Costmap {
                 || (sy < 0 && y < 0)
             {
                 break; // left the map moving away from it
-            }
-            if last {
-                break;
-            }
-            let e2 = 2 * err;
-            if e2 >= dy {
-                err += dy;
-                x += sx;
-            }
-            if e2 <= dx {
-                err += dx;
-                y += sy;
             }
         }
     }

@@ -5,6 +5,7 @@
 //! obstacle and oscillation critics, command the cheapest.
 
 use super::costmap::{Costmap, INSCRIBED_INFLATED_OBSTACLE};
+use crate::check;
 use crate::error::{EgmError, Result};
 use crate::geometry::{normalize_angle, Pose2};
 use serde::{Deserialize, Serialize};
@@ -117,21 +118,7 @@ impl Default for DwaConfig {
 
 impl DwaConfig {
     pub fn validate(&self) -> Result<()> {
-        let pos = |name: &str, v: f64| -> Result<()> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(EgmError::invalid(name, v, "must be finite and > 0"))
-            }
-        };
-        let nonneg = |name: &str, v: f64| -> Result<()> {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(EgmError::invalid(name, v, "must be finite and >= 0"))
-            }
-        };
-        pos("max_vel_x", self.max_vel_x)?;
+        check::positive("max_vel_x", self.max_vel_x)?;
         if !(self.min_vel_x.is_finite() && self.min_vel_x <= self.max_vel_x) {
             return Err(EgmError::invalid(
                 "min_vel_x",
@@ -139,32 +126,32 @@ impl DwaConfig {
                 "must be finite and <= max_vel_x",
             ));
         }
-        pos("max_vel_theta", self.max_vel_theta)?;
-        nonneg("min_vel_trans", self.min_vel_trans)?;
-        nonneg("min_vel_theta", self.min_vel_theta)?;
-        pos("acc_lim_x", self.acc_lim_x)?;
-        pos("acc_lim_theta", self.acc_lim_theta)?;
-        pos("sim_time", self.sim_time)?;
-        pos("sim_granularity", self.sim_granularity)?;
-        pos("angular_sim_granularity", self.angular_sim_granularity)?;
-        pos("sim_period", self.sim_period)?;
+        check::positive("max_vel_theta", self.max_vel_theta)?;
+        check::non_negative("min_vel_trans", self.min_vel_trans)?;
+        check::non_negative("min_vel_theta", self.min_vel_theta)?;
+        check::positive("acc_lim_x", self.acc_lim_x)?;
+        check::positive("acc_lim_theta", self.acc_lim_theta)?;
+        check::positive("sim_time", self.sim_time)?;
+        check::positive("sim_granularity", self.sim_granularity)?;
+        check::positive("angular_sim_granularity", self.angular_sim_granularity)?;
+        check::positive("sim_period", self.sim_period)?;
         if self.vx_samples == 0 {
             return Err(EgmError::invalid("vx_samples", 0, "must be >= 1"));
         }
         if self.vth_samples == 0 {
             return Err(EgmError::invalid("vth_samples", 0, "must be >= 1"));
         }
-        nonneg("path_distance_bias", self.path_distance_bias)?;
-        nonneg("goal_distance_bias", self.goal_distance_bias)?;
-        nonneg("occdist_scale", self.occdist_scale)?;
-        nonneg("forward_point_distance", self.forward_point_distance)?;
-        nonneg("oscillation_reset_dist", self.oscillation_reset_dist)?;
-        nonneg("oscillation_reset_angle", self.oscillation_reset_angle)?;
-        nonneg("oscillation_penalty", self.oscillation_penalty)?;
-        pos("xy_goal_tolerance", self.xy_goal_tolerance)?;
-        pos("yaw_goal_tolerance", self.yaw_goal_tolerance)?;
-        pos("robot_radius", self.robot_radius)?;
-        pos("footprint_radius", self.footprint_radius)?;
+        check::non_negative("path_distance_bias", self.path_distance_bias)?;
+        check::non_negative("goal_distance_bias", self.goal_distance_bias)?;
+        check::non_negative("occdist_scale", self.occdist_scale)?;
+        check::non_negative("forward_point_distance", self.forward_point_distance)?;
+        check::non_negative("oscillation_reset_dist", self.oscillation_reset_dist)?;
+        check::non_negative("oscillation_reset_angle", self.oscillation_reset_angle)?;
+        check::non_negative("oscillation_penalty", self.oscillation_penalty)?;
+        check::positive("xy_goal_tolerance", self.xy_goal_tolerance)?;
+        check::positive("yaw_goal_tolerance", self.yaw_goal_tolerance)?;
+        check::positive("robot_radius", self.robot_radius)?;
+        check::positive("footprint_radius", self.footprint_radius)?;
         if self.footprint_radius > self.robot_radius {
             return Err(EgmError::invalid(
                 "footprint_radius",
@@ -172,7 +159,7 @@ impl DwaConfig {
                 format!("must be <= robot_radius ({})", self.robot_radius),
             ));
         }
-        pos("local_goal_distance", self.local_goal_distance)?;
+        check::positive("local_goal_distance", self.local_goal_distance)?;
         if let Some(a) = self.rotate_to_path {
             if !(a.is_finite() && a > 0.0 && a < std::f64::consts::PI) {
                 return Err(EgmError::invalid(
@@ -182,7 +169,7 @@ impl DwaConfig {
                 ));
             }
         }
-        pos("rotate_lookahead", self.rotate_lookahead)?;
+        check::positive("rotate_lookahead", self.rotate_lookahead)?;
         Ok(())
     }
 }

@@ -29,6 +29,7 @@ use super::costmap::{Costmap, CostmapConfig};
 use super::dwa::{Dwa, DwaConfig, DwaStatus};
 use super::global::{first_blocked, GlobalPlanner, GlobalPlannerConfig};
 use super::recovery::{Recovery, RecoveryBehavior, RecoveryConfig, RecoveryOutput};
+use crate::check;
 use crate::cpu_time::ThreadClock;
 use crate::error::{EgmError, Result};
 use crate::fusion::FusedViews;
@@ -113,35 +114,21 @@ impl NavigatorConfig {
         self.dwa.validate()?;
         self.recovery.validate()?;
         GlobalPlanner::new(self.planner.clone())?;
-        let pos = |name: &str, v: f64| -> Result<()> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(EgmError::invalid(name, v, "must be finite and > 0"))
-            }
-        };
-        let nonneg = |name: &str, v: f64| -> Result<()> {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(EgmError::invalid(name, v, "must be finite and >= 0"))
-            }
-        };
-        pos("replan_period", self.replan_period)?;
-        pos("goal_tolerance", self.goal_tolerance)?;
-        nonneg("goal_margin", self.goal_margin)?;
-        pos("occupied_goal_approach", self.occupied_goal_approach)?;
-        pos(
+        check::positive("replan_period", self.replan_period)?;
+        check::positive("goal_tolerance", self.goal_tolerance)?;
+        check::non_negative("goal_margin", self.goal_margin)?;
+        check::positive("occupied_goal_approach", self.occupied_goal_approach)?;
+        check::positive(
             "occupied_goal_clear_period",
             self.occupied_goal_clear_period,
         )?;
-        nonneg("blocked_stop_short", self.blocked_stop_short)?;
-        pos("dwa_scan_range", self.dwa_scan_range)?;
-        nonneg("low_clear_from", self.low_clear_from)?;
+        check::non_negative("blocked_stop_short", self.blocked_stop_short)?;
+        check::positive("dwa_scan_range", self.dwa_scan_range)?;
+        check::non_negative("low_clear_from", self.low_clear_from)?;
         if let Some(v) = self.static_clear_from {
-            pos("static_clear_from", v)?;
+            check::positive("static_clear_from", v)?;
         }
-        nonneg("static_clear_margin", self.static_clear_margin)?;
+        check::non_negative("static_clear_margin", self.static_clear_margin)?;
         Ok(())
     }
 }

@@ -88,9 +88,7 @@ impl RecoveryConfig {
             ("footprint_radius", self.footprint_radius),
             ("behavior_timeout", self.behavior_timeout),
         ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(EgmError::invalid(name, v, "must be finite and > 0"));
-            }
+            crate::check::positive(name, v)?;
         }
         Ok(())
     }

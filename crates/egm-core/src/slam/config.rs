@@ -4,6 +4,7 @@
 use super::motion::MotionModel;
 use super::plausibility::OdometryBounds;
 use super::resampling::ResamplingScheme;
+use crate::check;
 use crate::error::{EgmError, Result};
 use crate::matching::MatcherConfig;
 use serde::{Deserialize, Serialize};
@@ -189,13 +190,6 @@ impl SlamConfig {
     }
 
     pub fn validate(&self) -> Result<()> {
-        let pos = |name: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(EgmError::invalid(name, v, "must be finite and > 0"))
-            }
-        };
         if self.particles == 0 || self.particles > 1_000_000 {
             return Err(EgmError::invalid(
                 "particles",
@@ -203,7 +197,7 @@ impl SlamConfig {
                 "must be between 1 and 1000000",
             ));
         }
-        pos("resolution", self.resolution)?;
+        check::positive("resolution", self.resolution)?;
         if self.resolution < MIN_RESOLUTION {
             return Err(EgmError::invalid(
                 "resolution",
@@ -211,7 +205,7 @@ impl SlamConfig {
                 format!("must be >= {MIN_RESOLUTION} m"),
             ));
         }
-        pos("usable_range", self.usable_range)?;
+        check::positive("usable_range", self.usable_range)?;
         if self.usable_range > MAX_USABLE_RANGE {
             return Err(EgmError::invalid(
                 "usable_range",
@@ -219,7 +213,7 @@ impl SlamConfig {
                 format!("must be <= {MAX_USABLE_RANGE} m"),
             ));
         }
-        pos("memory_limit_mib", self.memory_limit_mib)?;
+        check::positive("memory_limit_mib", self.memory_limit_mib)?;
         self.odometry_bounds.validate()?;
         let need = self.memory_estimate();
         let limit = self.memory_limit_mib * MIB;
@@ -240,7 +234,7 @@ impl SlamConfig {
                 ),
             ));
         }
-        pos("obs_gain", self.obs_gain)?;
+        check::positive("obs_gain", self.obs_gain)?;
         if self.obs_gain_particles == Some(0) {
             return Err(EgmError::invalid(
                 "obs_gain_particles",

@@ -1,7 +1,7 @@
 //! The odometry motion model of GMapping: the relative motion (dx, dy, dθ) measured by the
 //! wheels, perturbed per axis with noise proportional to the motion.
 
-use crate::error::{EgmError, Result};
+use crate::error::Result;
 use crate::geometry::{normalize_angle, Pose2};
 use rand::Rng;
 use rand_distr::StandardNormal;
@@ -43,9 +43,7 @@ impl MotionModel {
             ("motion.str", self.str),
             ("motion.stt", self.stt),
         ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(EgmError::invalid(n, v, "must be finite and >= 0"));
-            }
+            crate::check::non_negative(n, v)?;
         }
         Ok(())
     }

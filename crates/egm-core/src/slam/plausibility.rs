@@ -65,9 +65,7 @@ impl OdometryBounds {
             ("odometry_bounds.max_turn_rate", self.max_turn_rate),
             ("odometry_bounds.max_turn_jump", self.max_turn_jump),
         ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(EgmError::invalid(n, v, "must be finite and > 0"));
-            }
+            crate::check::positive(n, v)?;
         }
         Ok(())
     }
