@@ -107,12 +107,6 @@ pub fn for_each_line(
         if n == 0 {
             break;
         }
-        if buf.len() > max_line {
-            return Err(bad(
-                line,
-                format!("longer than {max_line} bytes: not a text log"),
-            ));
-        }
         if let Some(k) = buf.iter().position(|&b| b == 0) {
             return Err(bad(
                 line,
@@ -120,6 +114,12 @@ pub fn for_each_line(
                     "binary data (a NUL byte at column {}): not a text file",
                     k + 1
                 ),
+            ));
+        }
+        if buf.len() > max_line {
+            return Err(bad(
+                line,
+                format!("longer than {max_line} bytes: not a text log"),
             ));
         }
         let text =
