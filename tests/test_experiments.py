@@ -4,12 +4,14 @@ tables and figures, and that a rerun resumes instead of redoing."""
 from __future__ import annotations
 
 import csv
+import json
 
 import numpy as np
 import pytest
 from egm_py import experiments
 from egm_py.battery import BatteryModel
 from egm_py.experiments import Options
+from egm_py.experiments.design import CONDITION_NAMES
 
 
 def test_cells_pair_methods_on_the_same_seeds(tmp_path):
@@ -20,9 +22,33 @@ def test_cells_pair_methods_on_the_same_seeds(tmp_path):
     env = experiments.cells("environments", opt, tmp_path)
     seeds = {m: sorted(c.seed for c in env if c.params["mapper"] == m) for m in ("egm", "gm")}
     assert seeds["egm"] == seeds["gm"] == [5, 5, 5, 6, 6, 6, 7, 7, 7]
+    # Tables 3-4 carry the graph back end where the paper ran RTAB-Map; egm also
+    # measures the L row (localizing from an unknown start).
+    assert {c.params["mapper"] for c in env} == {"egm", "gm", "graph"}
+    assert all(bool(c.params.get("localize")) == (c.params["mapper"] == "egm") for c in env)
+    # Table 5 as the paper ran it: one camera + one LiDAR, 1000 particles spread at start.
     hexagon = experiments.cells("hexagon", opt, tmp_path)
     assert {c.params["particles"] for c in hexagon} == {1000}
+    assert {c.params["setup"] for c in hexagon} == {"F_CL"}
     assert all(c.params["navigate"] is False for c in hexagon)
+    spread = {json.dumps(c.params["slam_config"]) for c in hexagon}
+    assert spread == {json.dumps({"initial_spread": {"sigma_xy": 0.3, "sigma_theta": 0.1}})}
+    # The conditions sweep: every condition, egm and gm on the same seeds, fewer particles.
+    cond = experiments.cells("conditions", Options(seeds=5), tmp_path)
+    assert len(cond) == len(CONDITION_NAMES) * 2 * 5
+    for name in CONDITION_NAMES:
+        cs = [c for c in cond if c.params["condition"] == name]
+        by = {m: sorted(c.seed for c in cs if c.params["mapper"] == m) for m in ("egm", "gm")}
+        assert by["egm"] == by["gm"] == [0, 1, 2, 3, 4]
+    p = {c.params["condition"]: c.params for c in cond}
+    assert p["base"]["particles"] == 100 and p["particles-30"]["particles"] == 30
+    assert p["no-spread"]["slam_config"]["initial_spread"]["sigma_xy"] == 0.0
+    assert p["feature-poor"]["slam_config"]["usable_range"] == 2.0
+    assert p["feature-poor"]["slam_config"]["initial_spread"]["sigma_xy"] == 0.3
+    assert len(p["kidnap"]["kidnap"]) == 4 and "world_config" in p["odometry-x10"]
+    assert len({c.key() for c in cond}) == len(cond)  # every cell its own config hash
+    with pytest.raises(ValueError, match="conditions = nope"):
+        experiments.cells("conditions", Options(conditions=("nope",)), tmp_path)
     with pytest.raises(ValueError, match="experiment = 'tables'"):
         experiments.cells("tables", opt, tmp_path)
 

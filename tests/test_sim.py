@@ -14,7 +14,7 @@ SIMPLE = str(scenario_path("simple"))
 
 
 def test_setups_are_the_papers():
-    assert set(SENSOR_SETUPS) == {"AS", "FB_CL", "LRFB_C", "FB_L"}
+    assert set(SENSOR_SETUPS) == {"AS", "FB_CL", "LRFB_C", "FB_L", "F_CL"}
 
 
 def test_step_and_read_sensors_as_numpy():

@@ -27,7 +27,7 @@ def register(sub) -> None:
     d = MissionConfig()
     p.add_argument("--scenario", default=d.scenario, help="simple, moderate, complex or a TOML")
     p.add_argument("--setup", default=d.setup, help="sensor setup: AS, FB_CL, LRFB_C, FB_L")
-    p.add_argument("--mapper", default=d.mapper, help="SLAM preset: egm or gm")
+    p.add_argument("--mapper", default=d.mapper, help="SLAM preset: egm, gm or graph")
     p.add_argument("--particles", type=int, default=d.particles, help="SLAM particles")
     p.add_argument("--amcl-particles", type=int, default=d.amcl_max_particles)
     p.add_argument("--seed", type=int, default=d.seed)

@@ -40,10 +40,19 @@ pub struct PyWorld {
 
 #[pymethods]
 impl PyWorld {
-    /// Loads a scenario TOML file; `setup` is one of AS, FB_CL, LRFB_C, FB_L (or "none").
+    /// Loads a scenario TOML file; `setup` is one of AS, FB_CL, LRFB_C, FB_L, F_CL (or
+    /// "none"); `config`: a dict of WorldConfig fields (robot, odometry noise,
+    /// physics_dt) laid over the defaults.
     #[staticmethod]
-    #[pyo3(signature = (path, setup = "AS", seed = 0))]
-    fn from_file(path: std::path::PathBuf, setup: &str, seed: u64) -> PyResult<Self> {
+    #[pyo3(signature = (path, setup = "AS", seed = 0, config = None))]
+    fn from_file(
+        py: Python<'_>,
+        path: std::path::PathBuf,
+        setup: &str,
+        seed: u64,
+        config: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let cfg = crate::config::overlay(py, &egm_sim::WorldConfig::default(), config)?;
         let sc = egm_sim::Scenario::from_file(&path).map_err(to_py)?;
         let setup = if setup == "none" {
             egm_sim::SensorSetup::none()
@@ -51,7 +60,7 @@ impl PyWorld {
             egm_sim::SensorSetup::by_name(setup).map_err(to_py)?
         };
         let inner = guard("World.from_file", || {
-            egm_sim::World::new(sc, setup, egm_sim::WorldConfig::default(), seed).map_err(to_py)
+            egm_sim::World::new(sc, setup, cfg, seed).map_err(to_py)
         })?;
         Ok(PyWorld { inner })
     }

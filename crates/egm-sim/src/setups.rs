@@ -6,7 +6,10 @@
 //! | `FB_CL`  | front, back  | front, back                  |
 //! | `LRFB_C` | —            | front, back, left, right     |
 //! | `FB_L`   | front, back  | —                            |
+//! | `F_CL`   | front        | front                        |
 //!
+//! `F_CL` is the real Tiago of the paper's Table 5 (one RGB-D camera, one LiDAR); the
+//! first four are the simulated setups of its Tables 1–2.
 //! LiDARs sit in the base at 0.2 m (they see table legs, not table tops); cameras sit at 1.0 m
 //! on the body, tilted 20° down, so they see table tops and the floor around the robot.
 
@@ -17,7 +20,7 @@ use egm_core::{EgmError, Result};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{FRAC_PI_2, PI};
 
-pub const SETUP_NAMES: &[&str] = &["AS", "FB_CL", "LRFB_C", "FB_L"];
+pub const SETUP_NAMES: &[&str] = &["AS", "FB_CL", "LRFB_C", "FB_L", "F_CL"];
 
 /// The sensors a robot carries.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -87,6 +90,10 @@ impl SensorSetup {
             "FB_CL" => (front_back_lidars(), fb_cams()),
             "LRFB_C" => (Vec::new(), [fb_cams(), lr_cams()].concat()),
             "FB_L" => (front_back_lidars(), Vec::new()),
+            "F_CL" => (
+                vec![lidar("lidar_front", 0.2, 0.0)],
+                vec![camera("camera_front", 0.2, 0.0, 0.0)],
+            ),
             other => {
                 return Err(EgmError::invalid(
                     "setup",

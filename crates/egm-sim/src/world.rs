@@ -219,6 +219,25 @@ impl World {
                 "must be in (0, 0.1] s",
             ));
         }
+        let o = &cfg.odometry;
+        for (n, v) in [
+            ("odometry.alpha1", o.alpha1),
+            ("odometry.alpha2", o.alpha2),
+            ("odometry.alpha3", o.alpha3),
+            ("odometry.alpha4", o.alpha4),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(EgmError::invalid(n, v, "must be finite and >= 0"));
+            }
+        }
+        for (n, v) in [
+            ("odometry.scale_trans", o.scale_trans),
+            ("odometry.scale_rot", o.scale_rot),
+        ] {
+            if !(v.is_finite() && v.abs() < 0.5) {
+                return Err(EgmError::invalid(n, v, "must be finite, in (-0.5, 0.5)"));
+            }
+        }
         let r = &cfg.robot;
         for (n, v) in [
             ("robot.radius", r.radius),

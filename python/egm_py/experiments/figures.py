@@ -8,11 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
-from egm_py.experiments.design import ENVIRONMENTS, MAPPERS, SETUPS, run_dir
+from egm_py.experiments.design import ENV_MAPPERS, ENVIRONMENTS, SETUPS, run_dir
 from egm_py.experiments.tables import n_segments, ok_rows
 
 SETUP_COLORS = {"AS": "tab:green", "FB_CL": "tab:blue", "LRFB_C": "tab:purple", "FB_L": "tab:red"}
-MAPPER_COLORS = {"egm": "tab:green", "gm": "tab:orange"}
+MAPPER_COLORS = {"egm": "tab:green", "gm": "tab:orange", "graph": "tab:blue"}
 
 
 def _plt():
@@ -30,7 +30,8 @@ def _load(r: dict) -> dict | None:
     artifacts = r.get("_artifacts")
     if not artifacts:
         return None
-    params = {k: r.get(k) for k in ("scenario", "setup", "mapper", "particles", "waypoints")}
+    keys = ("scenario", "setup", "mapper", "particles", "waypoints", "condition")
+    params = {k: r.get(k) for k in keys}
     p = run_dir(artifacts, params, int(r["seed"])) / "run.npz"
     if not p.exists():
         return None
@@ -209,13 +210,15 @@ def figure_environments(rows, out: Path) -> list[str]:
     if not rows:
         return []
     envs = [e for e in ENVIRONMENTS if any(r["scenario"] == e for r in rows)]
+    mappers = [m for m in ENV_MAPPERS if any(r["mapper"] == m for r in rows)]
+    width = 0.8 / max(len(mappers), 1)
     fig, axes = plt.subplots(1, 3, figsize=(12, 4), dpi=110)
     for ax, (key, label) in zip(
         axes,
         (("nav_distance", "distance (m)"), ("nav_time", "time (s)"), ("nav_reached", "goals")),
         strict=True,
     ):
-        for j, m in enumerate(MAPPERS):
+        for j, m in enumerate(mappers):
             means, cis = [], []
             for e in envs:
                 s = stats.summarize(
@@ -224,17 +227,19 @@ def figure_environments(rows, out: Path) -> list[str]:
                 means.append(s[0]["mean"] if s else np.nan)
                 ci = s[0]["ci"] if s else np.nan
                 cis.append(0.0 if not math.isfinite(ci) else ci)
-            x = np.arange(len(envs)) + (j - 0.5) * 0.38
-            ax.bar(x, means, 0.38, yerr=cis, capsize=3, color=MAPPER_COLORS[m], label=m)
+            x = np.arange(len(envs)) + (j - (len(mappers) - 1) / 2) * width
+            ax.bar(x, means, width, yerr=cis, capsize=3, color=MAPPER_COLORS[m], label=m)
         ax.set_xticks(range(len(envs)), envs)
         ax.set_ylabel(label)
         ax.set_title(label.split(" ")[0].capitalize() + " per environment")
         ax.legend(fontsize=8)
-    fig.suptitle("Navigation on the map built by egm vs gm (setup AS); bars: mean, 95% CI")
+    fig.suptitle(
+        f"Navigation on the map built by {' / '.join(mappers)} (setup AS); bars: mean, 95% CI"
+    )
     fig.tight_layout()
     fig.savefig(out / "fig11_environments.png")
     plt.close(fig)
-    return ["![Figure 11: environments, egm vs gm](fig11_environments.png)", ""]
+    return ["![Figure 11: environments, per mapper](fig11_environments.png)", ""]
 
 
 def figure_hexagon(rows, out: Path) -> list[str]:
@@ -284,3 +289,45 @@ def figure_hexagon(rows, out: Path) -> list[str]:
     fig.savefig(out / "fig10_hexagon_particles.png")
     plt.close(fig)
     return ["![Figure 10: particle clouds along the hexagon](fig10_hexagon_particles.png)", ""]
+
+
+def figure_conditions(rows, out: Path) -> list[str]:
+    """The conditions sweep: egm − gm (overlap ratio, mean error) per condition, paired
+    on seed, with 95% CIs."""
+    from egm_py import stats
+    from egm_py.experiments.design import CONDITION_NAMES
+
+    plt = _plt()
+    rows = ok_rows(rows)
+    names = [c for c in CONDITION_NAMES if any(r.get("condition") == c for r in rows)]
+    if not names:
+        return []
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4), dpi=110)
+    for ax, (key, label) in zip(
+        axes,
+        (
+            ("map_overlap_mean", "overlap ratio, egm − gm"),
+            ("map_loc_error_mean", "mean error (m), egm − gm"),
+        ),
+        strict=True,
+    ):
+        d, lo, hi = [], [], []
+        for c in names:
+            t = stats.paired_test(
+                [r for r in rows if r.get("condition") == c], "mapper", "egm", "gm", ["seed"], key
+            )
+            d.append(t["mean_diff"])
+            ok = math.isfinite(t.get("ci", math.nan))
+            lo.append(t["mean_diff"] - t["ci_low"] if ok else 0.0)
+            hi.append(t["ci_high"] - t["mean_diff"] if ok else 0.0)
+        y = np.arange(len(names))
+        ax.errorbar(d, y, xerr=[lo, hi], fmt="o", color="tab:green", capsize=4)
+        ax.axvline(0.0, color="0.4", lw=1)
+        ax.set_yticks(y, names)
+        ax.invert_yaxis()
+        ax.set_xlabel(label)
+    fig.suptitle("Conditions sweep on the hexagon: egm − gm paired on seed, mean and 95% CI")
+    fig.tight_layout()
+    fig.savefig(out / "fig_conditions.png")
+    plt.close(fig)
+    return ["![Conditions sweep: egm − gm per condition](fig_conditions.png)", ""]

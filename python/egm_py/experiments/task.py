@@ -125,6 +125,30 @@ def overhang_recall(scenario: str, grid, resolution: float, origin) -> float:
     return hits / total if total else math.nan
 
 
+#: DWA's angular speed limit in missions (rad/s; egm_py.mission.runner's max_vel_theta).
+ANGULAR_LIMIT = 1.0
+
+
+def paper_metrics(phase, max_speed: float) -> dict:
+    """The paper's metrics of one phase, as it defines them (§4.2): distance Σ|v_x|Δt from
+    odometry, the battery rule's charge and voltage decrease (%), CPU usage (% of one core:
+    the stack's modules, not the simulator, over the simulated time) and the velocity
+    stability criterion (egm_py.mission.metrics.velocity_stability)."""
+    from egm_py.mission import metrics as mm
+
+    d = mm.odometry_distance(phase.commands)
+    charge, voltage = mm.battery_rule(d)
+    cpu = sum(v for k, v in phase.cpu.items() if k != "sim")
+    out = {
+        "odom_distance": d,
+        "rule_charge_pct": charge,
+        "rule_voltage_pct": voltage,
+        "cpu_pct": mm.cpu_usage_percent(cpu, phase.totals()["time"]),
+    }
+    out.update(mm.velocity_stability(phase.commands, max_speed, ANGULAR_LIMIT))
+    return out
+
+
 def experiment_task(params: dict, seed: int) -> dict:
     """One cell: runs the mission, writes its run.npz, returns flat metrics (the totals of
     each phase as map_* / nav_*, per segment distance/time/reached of the phase the tables
@@ -135,6 +159,9 @@ def experiment_task(params: dict, seed: int) -> dict:
 
     params = dict(params)
     artifacts = params.pop("_artifacts", None)
+    run_params = dict(params)  # for run_dir (names the condition)
+    params.pop("condition", None)
+    localize = bool(params.pop("localize", False))
     cfg = mission_config(params, seed)
     rec = _ParticleLog() if not cfg.navigate else None
     mission = Mission(cfg, recorder=rec)
@@ -154,16 +181,23 @@ def experiment_task(params: dict, seed: int) -> dict:
         out[f"cpu_{prefix}_s"] = cpu
         out[f"{prefix}_v_std"] = float(np.nanmean([s.v_std for s in ph.segments]))
         out[f"{prefix}_w_std"] = float(np.nanmean([s.w_std for s in ph.segments]))
+        out.update({f"{prefix}_{k}": v for k, v in paper_metrics(ph, cfg.max_speed).items()})
         for i, s in enumerate(ph.segments):
             out[f"{prefix}_seg{i}_distance"] = s.distance
             out[f"{prefix}_seg{i}_time"] = s.time
             out[f"{prefix}_seg{i}_reached"] = int(s.reached)
+            out[f"{prefix}_seg{i}_overlap"] = s.overlap_mean
+            out[f"{prefix}_seg{i}_loc_error"] = s.loc_error_mean
     grid, res, origin = mission.slam_map
     out["map_overhang_recall"] = overhang_recall(cfg.scenario, grid, res, origin)
     if nav is not None:
         out["nav_overhang_collisions"] = overhang_collisions(cfg.scenario, nav.segments)
+    if localize:
+        from egm_py.experiments.localize import localize_from_unknown_start
+
+        out.update(localize_from_unknown_start(mission))
     if artifacts:
-        d = run_dir(artifacts, params, seed)
+        d = run_dir(artifacts, run_params, seed)
         d.mkdir(parents=True, exist_ok=True)
         arrays = {"meta": np.array(json.dumps({**params, "seed": seed}))}
         for ph in (mapping, nav):

@@ -8,6 +8,9 @@ from pathlib import Path
 
 from egm_py.sim import SENSOR_SETUPS, scenario_path
 
+#: The SLAM presets a mission may map with.
+MAPPERS = ("egm", "gm", "graph")
+
 
 @dataclass
 class MissionConfig:
@@ -17,8 +20,19 @@ class MissionConfig:
     scenario: str = "moderate"
     #: Sensor setup: AS, FB_CL, LRFB_C or FB_L.
     setup: str = "AS"
-    #: SLAM preset used in phase 1: "egm" or "gm".
+    #: SLAM preset used in phase 1: "egm" or "gm" (the particle filters) or "graph" (the
+    #: pose-graph back end, the graph-based peer where the paper ran RTAB-Map).
     mapper: str = "egm"
+    #: SLAM config fields laid over the preset (e.g. {"initial_spread": {"sigma_xy": 0.3}});
+    #: None = the preset's.
+    slam_config: dict | None = None
+    #: egm_sim WorldConfig fields laid over the defaults (e.g. {"odometry": {"alpha3":
+    #: 4e-4}} for noisier wheels); None = the defaults.
+    world_config: dict | None = None
+    #: (t, dx, dy, dθ): from simulated time t (s) of phase 1 on, the odometry SLAM
+    #: receives is displaced by (dx, dy, dθ) in the robot frame while the robot is not (a
+    #: kidnap as the filter sees it); None = off.
+    kidnap: tuple[float, float, float, float] | None = None
     #: SLAM particles (None = the preset's).
     particles: int | None = 30
     #: AMCL particle bounds (KLD-sampling adapts between them).
@@ -77,8 +91,20 @@ class MissionConfig:
 
         if self.setup not in SENSOR_SETUPS:
             bad("setup", self.setup, f"expected one of {', '.join(SENSOR_SETUPS)}")
-        if self.mapper not in ("egm", "gm"):
-            bad("mapper", self.mapper, 'expected "egm" or "gm"')
+        if self.mapper not in MAPPERS:
+            bad("mapper", self.mapper, f"expected one of {', '.join(MAPPERS)}")
+        for name in ("slam_config", "world_config"):
+            v = getattr(self, name)
+            if v is not None and not isinstance(v, dict):
+                bad(name, v, "must be a dict of config fields or None")
+        if self.kidnap is not None:
+            k = self.kidnap
+            if not (
+                len(k) == 4
+                and all(isinstance(x, (int, float)) and math.isfinite(x) for x in k)
+                and k[0] >= 0
+            ):
+                bad("kidnap", k, "must be (t >= 0, dx, dy, dtheta), all finite")
         if self.particles is not None and self.particles < 1:
             bad("particles", self.particles, "must be >= 1")
         if self.amcl_min_particles < 1:

@@ -35,10 +35,24 @@ class Mission:
         self.dt = 1.0 / config.control_rate
         self.map_yaml: Path | None = None
         self.slam_map = None
+        self._kidnap_shift: Pose2 | None = None
 
     # ----- helpers -----
     def _world(self, seed: int) -> World:
-        return World.from_file(str(scenario_path(self.cfg.scenario)), self.cfg.setup, seed)
+        path = str(scenario_path(self.cfg.scenario))
+        return World.from_file(path, self.cfg.setup, seed, config=self.cfg.world_config)
+
+    def _slam_odom(self, world: World) -> tuple[float, float, float]:
+        """The odometry SLAM receives: the world's, displaced by `cfg.kidnap` (in the robot
+        frame at the kidnap's time) from that time on; the increments after it are the
+        world's."""
+        k = self.cfg.kidnap
+        if k is None or world.time < k[0]:
+            return world.odom_pose
+        odom = Pose2(*world.odom_pose)
+        if self._kidnap_shift is None:
+            self._kidnap_shift = odom * Pose2(k[1], k[2], k[3]) * odom.inverse()
+        return (self._kidnap_shift * odom).to_tuple()
 
     def _band(self, world: World) -> tuple[float, float]:
         if self.cfg.height_band is not None:
@@ -224,10 +238,12 @@ class Mission:
         world = self._world(cfg.seed)
         grid, res, origin = world.occupancy(resolution=0.05)
         nav = self._navigator(world, grid, res, origin, clear_static=False)
-        over = {"map_visit_limit": cfg.map_visit_limit}
+        # The graph back end has no visit limit (its submaps keep probabilities).
+        over = {} if cfg.mapper == "graph" else {"map_visit_limit": cfg.map_visit_limit}
         if cfg.setup == "LRFB_C":
             # Camera-only: a no-return bin means "nothing within the camera's range".
             over["no_return_range"] = cfg.camera_range
+        over.update(cfg.slam_config or {})
         slam = Slam(cfg.mapper, over, particles=cfg.particles, seed=cfg.seed)
         cpu = dict.fromkeys(MODULES, 0.0)
         # SLAM's frame starts at its first pose; the map is anchored at the known home pose
@@ -236,7 +252,7 @@ class Mission:
 
         def update(world, scan, now, seg):
             t = time.process_time()
-            if slam.update(world.odom_pose, scan):
+            if slam.update(self._slam_odom(world), scan):
                 bx, by, _ = home * slam.best_pose
                 tx, ty, _ = world.true_pose
                 seg._err.append(math.hypot(bx - tx, by - ty))

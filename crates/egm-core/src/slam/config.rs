@@ -56,6 +56,18 @@ impl Default for JitterConfig {
     }
 }
 
+/// Where the particles start: Gaussian around the start pose with these standard
+/// deviations (the paper's Table 5 starts its 1000 particles "initialised randomly").
+/// Zero (the default) puts them all at the start pose, as GMapping does.
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+#[serde(default)]
+pub struct InitialSpread {
+    /// Position (m, each axis).
+    pub sigma_xy: f64,
+    /// Heading (rad).
+    pub sigma_theta: f64,
+}
+
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(default)]
 pub struct SlamConfig {
@@ -90,6 +102,8 @@ pub struct SlamConfig {
     pub obs_gain_particles: Option<usize>,
     pub resampling: ResamplingConfig,
     pub jitter: JitterConfig,
+    /// The particles' spread at the start (see [`InitialSpread`]).
+    pub initial_spread: InitialSpread,
     /// Poses between two updates are blended from both neighbouring corrected poses
     /// (offline smoothing of the output trajectory); else chained from the previous one.
     pub interpolate_trajectory: bool,
@@ -136,6 +150,7 @@ impl Default for SlamConfig {
             obs_gain_particles: None,
             resampling: ResamplingConfig::default(),
             jitter: JitterConfig::default(),
+            initial_spread: InitialSpread::default(),
             interpolate_trajectory: true,
             match_every_scan: false,
             seed: 0,
@@ -293,6 +308,17 @@ impl SlamConfig {
                 self.jitter.sigma_xy,
                 "sigmas must be >= 0",
             ));
+        }
+        for (name, v) in [
+            ("initial_spread.sigma_xy", self.initial_spread.sigma_xy),
+            (
+                "initial_spread.sigma_theta",
+                self.initial_spread.sigma_theta,
+            ),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(EgmError::invalid(name, v, "must be finite and >= 0"));
+            }
         }
         Ok(())
     }

@@ -11,7 +11,8 @@ mod resampling;
 mod trajectory;
 
 pub use config::{
-    JitterConfig, ResamplingConfig, ResamplingPolicy, SlamConfig, MAX_USABLE_RANGE, MIN_RESOLUTION,
+    InitialSpread, JitterConfig, ResamplingConfig, ResamplingPolicy, SlamConfig, MAX_USABLE_RANGE,
+    MIN_RESOLUTION,
 };
 pub use motion::MotionModel;
 pub use plausibility::{InputReport, Jump, OdometryBounds, OnImplausible, SkippedScan};

@@ -112,16 +112,34 @@ impl Slam {
             .with_visit_limit(cfg.map_visit_limit)
             .with_max_slots(cfg.max_table_slots());
         let root = TrajectoryNode::new(Pose2::IDENTITY, None);
+        let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
+        let spread = cfg.initial_spread.clone();
         let particles = (0..cfg.particles)
-            .map(|_| Particle {
-                pose: Pose2::IDENTITY,
-                log_weight: 0.0,
-                map: grid.clone(),
-                node: root.clone(),
+            .map(|_| {
+                // All at the start pose unless the config spreads them (Table 5's random
+                // initialisation); the spread draws nothing when it is zero, so the
+                // filter's random stream is unchanged by default.
+                let (pose, node) = if spread.sigma_xy > 0.0 || spread.sigma_theta > 0.0 {
+                    let mut g = || rng.sample::<f64, _>(StandardNormal);
+                    let p = Pose2::new(
+                        spread.sigma_xy * g(),
+                        spread.sigma_xy * g(),
+                        normalize_angle(spread.sigma_theta * g()),
+                    );
+                    (p, TrajectoryNode::new(p, None))
+                } else {
+                    (Pose2::IDENTITY, root.clone())
+                };
+                Particle {
+                    pose,
+                    log_weight: 0.0,
+                    map: grid.clone(),
+                    node,
+                }
             })
             .collect();
         Ok(Slam {
-            rng: ChaCha8Rng::seed_from_u64(cfg.seed),
+            rng,
             weights: vec![1.0 / cfg.particles as f64; cfg.particles],
             cfg,
             particles,
