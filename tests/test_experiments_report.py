@@ -231,3 +231,12 @@ def test_read_runs_refuses_what_is_not_a_runs_csv(tmp_path):
     write_runs(b, rows[:2])
     assert len(read_runs([a, b])["hexagon"]) == 2
     assert write_doc(read_runs([a]), tmp_path / "o", tmp_path / "p.md").exists()
+
+
+def test_the_report_says_which_experiments_it_lacks(tmp_path):
+    rows = [r for r in synthetic_rows() if r["experiment"] == "hexagon"]
+    write_runs(tmp_path / "runs.csv", rows)
+    doc = write_doc(read_runs([tmp_path / "runs.csv"]), tmp_path / "o", tmp_path / "p.md")
+    text = doc.read_text()
+    assert "**Not in these runs:** Tables 1–2" in text and "Table 5 and" not in text
+    assert "Table 5: the hexagon" in text

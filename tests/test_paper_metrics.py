@@ -207,3 +207,15 @@ def test_kidnap_shifts_what_slam_sees_once_and_keeps_increments():
     inc_slam = (a.inverse() * b).to_tuple()
     inc_world = (odom.inverse() * Pose2(*w.odom_pose)).to_tuple()
     np.testing.assert_allclose(inc_slam, inc_world, atol=1e-9)
+
+
+def test_a_mission_maps_with_the_graph_back_end():
+    from egm_py.mission import Mission, MissionConfig
+
+    cfg = MissionConfig(scenario="hexagon", mapper="graph", waypoints=1, navigate=False)
+    mission = Mission(cfg)
+    mapping, nav = mission.run()
+    assert nav is None and mapping.segments[0].reached
+    grid, _res, _origin = mission.slam_map
+    assert (grid > 0.5).sum() > 100  # walls and furniture mapped
+    assert mapping.totals()["loc_error_mean"] < 0.2

@@ -97,6 +97,23 @@ def report_lines(by_exp: dict[str, list[dict]], out: Path) -> list[str]:
         " share (egm_py.battery).",
         "",
     ]
+    what = {
+        "setups": "Tables 1–2 and Figure 9",
+        "environments": "Tables 3–4 (with the graph column and the L row) and Figure 11",
+        "hexagon": "Table 5 and Figure 10",
+        "conditions": "the conditions sweep",
+    }
+    missing = [n for n in NAMES if n not in by_exp]
+    if missing:
+        lines += [
+            "**Not in these runs:** "
+            + "; ".join(
+                f"{what[n]} (`egm experiment {n} --seeds 10 --out R`, then the report)"
+                for n in missing
+            )
+            + ".",
+            "",
+        ]
     failed = [e for rows in by_exp.values() for e in errors(rows)]
     if failed:
         lines += ["**Failed cells** (rerun the command to retry them):", "", *failed, ""]
