@@ -650,26 +650,45 @@ def _sentence_table5(e: list[dict], g: list[dict]) -> str:
     t = stats.paired_test(e + g, "mapper", "egm", "gm", ["seed"], "map_overlap_mean")
     te = stats.paired_test(e + g, "mapper", "egm", "gm", ["seed"], "map_loc_error_mean")
 
-    def ci(t, f=1.0):
+    def ci(t, f=1.0, d=1):
         if t["n"] < 2 or not math.isfinite(t["ci"]):
-            return "no CI"
-        return f"{t['mean_diff'] * f:+.1f} [{t['ci_low'] * f:+.1f}, {t['ci_high'] * f:+.1f}]"
+            return f"{t['mean_diff'] * f:+.{d}f} (no CI)"
+        lo, hi = t["ci_low"] * f, t["ci_high"] * f
+        return f"{t['mean_diff'] * f:+.{d}f} [{lo:+.{d}f}, {hi:+.{d}f}]"
+
+    rows = e + g
+    n = rows[0].get("particles", "?") if rows else "?"
+    sxy, sth = _spread(rows[0]) if rows else (math.nan, math.nan)
 
     return (
         f"**What agrees, what does not, why.** Overlap: egm {oe:.0f} %, gm {og:.0f} % (the"
         f" paper: 68 % vs 33.7 %); egm − gm = {ci(t, 100)} points (95 % CI, {t['n']} pairs)."
         f" Average error: egm {ee:.3f} m, gm {eg:.3f} m (the paper: 0.14 vs 0.26 m per"
-        f" segment); egm − gm = {ci(te)} m. Distance and time are the same for both filters"
+        f" segment); egm − gm = {ci(te, 1.0, 3)} m. Distance and time are the same for both filters"
         " here by construction: our mapping phase steers by the true pose, while the"
         " paper's robot drove by its estimate (its 3 % / 9 % are driving differences). Our"
         " hexagon is the paper's six planned lengths in a simulated furnished room, not its"
-        " lab; our robot drives faster (0.5 m/s limit vs 0.15 m/s); our 1000 particles start"
-        " spread N(0, 0.3 m) in x, y and N(0, 0.1 rad) in heading (the paper says"
+        f" lab; our robot drives faster (0.5 m/s limit vs 0.15 m/s); our {n} particles start"
+        f" spread N(0, {sxy:g} m) in x, y and N(0, {sth:g} rad) in heading (the paper says"
         ' "initialised randomly" and gives no spread). In SLAM a common offset of the start'
         " is not observable (every particle builds its own map from its own start), so the"
         " overlap measures how fast resampling gathers the particles, not whether they find"
         " the truth."
     )
+
+
+def _spread(r: dict) -> tuple[float, float]:
+    """(σ_xy, σ_θ) of a row's initial particle spread (its slam_config, JSON in runs.csv)."""
+    import json
+
+    c = r.get("slam_config")
+    if isinstance(c, str):
+        try:
+            c = json.loads(c)
+        except ValueError:
+            c = None
+    sp = (c or {}).get("initial_spread", {}) if isinstance(c, dict) else {}
+    return float(sp.get("sigma_xy", 0.0)), float(sp.get("sigma_theta", 0.0))
 
 
 def table_conditions(rows: list[dict], out: Path) -> list[str]:
