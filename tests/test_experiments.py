@@ -42,9 +42,10 @@ def test_cells_pair_methods_on_the_same_seeds(tmp_path):
         assert by["egm"] == by["gm"] == [0, 1, 2, 3, 4]
     p = {c.params["condition"]: c.params for c in cond}
     assert p["base"]["particles"] == 100 and p["particles-30"]["particles"] == 30
-    assert p["no-spread"]["slam_config"]["initial_spread"]["sigma_xy"] == 0.0
-    assert p["feature-poor"]["slam_config"]["usable_range"] == 2.0
-    assert p["feature-poor"]["slam_config"]["initial_spread"]["sigma_xy"] == 0.3
+    # All start at the start pose but in "spread" (Table 5's random start).
+    assert p["spread"]["slam_config"]["initial_spread"]["sigma_xy"] == 0.3
+    assert p["base"]["slam_config"] == {}
+    assert p["feature-poor"]["slam_config"] == {"usable_range": 2.0}
     assert len(p["kidnap"]["kidnap"]) == 4 and "world_config" in p["odometry-x10"]
     assert len({c.key() for c in cond}) == len(cond)  # every cell its own config hash
     with pytest.raises(ValueError, match="conditions = nope"):

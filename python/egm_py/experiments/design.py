@@ -21,15 +21,13 @@ NAMES = ("setups", "environments", "hexagon", "conditions")
 HEXAGON_SETUP = "F_CL"
 
 #: The conditions sweep (where do adaptive resampling and low-weight jitter matter?): the
-#: hexagon of Table 5 with fewer particles, and one thing changed per condition. Each is
-#: (name, what it changes, MissionConfig overrides).
+#: hexagon of Table 5 with fewer particles, all starting at the start pose (GMapping's
+#: start: a random start offset is not observable in SLAM and would add a variance of
+#: its own to every condition), and one thing changed per condition. Each is (name,
+#: what it changes, MissionConfig overrides); "spread" takes Options.hexagon_spread.
 CONDITIONS: tuple[tuple[str, str, dict], ...] = (
-    ("base", "Table 5's hexagon with the sweep's particle count", {}),
-    (
-        "no-spread",
-        "particles all start at the start pose (GMapping's start), not spread",
-        {"slam_config": {"initial_spread": {"sigma_xy": 0.0, "sigma_theta": 0.0}}},
-    ),
+    ("base", "Table 5's hexagon, the sweep's particle count, all at the start pose", {}),
+    ("spread", 'the particles start spread as in Table 5 ("initialised randomly")', {}),
     ("particles-30", "30 particles", {"particles": 30}),
     (
         "odometry-x10",
@@ -119,7 +117,11 @@ def cells(name: str, opt: Options, artifacts: Path) -> list[Cell]:
                 continue
             for m in MAPPERS:
                 p = hexagon_params(m, opt.sweep_particles, opt)
-                slam = {**p.get("slam_config", {}), **over.get("slam_config", {})}
+                slam = dict(over.get("slam_config", {}))
+                if cname != "spread":
+                    slam.pop("initial_spread", None)
+                else:
+                    slam["initial_spread"] = p["slam_config"]["initial_spread"]
                 grid.append({**p, **over, "slam_config": slam, "condition": cname})
     else:
         raise ValueError(f"experiment = {name!r}: expected paper or one of {', '.join(NAMES)}")

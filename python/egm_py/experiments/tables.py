@@ -704,14 +704,14 @@ def table_conditions(rows: list[dict], out: Path) -> list[str]:
         "### Conditions sweep: where do adaptive resampling and low-weight jitter matter?",
         "",
         f"The hexagon of Table 5 (setup F_CL, {', '.join(str(p) for p in particles)} SLAM"
-        " particles spread at the start unless said), one thing changed per condition; egm"
+        " particles, all at the start pose unless said), one thing changed per condition; egm"
         " (adaptive resampling on N_eff < N/2, jitter on the lowest-weight 10 %) vs gm"
         " (GMapping: resampling on N_eff < N/2 with weights flattened by the particle"
         " count, no jitter), paired on seed. egm − gm with its 95 % CI (paired t); negative"
         " error / positive overlap = egm better.",
         "",
         "| condition | what changes | pairs | overlap egm / gm | overlap egm − gm (95% CI)"
-        " | error egm / gm (m) | error egm − gm (95% CI) | p (t) | matters? |",
+        " | error egm / gm (m) | error egm − gm (95% CI) | p (t) overlap / error | matters? |",
         "|---|---|---:|---:|---:|---:|---:|---:|---|",
     ]
     csv_rows = []
@@ -740,7 +740,7 @@ def table_conditions(rows: list[dict], out: Path) -> list[str]:
         lines.append(
             f"| {name} | {what} | {te['n']} | {to['mean_a']:.3f} / {to['mean_b']:.3f}"
             f" | {ci(to)} | {te['mean_a']:.3f} / {te['mean_b']:.3f} | {ci(te)}"
-            f" | {stats._p(te['p_t'])} | {verdict} |"
+            f" | {stats._p(to['p_t'])} / {stats._p(te['p_t'])} | {verdict} |"
         )
         for t in (to, te):
             csv_rows.append({"condition": name, **t})
