@@ -247,10 +247,28 @@ def efficiency_table(title: str, columns: list[tuple[str, list[dict], dict | Non
             ref = p.get(pkey) if (p and pkey) else None
             cells_.append(_vs(rs, key, ref, d) if pkey else _cell(rs, key, d)[0])
         lines.append(f"| {label} | " + " | ".join(cells_) + " |")
+    agree = total = 0
     for label, key in (("linear velocity", "v"), ("angular velocity", "w")):
-        cells_ = [f"{stab(rs, key)} / {paper_stab(p, key)}" for _n, rs, p in columns]
+        cells_ = []
+        for _n, rs, p in columns:
+            ours = stab(rs, key)
+            cells_.append(f"{ours} / {paper_stab(p, key)}")
+            if p and ours != "–":
+                total += 1
+                agree += ours.startswith("stable") == p[key][1]
         lines.append(f"| {label} | " + " | ".join(cells_) + " |")
+    cpu = [_mean(rs, "nav_cpu_pct") for _n, rs, _p in columns]
+    cpu = [c for c in cpu if math.isfinite(c)]
     lines += [
+        "",
+        f"**What agrees, what does not, why.** The velocity verdicts agree with the paper's"
+        f" in {agree} of {total} cells (ours from the criterion below, the paper's by eye)."
+        " Our CPU usage"
+        + (f" ({min(cpu):.1f}–{max(cpu):.1f} % of one core)" if cpu else "")
+        + " is of our Rust + Python stack on this machine at a 10 Hz control rate, the"
+        " paper's of ROS nodes on its computer: the units agree, the machines do not. The"
+        " battery figures follow the rule as stated, so they are our distance × 0.01 and"
+        " differ from the printed ones by the paper's unstated factor.",
         "",
         "Battery rule: the paper's §4.2 rule as stated (Δ% = Δd·0.01, ΔV = Δd·0.01), applied"
         " to our Σ|v_x|Δt; its printed values are about 10× that (charge ≈ 0.10 % per m,"
