@@ -200,7 +200,7 @@ def test_conditions_conclusion_names_where_the_effect_is_and_where_it_vanishes(p
     assert "differ" in concl and "kidnap" in concl.split("vanishes")[0]
     assert "base" in concl.split("vanishes")[1]
     row = next(x for x in text.splitlines() if x.startswith("| kidnap |"))
-    assert "yes: egm better" in row
+    assert "yes: overlap egm higher, error egm lower" in row
 
 
 def test_doc_is_one_command_with_its_figures(page):

@@ -723,10 +723,11 @@ def table_conditions(rows: list[dict], out: Path) -> list[str]:
         "",
         f"The hexagon of Table 5 (setup F_CL, {', '.join(str(p) for p in particles)} SLAM"
         " particles, all at the start pose unless said), one thing changed per condition; egm"
-        " (adaptive resampling on N_eff < N/2, jitter on the lowest-weight 10 %) vs gm"
-        " (GMapping: resampling on N_eff < N/2 with weights flattened by the particle"
-        " count, no jitter), paired on seed. egm − gm with its 95 % CI (paired t); negative"
-        " error / positive overlap = egm better.",
+        " (presets/egm.json: systematic resampling only when N_eff < N/2, weights' sharpness"
+        " fixed at 30 particles, jitter on the lowest-weight 10 % after updates that do not"
+        " resample) vs gm (presets/gm.json: multinomial resampling at every update, weights"
+        " flattened by the particle count, no jitter), paired on seed. egm − gm with its"
+        " 95 % CI (paired t).",
         "",
         "| condition | what changes | pairs | overlap egm / gm | overlap egm − gm (95% CI)"
         " | error egm / gm (m) | error egm − gm (95% CI) | p (t) overlap / error | matters? |",
@@ -750,10 +751,12 @@ def table_conditions(rows: list[dict], out: Path) -> list[str]:
             t["n"] >= 2 and math.isfinite(t["ci"]) and (t["ci_low"] > 0 or t["ci_high"] < 0)
             for t in (to, te)
         ]
-        better = (to["mean_diff"] > 0) if sig[0] else (te["mean_diff"] < 0)
-        verdict = (
-            ("yes: egm better" if better else "yes: gm better") if any(sig) else "no (CI spans 0)"
-        )
+        said = []
+        if sig[0]:
+            said.append(f"overlap {'egm' if to['mean_diff'] > 0 else 'gm'} higher")
+        if sig[1]:
+            said.append(f"error {'egm' if te['mean_diff'] < 0 else 'gm'} lower")
+        verdict = ("yes: " + ", ".join(said)) if said else "no (both CIs span 0)"
         verdicts.append((name, verdict))
         lines.append(
             f"| {name} | {what} | {te['n']} | {to['mean_a']:.3f} / {to['mean_b']:.3f}"
@@ -765,6 +768,12 @@ def table_conditions(rows: list[dict], out: Path) -> list[str]:
     yes = [n for n, v in verdicts if v.startswith("yes")]
     no = [n for n, v in verdicts if not v.startswith("yes")]
     lines += [
+        "",
+        "Overlap is not accuracy: gm resamples at every update, which gathers its"
+        " particles on a few lineages (overlap near 1 whether or not they are right); egm"
+        " resamples only when the weights degenerate and jitters the worst, so it keeps"
+        " more of its cloud apart. The mean error of the best particle says which filter"
+        " is nearer the truth.",
         "",
         "**Conclusion.** "
         + (
