@@ -28,9 +28,14 @@ fn run_graph(cfg: GraphConfig, odom: &[Pose2], scans: &[LaserScan]) -> GraphSlam
     g
 }
 
-/// Mean absolute heading error after aligning the first pose.
+/// Mean absolute heading error after the rigid alignment of the ATE (a rotation of the
+/// whole trajectory is the map frame's freedom, not an error; aligning on the first pose
+/// alone would count the first scans' small error against every later pose).
 fn heading_error(est: &[StampedPose], truth: &[Pose2]) -> f64 {
-    let off = truth[0].theta - est[0].pose.theta;
+    let off = absolute_trajectory_error(est, &stamped(truth), 1e-3)
+        .expect("ate")
+        .alignment
+        .theta;
     est.iter()
         .zip(truth)
         .map(|(e, t)| egm_core::geometry::normalize_angle(e.pose.theta + off - t.theta).abs())

@@ -7,7 +7,8 @@
 //! closures) and once more at the end.
 
 use super::branch_bound::{search, MaxGridStack, SearchWindow};
-use super::config::GraphConfig;
+use super::config::{GraphConfig, RefinementPrior};
+use super::correlative::correlative_match;
 use super::local_match::{match_scan, voxel_filter};
 use super::optimizer::{optimize_consistent, OptimizeReport};
 use super::pose_graph::{Edge, EdgeKind, PoseGraph};
@@ -38,7 +39,11 @@ pub struct GraphStats {
     pub optimisations: usize,
     pub optimisation_seconds: f64,
     pub optimisation_max_seconds: f64,
+    /// Wall time of the local matching, the correlative search (part of it) included.
     pub local_match_seconds: f64,
+    pub correlative_seconds: f64,
+    /// Poses scored by the correlative search, all scans together.
+    pub correlative_candidates: usize,
     pub closure_search_seconds: f64,
     /// Mean interpolated submap probability at the scan points after local matching.
     pub mean_local_score: f64,
@@ -155,8 +160,26 @@ impl GraphSlam {
         if let Some(&front) = self.active.first() {
             let sub = &self.submaps[front].submap;
             if sub.insertions > 0 && !points.is_empty() {
-                let guess = predicted.relative_to(&sub.origin);
-                let m = match_scan(&sub.grid, &points, guess, guess, &cfg.local_match);
+                let predicted_in_sub = predicted.relative_to(&sub.origin);
+                let (mut guess, mut prior) = (predicted_in_sub, predicted_in_sub);
+                if cfg.correlative.enabled {
+                    let tc = Instant::now();
+                    if let Some(c) =
+                        correlative_match(&sub.grid, &points, predicted_in_sub, &cfg.correlative)
+                    {
+                        guess = c.pose;
+                        prior = match cfg.correlative.prior {
+                            RefinementPrior::Prediction => predicted_in_sub,
+                            RefinementPrior::SearchRotation => {
+                                Pose2::new(predicted_in_sub.x, predicted_in_sub.y, c.pose.theta)
+                            }
+                            RefinementPrior::Search => c.pose,
+                        };
+                        self.stats.correlative_candidates += c.candidates;
+                    }
+                    self.stats.correlative_seconds += tc.elapsed().as_secs_f64();
+                }
+                let m = match_scan(&sub.grid, &points, guess, prior, &cfg.local_match);
                 if m.pose.is_finite() {
                     local = sub.origin.compose(&m.pose);
                     self.score_sum += m.score;

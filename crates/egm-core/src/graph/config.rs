@@ -86,6 +86,54 @@ impl Default for LocalMatchConfig {
     }
 }
 
+/// The exhaustive search of every scan's pose in a small window around the prediction
+/// before the local refinement (Cartographer's online correlative scan matching).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(default)]
+pub struct CorrelativeConfig {
+    pub enabled: bool,
+    /// Half-width of the translation window (m).
+    pub linear_window: f64,
+    /// Half-width of the rotation window (rad).
+    pub angular_window: f64,
+    /// The motion prior `exp(−w_t·|Δt|² − w_r·Δθ²)` on the offset from the prediction
+    /// (per m², per rad²).
+    pub translation_delta_cost_weight: f64,
+    pub rotation_delta_cost_weight: f64,
+    /// The rotation step moves the points at this quantile of the scan's ranges by one
+    /// cell (1 = the farthest point, Cartographer's choice).
+    pub range_quantile: f64,
+    /// What the local refinement (which starts at the search's pose) is pulled towards.
+    pub prior: RefinementPrior,
+}
+
+/// The pose the local refinement's motion prior pulls towards, once the correlative search
+/// gave its starting point.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum RefinementPrior {
+    /// The odometry prediction (the search only chooses the basin).
+    Prediction,
+    /// The predicted translation and the search's rotation (Cartographer).
+    SearchRotation,
+    /// The search's pose.
+    Search,
+}
+
+impl Default for CorrelativeConfig {
+    fn default() -> Self {
+        CorrelativeConfig {
+            enabled: true,
+            linear_window: 0.1,
+            angular_window: 20f64.to_radians(),
+            translation_delta_cost_weight: 0.1,
+            rotation_delta_cost_weight: 0.1,
+            range_quantile: 0.9,
+            prior: RefinementPrior::SearchRotation,
+        }
+    }
+}
+
 /// Loop-closure search: branch-and-bound correlative matching of a node's scan against
 /// older, finished submaps (Hess et al., ICRA 2016), then a local refinement.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -187,6 +235,7 @@ pub struct GraphConfig {
     pub no_return_range: f64,
     pub submap: SubmapConfig,
     pub motion_filter: MotionFilterConfig,
+    pub correlative: CorrelativeConfig,
     pub local_match: LocalMatchConfig,
     pub loop_closure: LoopClosureConfig,
     pub optimizer: OptimizerConfig,
@@ -204,6 +253,7 @@ impl Default for GraphConfig {
             no_return_range: 5.0,
             submap: SubmapConfig::default(),
             motion_filter: MotionFilterConfig::default(),
+            correlative: CorrelativeConfig::default(),
             local_match: LocalMatchConfig::default(),
             loop_closure: LoopClosureConfig::default(),
             optimizer: OptimizerConfig::default(),
@@ -332,6 +382,32 @@ impl GraphConfig {
         nonneg("local_match.rotation_weight", l.rotation_weight)?;
         count("local_match.max_iterations", l.max_iterations, 1000)?;
         nonneg("local_match.voxel_size", l.voxel_size)?;
+        let r = &self.correlative;
+        nonneg("correlative.linear_window", r.linear_window)?;
+        if !(r.angular_window.is_finite()
+            && (0.0..=std::f64::consts::PI).contains(&r.angular_window))
+        {
+            return Err(EgmError::invalid(
+                "correlative.angular_window",
+                r.angular_window,
+                "must be in [0, π]",
+            ));
+        }
+        nonneg(
+            "correlative.translation_delta_cost_weight",
+            r.translation_delta_cost_weight,
+        )?;
+        nonneg(
+            "correlative.rotation_delta_cost_weight",
+            r.rotation_delta_cost_weight,
+        )?;
+        if !(r.range_quantile.is_finite() && (0.0..=1.0).contains(&r.range_quantile)) {
+            return Err(EgmError::invalid(
+                "correlative.range_quantile",
+                r.range_quantile,
+                "must be in [0, 1]",
+            ));
+        }
         let c = &self.loop_closure;
         nonneg("loop_closure.max_distance", c.max_distance)?;
         nonneg("loop_closure.linear_window", c.linear_window)?;

@@ -6,6 +6,7 @@
 mod backend;
 mod branch_bound;
 mod config;
+mod correlative;
 mod local_match;
 mod optimizer;
 mod ordering;
@@ -16,9 +17,10 @@ mod submap;
 pub use backend::{GraphSlam, GraphStats};
 pub use branch_bound::{search, MaxGridStack, SearchResult, SearchWindow};
 pub use config::{
-    GraphConfig, LocalMatchConfig, LoopClosureConfig, MotionFilterConfig, OptimizerConfig,
-    SubmapConfig,
+    CorrelativeConfig, GraphConfig, LocalMatchConfig, LoopClosureConfig, MotionFilterConfig,
+    OptimizerConfig, RefinementPrior, SubmapConfig,
 };
+pub use correlative::{angular_step, correlative_match, CorrelativeMatch};
 pub use local_match::{match_scan, score_at, voxel_filter, LocalMatch};
 pub use optimizer::{optimize, optimize_consistent, OptimizeReport};
 pub use ordering::minimum_degree;
