@@ -1,11 +1,11 @@
 //! Criterion benchmarks of the graph back end on the built-in synthetic world: one local
-//! scan-to-submap match, one loop-closure search (branch and bound), one optimisation of a
-//! whole drive's pose graph. (Whole logs: `egm slam --preset graph`, see docs.)
+//! scan-to-submap match (and the correlative search before it), one loop-closure search
+//! (branch and bound), one optimisation of a whole drive's pose graph. (Whole logs: `egm slam --preset graph`, see docs.)
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use egm_core::graph::{
-    match_scan, optimize_consistent, search, voxel_filter, GraphConfig, GraphSlam, MaxGridStack,
-    ProbabilityGrid, SearchWindow, SubmapConfig,
+    correlative_match, match_scan, optimize_consistent, search, voxel_filter, GraphConfig,
+    GraphSlam, MaxGridStack, ProbabilityGrid, SearchWindow, SubmapConfig,
 };
 use egm_core::matching::PreparedScan;
 use egm_core::synthetic::{drive, Drive};
@@ -46,6 +46,14 @@ fn local_match(c: &mut Criterion) {
     c.bench_function("graph/local_match_180_beams", |b| {
         b.iter(|| match_scan(&grid, &pts, guess, guess, &cfg))
     });
+    // The exhaustive search every scan runs before that refinement (default window).
+    let cc = GraphConfig::default().correlative;
+    let mut g = c.benchmark_group("graph");
+    g.sample_size(20);
+    g.bench_function("correlative_search_180_beams_0.1m_20deg", |b| {
+        b.iter(|| correlative_match(&grid, &pts, guess, &cc))
+    });
+    g.finish();
 }
 
 fn loop_closure_search(c: &mut Criterion) {
@@ -75,7 +83,8 @@ fn optimisation(c: &mut Criterion) {
     let d = drive(1);
     let mut cfg = GraphConfig::preset("graph").expect("preset");
     // Keep the graph unoptimised while it is built; the benchmark optimises it once.
-    cfg.optimizer.every_n_nodes = usize::MAX / 2;
+    // (the most the validation accepts; the drive has far fewer nodes).
+    cfg.optimizer.every_n_nodes = 1_000_000;
     let mut slam = GraphSlam::new(cfg.clone()).expect("config");
     for (o, s) in d.odom.iter().zip(&d.scans) {
         slam.process(*o, s, &Pose2::IDENTITY).expect("process");
