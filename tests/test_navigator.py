@@ -86,6 +86,12 @@ def test_the_mission_navigator_takes_the_bases_limits():
     assert cfg["dwa"]["acc_lim_x"] == limits["max_acc_v"]
     assert cfg["dwa"]["acc_lim_theta"] == limits["max_acc_w"]
     assert cfg["static_clear_from"] == MissionConfig().static_clear_from
+    # DWA keeps the costmap's inscribed radius from the raw scan (read on its own fine
+    # grid): a wider margin would leave a path's end, planned on the costmap, out of reach.
+    assert cfg["dwa"]["robot_radius"] == cfg["costmap"]["robot_radius"]
+    assert cfg["dwa"]["scan_mask_resolution"] <= 0.01
+    # The cameras' near field keeps what they saw for a few seconds.
+    assert cfg["camera_clear_from"] > 1.0 and cfg["camera_memory"] > 0
     # The views of a real tick: all four with cameras.
     views = fusion_views((0.05, w.robot_size[1] + 0.05), m.cfg)
     w.step(0.0, 0.0, 0.1)

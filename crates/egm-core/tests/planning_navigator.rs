@@ -73,7 +73,7 @@ impl Sim {
 }
 
 /// The mission's settings for its 0.27 m base (`Mission._navigator`): the costmap's
-/// inscribed radius r + 0.03, DWA's raw-scan margin r + 0.04 (footprint r + 0.01), the
+/// inscribed radius r + 0.03, DWA's raw-scan margin r + 0.03 (footprint r + 0.01), the
 /// base's acceleration limits, turning onto the path on the spot.
 fn config() -> NavigatorConfig {
     let r = 0.27;
@@ -89,7 +89,7 @@ fn config() -> NavigatorConfig {
     d.sim_period = DT;
     d.xy_goal_tolerance = 0.15;
     d.yaw_goal_tolerance = std::f64::consts::PI; // waypoints have no heading
-    d.robot_radius = r + 0.04;
+    d.robot_radius = r + 0.03;
     d.footprint_radius = r + 0.01;
     d.rotate_to_path = Some(std::f64::consts::FRAC_PI_4);
     cfg.recovery.progress_timeout = 8.0;
@@ -344,4 +344,82 @@ fn free_prefix_stops_short_of_the_blockage() {
     let free: Vec<Pose2> = path[..10].to_vec();
     assert_eq!(free_prefix(&cm, free.clone(), 0.3), Some(free));
     assert_eq!(free_prefix(&cm, path[k - 2..].to_vec(), 0.3), None);
+}
+
+/// A person's torso overhangs the legs the LiDAR sees. The cameras see the torso on the
+/// way in; once it is in their near field (nearer than where their view reaches the
+/// band's floor) they see past it, and those rays must not erase it: it stays in the
+/// costmap (`camera_clear_from`) for `camera_memory` seconds after it was last seen.
+#[test]
+fn the_cameras_near_field_memory_keeps_a_torso_the_lidar_does_not_see() {
+    let map = room(6.0, 3.0, &[]);
+    let legs = Disc {
+        x: 3.0,
+        y: 1.5,
+        r: 0.1,
+    };
+    let torso = Disc {
+        x: 3.0,
+        y: 1.5,
+        r: 0.23,
+    };
+    // The cameras (at base_link here): ±29° and 4.5 m, blind nearer than 1.0 m (they see
+    // past the torso there, to the wall).
+    let camera = |pose: &Pose2, rng: &mut ChaCha8Rng| {
+        let with = cast_scan(&map, pose, 360, 4.5, &[torso], 0.0, rng);
+        let without = cast_scan(&map, pose, 360, 4.5, &[], 0.0, rng);
+        let mut s = with.clone();
+        for i in 0..s.ranges.len() {
+            let a = s.angle(i).abs();
+            s.ranges[i] = if a > 29f32.to_radians() {
+                f32::NAN
+            } else if with.ranges[i] < 1.0 {
+                without.ranges[i]
+            } else {
+                with.ranges[i]
+            };
+        }
+        s
+    };
+    // The torso's edge toward the robot: lethal only if a camera mark is there.
+    let edge = (torso.x - torso.r + 0.02, torso.y);
+    let run = |cfg: NavigatorConfig| -> Vec<u8> {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut nav = Navigator::new(&map, cfg).expect("navigator");
+        nav.set_goal(5.5, 1.5).expect("goal");
+        let mut costs = Vec::new();
+        // Seen from 1.8 m at 0 s, then from 0.75 m (blind) at 0.1, 3 and 6 s.
+        for (k, x) in [(0, 1.2), (1, 2.25), (30, 2.25), (60, 2.25)] {
+            let pose = Pose2::new(x, 1.5, 0.0);
+            let lidar = cast_scan(&map, &pose, 360, 8.0, &[legs], 0.0, &mut rng);
+            let cams = camera(&pose, &mut rng);
+            let scans = NavScans {
+                cameras: Some(&cams),
+                ..NavScans::main(&lidar)
+            };
+            nav.step(&pose, (0.0, 0.0), &scans, k as f64 * 0.1)
+                .expect("step");
+            costs.push(nav.costmap().cost_at(edge.0, edge.1).expect("inside"));
+        }
+        costs
+    };
+    let with_memory = run(config());
+    assert_eq!(with_memory[0], LETHAL_OBSTACLE, "seen from 1.8 m");
+    assert_eq!(with_memory[1], LETHAL_OBSTACLE, "kept in the near field");
+    assert_eq!(
+        with_memory[2], LETHAL_OBSTACLE,
+        "kept 3 s after it was last seen"
+    );
+    assert!(
+        with_memory[3] < LETHAL_OBSTACLE,
+        "forgotten 6 s after it was last seen (memory 4 s)"
+    );
+    // Cameras clearing from the robot on, as before: the near rays erase the torso.
+    let no_memory = run(NavigatorConfig {
+        camera_clear_from: 0.0,
+        camera_memory: None,
+        ..config()
+    });
+    assert_eq!(no_memory[0], LETHAL_OBSTACLE);
+    assert!(no_memory[1] < LETHAL_OBSTACLE, "erased: {no_memory:?}");
 }

@@ -53,10 +53,15 @@ class Mission:
         """The Rust navigator (costmap on `grid`, A*, DWA, recovery, goal policy) with the
         mission's settings. `clear_static`: the static layer is a saved map, which the
         cameras may correct (`static_clear_from`)."""
+        return Navigator(grid, res, origin, self.navigator_config(world, clear_static))
+
+    def navigator_config(self, world: World, clear_static: bool) -> dict:
+        """The `NavigatorConfig` (as a dict) of the mission's navigator; a subclass may
+        change it (scripts/nav_seeds.py sweeps margins this way)."""
         cfg = self.cfg
         r = world.robot_size[0]
         limits = world.robot_limits
-        config = {
+        return {
             "costmap": self._costmap_config(r),
             # A person standing on the waypoint makes the goal cell inscribed: plan to the
             # free cell nearest the goal within this distance (m; navfn's
@@ -70,10 +75,13 @@ class Mission:
                 "sim_period": self.dt,
                 "xy_goal_tolerance": min(0.15, cfg.goal_tolerance),
                 "yaw_goal_tolerance": math.pi,  # waypoints have no heading
-                # The raw scan check: keep 4 cm beyond the footprint; a robot found inside
-                # that margin (a localization jump beside a corner) may drive out of it,
-                # never nearer than 1 cm (the mask's cells).
-                "robot_radius": r + 0.04,
+                # The raw scan check: keep the costmap's inscribed radius (3 cm beyond the
+                # footprint) from every return, read on 1 cm cells as a lower bound of the
+                # true distance (on the costmap's 5 cm cells, as before, it was up to 3.5 cm
+                # off either way and needed 4 cm); a robot found inside that margin (a
+                # localization jump beside a corner) may drive out of it, never nearer
+                # than 1 cm.
+                "robot_radius": r + 0.03,
                 "footprint_radius": r + 0.01,
                 # Turn on the spot onto a path that starts behind or beside the robot
                 # (after a waypoint, a wait or a recovery) instead of driving a loop.
@@ -87,7 +95,6 @@ class Mission:
             "static_clear_from": cfg.static_clear_from if clear_static else None,
             "static_clear_margin": cfg.static_clear_margin,
         }
-        return Navigator(grid, res, origin, config)
 
     @staticmethod
     def _costmap_config(robot_radius: float) -> dict:

@@ -128,6 +128,10 @@ pub struct Costmap {
     windowed_runs: usize,
     cos_o: f64,
     sin_o: f64,
+    /// The time stamped on marks ([`Self::set_clock`]).
+    clock: f64,
+    /// Per cell and source, when it last marked the cell (empty until a clock is set).
+    stamps: Vec<f32>,
 }
 
 impl Costmap {
@@ -179,6 +183,8 @@ impl Costmap {
             windowed_runs: 0,
             cos_o,
             sin_o,
+            clock: 0.0,
+            stamps: Vec::new(),
             cfg,
         };
         cm.build_lut();
@@ -370,6 +376,66 @@ impl Costmap {
         &self.master
     }
 
+    /// The time (s) stamped on the marks from now on, for [`Self::expire`]. Marks made
+    /// before the first call count as made at that time.
+    pub fn set_clock(&mut self, now: f64) -> Result<()> {
+        if !now.is_finite() {
+            return Err(EgmError::invalid("costmap clock", now, "must be finite"));
+        }
+        if self.stamps.is_empty() {
+            self.stamps = vec![now as f32; self.width * self.height * OBSTACLE_SOURCES];
+        }
+        self.clock = now;
+        Ok(())
+    }
+
+    #[inline]
+    fn stamp(&mut self, col: usize, row: usize, source: usize) {
+        if !self.stamps.is_empty() {
+            self.stamps[(row * self.width + col) * OBSTACLE_SOURCES + source] = self.clock as f32;
+        }
+    }
+
+    /// Forgets the marks of `source` that it has not renewed for more than `max_age` (s)
+    /// by the clock ([`Self::set_clock`]; without one nothing expires), and re-inflates.
+    /// For a source whose rays cannot clear all it marked (a camera that no longer sees
+    /// an obstacle beside or under it): what it saw stays for `max_age`, then goes. Returns
+    /// the number of cells forgotten.
+    pub fn expire(&mut self, source: usize, max_age: f64) -> Result<usize> {
+        if source >= OBSTACLE_SOURCES {
+            return Err(EgmError::invalid(
+                "costmap observation source",
+                source,
+                format!("must be < {OBSTACLE_SOURCES}"),
+            ));
+        }
+        if !(max_age.is_finite() && max_age >= 0.0) {
+            return Err(EgmError::invalid(
+                "costmap max_age",
+                max_age,
+                "must be finite and >= 0",
+            ));
+        }
+        if self.stamps.is_empty() {
+            return Ok(0);
+        }
+        let bit = 1u8 << source;
+        let oldest = (self.clock - max_age) as f32;
+        let mut n = 0;
+        for i in 0..self.width * self.height {
+            if self.obstacle_layer[i] & bit != 0
+                && self.stamps[i * OBSTACLE_SOURCES + source] < oldest
+            {
+                self.set_obstacle(i % self.width, i / self.width, bit, false);
+                n += 1;
+            }
+        }
+        if n > 0 {
+            self.inflate_dirty();
+        }
+        Ok(n)
+    }
+
     /// Forgets every obstacle seen by scans (the "clear costmap" recovery).
     pub fn clear_obstacles(&mut self) {
         self.obstacle_layer.fill(0);
@@ -381,6 +447,7 @@ impl Costmap {
         for &(x, y) in points {
             if let Some((c, r)) = self.world_to_cell(x, y) {
                 self.set_obstacle(c, r, 1, true);
+                self.stamp(c, r, 0);
             }
         }
         self.inflate_dirty();
@@ -474,6 +541,7 @@ impl Costmap {
                 let a = s.theta + scan.angle(i) as f64;
                 if let Some((c, rr)) = self.world_to_cell(s.x + r * a.cos(), s.y + r * a.sin()) {
                     self.set_obstacle(c, rr, bit, true);
+                    self.stamp(c, rr, source);
                 }
             }
         }
@@ -777,6 +845,71 @@ mod tests {
     }
 
     /// A 360° scan (0.5° bins) whose every bin reads `r`.
+    /// The near-field memory: a source's marks that its rays cannot clear go once it has
+    /// not renewed them for `max_age`; renewed marks and other sources' marks stay.
+    #[test]
+    fn expire_forgets_only_a_sources_marks_it_has_not_renewed() {
+        let mut cm = Costmap::from_map(&room(), CostmapConfig::default()).expect("costmap");
+        let beam = |r: f32, a: f32| LaserScan {
+            stamp: 0.0,
+            angle_min: a,
+            angle_increment: 0.1,
+            range_min: 0.05,
+            range_max: 10.0,
+            ranges: vec![r],
+        };
+        let robot = Pose2::new(0.5, 0.3, 0.0);
+        let id = Pose2::IDENTITY;
+        assert_eq!(
+            cm.expire(2, 1.0).expect("no clock"),
+            0,
+            "no clock: nothing expires"
+        );
+        cm.set_clock(10.0).expect("clock");
+        cm.update_obstacles_from(2, &beam(1.0, 0.0), &robot, &id, 1.3)
+            .expect("camera, ahead");
+        cm.update_obstacles_from(2, &beam(0.8, 1.2), &robot, &id, 1.3)
+            .expect("camera, to the left");
+        cm.update_obstacles_from(0, &beam(2.0, 0.0), &robot, &id, 0.0)
+            .expect("lidar");
+        let left = (0.5 + 0.8 * 1.2f64.cos(), 0.3 + 0.8 * 1.2f64.sin());
+        cm.set_clock(12.0).expect("clock");
+        // Only the mark ahead is seen again; its ray and the one to the left clear only
+        // beyond 1.3 m, so neither erases the near marks.
+        cm.update_obstacles_from(2, &beam(1.0, 0.0), &robot, &id, 1.3)
+            .expect("camera, ahead again");
+        cm.update_obstacles_from(2, &beam(f32::INFINITY, 1.2), &robot, &id, 1.3)
+            .expect("camera, nothing to the left");
+        assert_eq!(cm.cost_at(left.0, left.1), Some(LETHAL_OBSTACLE), "kept");
+        assert_eq!(
+            cm.expire(2, 3.0).expect("expire"),
+            0,
+            "all younger than 3 s"
+        );
+        cm.set_clock(14.5).expect("clock");
+        assert_eq!(
+            cm.expire(2, 3.0).expect("expire"),
+            1,
+            "the left mark is 4.5 s old"
+        );
+        assert_eq!(cm.cost_at(left.0, left.1), Some(FREE_SPACE), "forgotten");
+        assert_eq!(
+            cm.cost_at(1.5, 0.3),
+            Some(LETHAL_OBSTACLE),
+            "renewed at 12 s"
+        );
+        cm.set_clock(30.0).expect("clock");
+        assert_eq!(cm.expire(2, 3.0).expect("expire"), 1);
+        assert_eq!(
+            cm.cost_at(2.5, 0.3),
+            Some(LETHAL_OBSTACLE),
+            "the lidar's stays"
+        );
+        assert!(cm.expire(8, 1.0).is_err());
+        assert!(cm.expire(2, f64::NAN).is_err());
+        assert!(cm.set_clock(f64::INFINITY).is_err());
+    }
+
     fn ring(r: f32, range_max: f32) -> LaserScan {
         LaserScan {
             stamp: 0.0,

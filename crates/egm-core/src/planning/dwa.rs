@@ -65,8 +65,8 @@ pub struct DwaConfig {
     pub yaw_goal_tolerance: f64,
     /// Clearance kept from the raw scan points, m (about the costmap's inscribed radius).
     pub robot_radius: f64,
-    /// The robot's true radius (plus the scan mask's cell), m: no simulated pose comes
-    /// nearer to a scan point. A robot already nearer than `robot_radius` (after a
+    /// The robot's true radius (plus a margin for the scan's noise), m: no simulated pose
+    /// comes nearer to a scan point. A robot already nearer than `robot_radius` (after a
     /// localization jump, beside a corner) may drive out through that margin, and turn in
     /// place, but must end the trajectory outside it.
     pub footprint_radius: f64,
@@ -79,6 +79,12 @@ pub struct DwaConfig {
     pub rotate_to_path: Option<f64>,
     /// See `rotate_to_path`, m (0.5).
     pub rotate_lookahead: f64,
+    /// Cell size (m) of the grid on which the raw scan points are checked (0.01). A pose's
+    /// clearance is read from its cell as the distance from the cell's centre to the nearest
+    /// point less half the cell's diagonal, so it never exceeds the true distance and falls
+    /// short of it by at most that diagonal (1.4 cm here; with the costmap's 5 cm cells, as
+    /// before, the reading was up to 3.5 cm off either way).
+    pub scan_mask_resolution: f64,
 }
 
 impl Default for DwaConfig {
@@ -111,6 +117,7 @@ impl Default for DwaConfig {
             local_goal_distance: 2.0,
             rotate_to_path: None,
             rotate_lookahead: 0.5,
+            scan_mask_resolution: 0.01,
         }
     }
 }
@@ -183,6 +190,14 @@ impl DwaConfig {
             }
         }
         pos("rotate_lookahead", self.rotate_lookahead)?;
+        pos("scan_mask_resolution", self.scan_mask_resolution)?;
+        if self.scan_mask_resolution > 0.1 {
+            return Err(EgmError::invalid(
+                "scan_mask_resolution",
+                self.scan_mask_resolution,
+                "must be <= 0.1 m (the clearance is read to within its cell's diagonal)",
+            ));
+        }
         Ok(())
     }
 }
@@ -212,9 +227,9 @@ pub struct DwaCommand {
     pub valid: usize,
 }
 
-/// Raw scan points on a small grid around the robot: each cell holds the distance from
-/// its centre to the nearest point within the robot radius, so checking a simulated pose
-/// is one lookup.
+/// Raw scan points on a small grid around the robot: each cell holds a lower bound of the
+/// distance from any position in it to the nearest point (the distance from its centre less
+/// half its diagonal), within the robot radius, so checking a simulated pose is one lookup.
 #[derive(Debug, Clone, Default)]
 struct ScanMask {
     x0: f64,
@@ -234,35 +249,42 @@ impl ScanMask {
         self.cells.clear();
         self.cells.resize(self.n * self.n, f32::INFINITY);
         self.any = false;
-        let rc = (radius / res).ceil() as i64;
-        let r2 = radius * radius;
+        // A cell counts when any position in it may lie within `radius` of a point.
+        let half_diag = res * std::f64::consts::FRAC_1_SQRT_2;
+        let rc = ((radius + half_diag) / res).ceil() as i64;
+        let reach_r = radius + half_diag;
+        let r2 = reach_r * reach_r;
         let n = self.n as i64;
         for &(px, py) in points {
             if !(px.is_finite() && py.is_finite()) {
                 continue;
             }
-            if (px - center.x).abs() > reach + radius || (py - center.y).abs() > reach + radius {
+            if (px - center.x).abs() > reach + reach_r || (py - center.y).abs() > reach + reach_r {
                 continue;
             }
-            let ci = ((px - self.x0) / res).floor() as i64;
             let cj = ((py - self.y0) / res).floor() as i64;
             for dj in -rc..=rc {
                 let j = cj + dj;
                 if j < 0 || j >= n {
                     continue;
                 }
-                for di in -rc..=rc {
-                    let i = ci + di;
-                    if i < 0 || i >= n {
-                        continue;
-                    }
+                let cy = self.y0 + (j as f64 + 0.5) * res - py;
+                if cy * cy > r2 {
+                    continue;
+                }
+                // Only the columns whose centres can lie within the radius on this row.
+                let half = (r2 - cy * cy).sqrt();
+                let i0 = (((px - half - self.x0) / res) - 0.5).floor().max(0.0) as i64;
+                let i1 = (((px + half - self.x0) / res) - 0.5)
+                    .ceil()
+                    .min((n - 1) as f64) as i64;
+                for i in i0..=i1 {
                     // The cell centre within the radius of the point.
                     let cx = self.x0 + (i as f64 + 0.5) * res - px;
-                    let cy = self.y0 + (j as f64 + 0.5) * res - py;
                     let d2 = cx * cx + cy * cy;
                     if d2 <= r2 {
                         let cell = &mut self.cells[(j * n + i) as usize];
-                        *cell = cell.min(d2.sqrt() as f32);
+                        *cell = cell.min((d2.sqrt() - half_diag).max(0.0) as f32);
                         self.any = true;
                     }
                 }
@@ -442,9 +464,14 @@ impl Dwa {
         let local = &path[closest..=lg];
         let local_goal = path[lg];
 
-        let reach = c.max_vel_x.max(-c.min_vel_x) * c.sim_time + c.robot_radius + cm.resolution;
-        self.mask
-            .build(pose, reach, cm.resolution, c.robot_radius, scan_points);
+        let reach = c.max_vel_x.max(-c.min_vel_x) * c.sim_time + c.robot_radius + 0.05;
+        self.mask.build(
+            pose,
+            reach,
+            c.scan_mask_resolution,
+            c.robot_radius,
+            scan_points,
+        );
 
         if let Some(cmd) = self.rotate_onto_path(cm, pose, velocity, &path[closest..]) {
             return Ok(cmd);
@@ -701,5 +728,56 @@ fn brake(v: f64, dv: f64) -> f64 {
         0.0
     } else {
         v - dv * v.signum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The mask's reading never exceeds the true distance to the nearest point (within the
+    /// radius), and falls short of it by at most the cell's diagonal.
+    #[test]
+    fn scan_mask_reads_a_lower_bound_within_one_cell_diagonal() {
+        let center = Pose2::new(1.0, -2.0, 0.3);
+        let points: Vec<(f64, f64)> = (0..40)
+            .map(|k| {
+                let a = k as f64 * 0.61;
+                let r = 0.2 + 0.9 * ((k * 7 % 11) as f64 / 11.0);
+                (center.x + r * a.cos(), center.y + r * a.sin())
+            })
+            .collect();
+        for res in [0.01, 0.02, 0.05] {
+            let mut mask = ScanMask::default();
+            let radius = 0.31;
+            mask.build(&center, 1.2, res, radius, &points);
+            let diag = res * std::f64::consts::SQRT_2;
+            let mut checked = 0;
+            for i in 0..200 {
+                for j in 0..200 {
+                    let x = center.x - 1.0 + i as f64 * 0.01 + 0.0037;
+                    let y = center.y - 1.0 + j as f64 * 0.01 + 0.0061;
+                    let truth = points
+                        .iter()
+                        .map(|p| (p.0 - x).hypot(p.1 - y))
+                        .fold(f64::INFINITY, f64::min);
+                    let read = mask.clearance(x, y);
+                    if read.is_finite() {
+                        assert!(
+                            read <= truth + 1e-6,
+                            "res {res}: read {read} > true {truth}"
+                        );
+                    }
+                    if truth < radius {
+                        checked += 1;
+                        assert!(
+                            read >= truth - diag - 1e-6,
+                            "res {res}: read {read} < true {truth} - {diag}"
+                        );
+                    }
+                }
+            }
+            assert!(checked > 1000);
+        }
     }
 }

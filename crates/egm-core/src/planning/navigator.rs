@@ -80,6 +80,17 @@ pub struct NavigatorConfig {
     /// ... freeing only cells this far (m) from every return of that scan (0.15): AMCL's
     /// error is about 5 cm, and a pose that far off would free a wall's edge cells.
     pub static_clear_margin: f64,
+    /// The cameras' rays clear the costmap only beyond this (m) (1.3): nearer, their view
+    /// (1.0 m high, tilted 20° down, ±22.5° vertical, 0.3 m minimum depth) misses the lower
+    /// part of the band, so a camera that no longer sees a chair seat or a person's torso
+    /// beside the robot must not erase it. Applies to the cameras' own source, and to the
+    /// merged scan when no LiDAR feeds it (the cameras-only setup).
+    pub camera_clear_from: f64,
+    /// ... and what the cameras marked and have not seen again for this long (s) is
+    /// forgotten (4.0): the near-field memory, which otherwise keeps a walker's trail
+    /// beside the robot until the cameras look at it from `camera_clear_from` out. `None` =
+    /// the marks stay until a ray clears them.
+    pub camera_memory: Option<f64>,
 }
 
 impl Default for NavigatorConfig {
@@ -102,6 +113,8 @@ impl Default for NavigatorConfig {
             low_clear_from: 1.3,
             static_clear_from: Some(3.1),
             static_clear_margin: 0.15,
+            camera_clear_from: 1.3,
+            camera_memory: Some(4.0),
         }
     }
 }
@@ -142,6 +155,10 @@ impl NavigatorConfig {
             pos("static_clear_from", v)?;
         }
         nonneg("static_clear_margin", self.static_clear_margin)?;
+        nonneg("camera_clear_from", self.camera_clear_from)?;
+        if let Some(v) = self.camera_memory {
+            nonneg("camera_memory", v)?;
+        }
         Ok(())
     }
 }
@@ -160,6 +177,9 @@ pub struct NavScans<'a> {
     /// The camera scan masked to the bearings where the image spans the robot's height:
     /// frees saved-map cells (with `static_clear_from`).
     pub full_view: Option<&'a LaserScan>,
+    /// `main` holds only the cameras' returns (no LiDAR): it clears as a camera does
+    /// (`camera_clear_from`, `camera_memory`).
+    pub main_from_cameras: bool,
 }
 
 impl<'a> NavScans<'a> {
@@ -171,6 +191,7 @@ impl<'a> NavScans<'a> {
             cameras: views.cameras().filter(|_| views.has_lidar()),
             low: views.low(),
             full_view: views.full_view(),
+            main_from_cameras: !views.has_lidar() && views.cameras().is_some(),
         }
     }
 
@@ -181,6 +202,7 @@ impl<'a> NavScans<'a> {
             cameras: None,
             low: None,
             full_view: None,
+            main_from_cameras: false,
         }
     }
 }
@@ -379,7 +401,7 @@ impl Navigator {
             return Ok(stop(done));
         }
         let clock = ThreadClock::start();
-        self.update_costmap(pose, scans)?;
+        self.update_costmap(pose, scans, now)?;
         let t1 = clock.elapsed();
         self.update_plan(pose, goal, now)?;
         let t2 = clock.elapsed();
@@ -391,12 +413,27 @@ impl Navigator {
         cmd
     }
 
-    fn update_costmap(&mut self, pose: &Pose2, scans: &NavScans<'_>) -> Result<()> {
+    fn update_costmap(&mut self, pose: &Pose2, scans: &NavScans<'_>, now: f64) -> Result<()> {
         let base = Pose2::IDENTITY;
+        let cfg = &self.config;
         let cm = &mut self.costmap;
-        cm.update_obstacles_from(0, scans.main, pose, &base, 0.0)?;
+        cm.set_clock(now)?;
+        let main_from = if scans.main_from_cameras {
+            cfg.camera_clear_from
+        } else {
+            0.0
+        };
+        cm.update_obstacles_from(0, scans.main, pose, &base, main_from)?;
         if let Some(cams) = scans.cameras {
-            cm.update_obstacles_from(2, cams, pose, &base, 0.0)?;
+            cm.update_obstacles_from(2, cams, pose, &base, cfg.camera_clear_from)?;
+        }
+        if let Some(age) = cfg.camera_memory {
+            if scans.cameras.is_some() {
+                cm.expire(2, age)?;
+            }
+            if scans.main_from_cameras {
+                cm.expire(0, age)?;
+            }
         }
         if let (Some(full), Some(from)) = (scans.full_view, self.config.static_clear_from) {
             self.stats.static_freed +=
