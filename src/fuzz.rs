@@ -62,6 +62,23 @@ fn run_carmen(b: &[u8]) -> Outcome {
     outcome(a)
 }
 
+/// The streaming door: the raw bytes (NUL, invalid UTF-8, gzip magic and all) as a file,
+/// read line by line by `read_carmen`.
+fn run_carmen_file(b: &[u8]) -> Outcome {
+    use egm_core::io::carmen::{read_carmen, CarmenOptions};
+    let p = std::env::temp_dir().join(format!(
+        "egm-fuzz-{}-{:?}.clf",
+        std::process::id(),
+        std::thread::current().id()
+    ));
+    if std::fs::write(&p, b).is_err() {
+        return Outcome::Rejected;
+    }
+    let r = read_carmen(&p, &CarmenOptions::default());
+    std::fs::remove_file(&p).ok();
+    outcome(r)
+}
+
 fn run_relations(b: &[u8]) -> Outcome {
     outcome(egm_core::io::relations::parse_relations(
         &text(b),
@@ -207,6 +224,13 @@ z = [0.0, 1.0]
 /// The targets with their built-in seeds, plus the first lines of the files of
 /// `extra_dir` that fit a target (by extension: .clf/.log, .relations, .tum, .kitti,
 /// .toml, .yaml) — e.g. the real datasets and the repository's scenarios.
+fn gzipped(b: &[u8]) -> Vec<u8> {
+    use std::io::Write;
+    let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+    let _ = gz.write_all(b);
+    gz.finish().unwrap_or_default()
+}
+
 pub fn targets(extra: &[PathBuf]) -> Vec<Target> {
     let head = |p: &Path, lines: usize| -> Option<Vec<u8>> {
         let t = egm_core::io::read_text(p).ok()?;
@@ -237,6 +261,14 @@ pub fn targets(extra: &[PathBuf]) -> Vec<Target> {
             name: "carmen",
             seeds: with(vec![carmen_seed()], by_ext(&["clf", "log"], 12)),
             run: run_carmen,
+        },
+        Target {
+            name: "carmen-file",
+            seeds: with(
+                vec![carmen_seed(), gzipped(&carmen_seed())],
+                by_ext(&["clf", "log"], 12),
+            ),
+            run: run_carmen_file,
         },
         Target {
             name: "relations",
