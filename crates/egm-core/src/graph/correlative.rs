@@ -135,8 +135,10 @@ mod tests {
         let g = grid_of(&pts);
         // 12 cm and 9° off: the gradient matcher does not reach this from the guess.
         let guess = Pose2::new(0.12, -0.08, 9f64.to_radians());
+        // (The search alone: the default motion prior would weigh against a 9° offset.)
         let cfg = CorrelativeConfig {
             linear_window: 0.2,
+            rotation_delta_cost_weight: 0.1,
             ..Default::default()
         };
         let m = correlative_match(&g, &pts, guess, &cfg).expect("points");
