@@ -91,7 +91,10 @@ class LaserScan:
 class LaserLog:
     @staticmethod
     def read_carmen(
-        path: str | Path, range_max: float | None = None, fov_deg: float = 180.0
+        path: str | Path,
+        range_max: float | None = None,
+        fov_deg: float = 180.0,
+        memory_limit_mib: float = 4096.0,
     ) -> LaserLog: ...
     @staticmethod
     def from_arrays(
@@ -293,7 +296,9 @@ class Recovery:
 
 class World:
     @staticmethod
-    def from_file(path: str | Path, setup: str = "AS", seed: int = 0) -> World: ...
+    def from_file(
+        path: str | Path, setup: str = "AS", seed: int = 0, config: _Config | None = None
+    ) -> World: ...
     def step(self, v: float, w: float, dt: float) -> None: ...
     def read_sensors(self) -> list[dict[str, object]]: ...
     @property

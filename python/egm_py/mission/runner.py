@@ -35,10 +35,24 @@ class Mission:
         self.dt = 1.0 / config.control_rate
         self.map_yaml: Path | None = None
         self.slam_map = None
+        self._kidnap_shift: Pose2 | None = None
 
     # ----- helpers -----
     def _world(self, seed: int) -> World:
-        return World.from_file(str(scenario_path(self.cfg.scenario)), self.cfg.setup, seed)
+        path = str(scenario_path(self.cfg.scenario))
+        return World.from_file(path, self.cfg.setup, seed, config=self.cfg.world_config)
+
+    def _slam_odom(self, world: World) -> tuple[float, float, float]:
+        """The odometry SLAM receives: the world's, displaced by `cfg.kidnap` (in the robot
+        frame at the kidnap's time) from that time on; the increments after it are the
+        world's."""
+        k = self.cfg.kidnap
+        if k is None or world.time < k[0]:
+            return world.odom_pose
+        odom = Pose2(*world.odom_pose)
+        if self._kidnap_shift is None:
+            self._kidnap_shift = odom * Pose2(k[1], k[2], k[3]) * odom.inverse()
+        return (self._kidnap_shift * odom).to_tuple()
 
     def _band(self, world: World) -> tuple[float, float]:
         if self.cfg.height_band is not None:
@@ -53,10 +67,15 @@ class Mission:
         """The Rust navigator (costmap on `grid`, A*, DWA, recovery, goal policy) with the
         mission's settings. `clear_static`: the static layer is a saved map, which the
         cameras may correct (`static_clear_from`)."""
+        return Navigator(grid, res, origin, self.navigator_config(world, clear_static))
+
+    def navigator_config(self, world: World, clear_static: bool) -> dict:
+        """The `NavigatorConfig` (as a dict) of the mission's navigator; a subclass may
+        change it (scripts/nav_seeds.py sweeps margins this way)."""
         cfg = self.cfg
         r = world.robot_size[0]
         limits = world.robot_limits
-        config = {
+        return {
             "costmap": self._costmap_config(r),
             # A person standing on the waypoint makes the goal cell inscribed: plan to the
             # free cell nearest the goal within this distance (m; navfn's
@@ -70,10 +89,13 @@ class Mission:
                 "sim_period": self.dt,
                 "xy_goal_tolerance": min(0.15, cfg.goal_tolerance),
                 "yaw_goal_tolerance": math.pi,  # waypoints have no heading
-                # The raw scan check: keep 4 cm beyond the footprint; a robot found inside
-                # that margin (a localization jump beside a corner) may drive out of it,
-                # never nearer than 1 cm (the mask's cells).
-                "robot_radius": r + 0.04,
+                # The raw scan check: keep the costmap's inscribed radius (3 cm beyond the
+                # footprint) from every return, read on 1 cm cells as a lower bound of the
+                # true distance (on the costmap's 5 cm cells, as before, it was up to 3.5 cm
+                # off either way and needed 4 cm); a robot found inside that margin (a
+                # localization jump beside a corner) may drive out of it, never nearer
+                # than 1 cm.
+                "robot_radius": r + 0.03,
                 "footprint_radius": r + 0.01,
                 # Turn on the spot onto a path that starts behind or beside the robot
                 # (after a waypoint, a wait or a recovery) instead of driving a loop.
@@ -87,7 +109,6 @@ class Mission:
             "static_clear_from": cfg.static_clear_from if clear_static else None,
             "static_clear_margin": cfg.static_clear_margin,
         }
-        return Navigator(grid, res, origin, config)
 
     @staticmethod
     def _costmap_config(robot_radius: float) -> dict:
@@ -224,10 +245,12 @@ class Mission:
         world = self._world(cfg.seed)
         grid, res, origin = world.occupancy(resolution=0.05)
         nav = self._navigator(world, grid, res, origin, clear_static=False)
-        over = {"map_visit_limit": cfg.map_visit_limit}
+        # The graph back end has no visit limit (its submaps keep probabilities).
+        over = {} if cfg.mapper == "graph" else {"map_visit_limit": cfg.map_visit_limit}
         if cfg.setup == "LRFB_C":
             # Camera-only: a no-return bin means "nothing within the camera's range".
             over["no_return_range"] = cfg.camera_range
+        over.update(cfg.slam_config or {})
         slam = Slam(cfg.mapper, over, particles=cfg.particles, seed=cfg.seed)
         cpu = dict.fromkeys(MODULES, 0.0)
         # SLAM's frame starts at its first pose; the map is anchored at the known home pose
@@ -236,7 +259,7 @@ class Mission:
 
         def update(world, scan, now, seg):
             t = time.process_time()
-            if slam.update(world.odom_pose, scan):
+            if slam.update(self._slam_odom(world), scan):
                 bx, by, _ = home * slam.best_pose
                 tx, ty, _ = world.true_pose
                 seg._err.append(math.hypot(bx - tx, by - ty))

@@ -2,10 +2,11 @@
 //! obstacle layer from live scans (marking endpoints, clearing along the ray), and an
 //! inflation layer around every lethal cell. Cost values are costmap_2d's.
 
+use crate::check;
 use crate::error::{EgmError, Result};
 use crate::geometry::{normalize_angle, Pose2};
-use crate::grid::OccupancyMap;
-use crate::localization::distance_transform::DistanceTransform;
+use crate::grid::DistanceTransform;
+use crate::grid::{GridGeometry, OccupancyMap, Ray};
 use crate::scan::LaserScan;
 use serde::{Deserialize, Serialize};
 
@@ -61,14 +62,7 @@ impl Default for CostmapConfig {
 
 impl CostmapConfig {
     pub fn validate(&self) -> Result<()> {
-        let pos = |name: &str, v: f64| -> Result<()> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(EgmError::invalid(name, v, "must be finite and > 0"))
-            }
-        };
-        pos("robot_radius", self.robot_radius)?;
+        check::positive("robot_radius", self.robot_radius)?;
         if !(self.inflation_radius.is_finite() && self.inflation_radius >= self.robot_radius) {
             return Err(EgmError::invalid(
                 "inflation_radius",
@@ -76,13 +70,7 @@ impl CostmapConfig {
                 format!("must be finite and >= robot_radius ({})", self.robot_radius),
             ));
         }
-        if !(self.cost_scaling_factor.is_finite() && self.cost_scaling_factor >= 0.0) {
-            return Err(EgmError::invalid(
-                "cost_scaling_factor",
-                self.cost_scaling_factor,
-                "must be finite and >= 0",
-            ));
-        }
+        check::non_negative("cost_scaling_factor", self.cost_scaling_factor)?;
         if !(self.occupied_thresh > 0.0 && self.occupied_thresh <= 1.0) {
             return Err(EgmError::invalid(
                 "occupied_thresh",
@@ -90,8 +78,8 @@ impl CostmapConfig {
                 "must be in (0, 1]",
             ));
         }
-        pos("obstacle_range", self.obstacle_range)?;
-        pos("raytrace_range", self.raytrace_range)?;
+        check::positive("obstacle_range", self.obstacle_range)?;
+        check::positive("raytrace_range", self.raytrace_range)?;
         Ok(())
     }
 }
@@ -126,21 +114,18 @@ pub struct Costmap {
     win_sq: Vec<f32>,
     #[cfg(test)]
     windowed_runs: usize,
-    cos_o: f64,
-    sin_o: f64,
+    geometry: GridGeometry,
+    /// The time stamped on marks ([`Self::set_clock`]).
+    clock: f64,
+    /// Per cell and source, when it last marked the cell (empty until a clock is set).
+    stamps: Vec<f32>,
 }
 
 impl Costmap {
     /// Builds the static layer from `map` and inflates it.
     pub fn from_map(map: &OccupancyMap, cfg: CostmapConfig) -> Result<Self> {
         cfg.validate()?;
-        if map.data.len() != map.width * map.height {
-            return Err(EgmError::ShapeMismatch {
-                what: "map.data".into(),
-                expected: map.width * map.height,
-                got: map.data.len(),
-            });
-        }
+        let geometry = map.checked_geometry()?;
         let static_layer = map
             .data
             .iter()
@@ -159,7 +144,6 @@ impl Costmap {
             })
             .collect();
         let n = map.width * map.height;
-        let (sin_o, cos_o) = map.origin.theta.sin_cos();
         let mut cm = Costmap {
             width: map.width,
             height: map.height,
@@ -177,8 +161,9 @@ impl Costmap {
             win_sq: Vec::new(),
             #[cfg(test)]
             windowed_runs: 0,
-            cos_o,
-            sin_o,
+            geometry,
+            clock: 0.0,
+            stamps: Vec::new(),
             cfg,
         };
         cm.build_lut();
@@ -323,35 +308,27 @@ impl Costmap {
         self.win_sq = sq;
     }
 
+    /// Where the costmap lies in `map`.
+    pub fn geometry(&self) -> &GridGeometry {
+        &self.geometry
+    }
+
     /// Cell of the map point (x, y), if inside.
     #[inline]
     pub fn world_to_cell(&self, x: f64, y: f64) -> Option<(usize, usize)> {
-        let (lx, ly) = self.world_to_grid(x, y);
-        if lx >= 0.0 && ly >= 0.0 && lx < self.width as f64 && ly < self.height as f64 {
-            Some((lx as usize, ly as usize))
-        } else {
-            None
-        }
+        self.geometry.world_to_cell(x, y)
     }
 
     /// Continuous grid coordinates (cells) of a map point.
     #[inline]
     fn world_to_grid(&self, x: f64, y: f64) -> (f64, f64) {
-        let dx = x - self.origin.x;
-        let dy = y - self.origin.y;
-        (
-            (self.cos_o * dx + self.sin_o * dy) / self.resolution,
-            (-self.sin_o * dx + self.cos_o * dy) / self.resolution,
-        )
+        self.geometry.world_to_grid(x, y)
     }
 
     /// Map point at the centre of cell (col, row).
     #[inline]
     pub fn cell_to_world(&self, col: usize, row: usize) -> (f64, f64) {
-        self.origin.transform_point(
-            (col as f64 + 0.5) * self.resolution,
-            (row as f64 + 0.5) * self.resolution,
-        )
+        self.geometry.cell_to_world(col, row)
     }
 
     #[inline]
@@ -370,6 +347,66 @@ impl Costmap {
         &self.master
     }
 
+    /// The time (s) stamped on the marks from now on, for [`Self::expire`]. Marks made
+    /// before the first call count as made at that time.
+    pub fn set_clock(&mut self, now: f64) -> Result<()> {
+        if !now.is_finite() {
+            return Err(EgmError::invalid("costmap clock", now, "must be finite"));
+        }
+        if self.stamps.is_empty() {
+            self.stamps = vec![now as f32; self.width * self.height * OBSTACLE_SOURCES];
+        }
+        self.clock = now;
+        Ok(())
+    }
+
+    #[inline]
+    fn stamp(&mut self, col: usize, row: usize, source: usize) {
+        if !self.stamps.is_empty() {
+            self.stamps[(row * self.width + col) * OBSTACLE_SOURCES + source] = self.clock as f32;
+        }
+    }
+
+    /// Forgets the marks of `source` that it has not renewed for more than `max_age` (s)
+    /// by the clock ([`Self::set_clock`]; without one nothing expires), and re-inflates.
+    /// For a source whose rays cannot clear all it marked (a camera that no longer sees
+    /// an obstacle beside or under it): what it saw stays for `max_age`, then goes. Returns
+    /// the number of cells forgotten.
+    pub fn expire(&mut self, source: usize, max_age: f64) -> Result<usize> {
+        if source >= OBSTACLE_SOURCES {
+            return Err(EgmError::invalid(
+                "costmap observation source",
+                source,
+                format!("must be < {OBSTACLE_SOURCES}"),
+            ));
+        }
+        if !(max_age.is_finite() && max_age >= 0.0) {
+            return Err(EgmError::invalid(
+                "costmap max_age",
+                max_age,
+                "must be finite and >= 0",
+            ));
+        }
+        if self.stamps.is_empty() {
+            return Ok(0);
+        }
+        let bit = 1u8 << source;
+        let oldest = (self.clock - max_age) as f32;
+        let mut n = 0;
+        for i in 0..self.width * self.height {
+            if self.obstacle_layer[i] & bit != 0
+                && self.stamps[i * OBSTACLE_SOURCES + source] < oldest
+            {
+                self.set_obstacle(i % self.width, i / self.width, bit, false);
+                n += 1;
+            }
+        }
+        if n > 0 {
+            self.inflate_dirty();
+        }
+        Ok(n)
+    }
+
     /// Forgets every obstacle seen by scans (the "clear costmap" recovery).
     pub fn clear_obstacles(&mut self) {
         self.obstacle_layer.fill(0);
@@ -381,6 +418,7 @@ impl Costmap {
         for &(x, y) in points {
             if let Some((c, r)) = self.world_to_cell(x, y) {
                 self.set_obstacle(c, r, 1, true);
+                self.stamp(c, r, 0);
             }
         }
         self.inflate_dirty();
@@ -474,6 +512,7 @@ impl Costmap {
                 let a = s.theta + scan.angle(i) as f64;
                 if let Some((c, rr)) = self.world_to_cell(s.x + r * a.cos(), s.y + r * a.sin()) {
                     self.set_obstacle(c, rr, bit, true);
+                    self.stamp(c, rr, source);
                 }
             }
         }
@@ -590,21 +629,18 @@ impl Costmap {
         Ok(freed)
     }
 
-    /// Bresenham from grid point 0 to 1, clearing the obstacle layer; stops at the map edge.
+    /// Clears the obstacle layer along the ray from grid point 0 to 1; stops at the map edge.
     fn clear_ray(&mut self, gx0: f64, gy0: f64, gx1: f64, gy1: f64, skip_last: bool, bit: u8) {
-        let (mut x, mut y) = (gx0.floor() as i64, gy0.floor() as i64);
-        let (x1, y1) = (gx1.floor() as i64, gy1.floor() as i64);
-        let dx = (x1 - x).abs();
-        let dy = -(y1 - y).abs();
-        let sx = if x < x1 { 1 } else { -1 };
-        let sy = if y < y1 { 1 } else { -1 };
-        let mut err = dx + dy;
+        let ray = Ray::new(
+            gx0.floor() as i64,
+            gy0.floor() as i64,
+            gx1.floor() as i64,
+            gy1.floor() as i64,
+            !skip_last,
+        );
+        let (sx, sy) = (ray.sx, ray.sy);
         let (w, h) = (self.width as i64, self.height as i64);
-        loop {
-            let last = x == x1 && y == y1;
-            if last && skip_last {
-                break;
-            }
+        for (x, y) in ray {
             if x >= 0 && y >= 0 && x < w && y < h {
                 self.set_obstacle(x as usize, y as usize, bit, false);
             } else if (sx > 0 && x >= w)
@@ -613,18 +649,6 @@ impl Costmap {
                 || (sy < 0 && y < 0)
             {
                 break; // left the map moving away from it
-            }
-            if last {
-                break;
-            }
-            let e2 = 2 * err;
-            if e2 >= dy {
-                err += dy;
-                x += sx;
-            }
-            if e2 <= dx {
-                err += dx;
-                y += sy;
             }
         }
     }
@@ -777,6 +801,71 @@ mod tests {
     }
 
     /// A 360° scan (0.5° bins) whose every bin reads `r`.
+    /// The near-field memory: a source's marks that its rays cannot clear go once it has
+    /// not renewed them for `max_age`; renewed marks and other sources' marks stay.
+    #[test]
+    fn expire_forgets_only_a_sources_marks_it_has_not_renewed() {
+        let mut cm = Costmap::from_map(&room(), CostmapConfig::default()).expect("costmap");
+        let beam = |r: f32, a: f32| LaserScan {
+            stamp: 0.0,
+            angle_min: a,
+            angle_increment: 0.1,
+            range_min: 0.05,
+            range_max: 10.0,
+            ranges: vec![r],
+        };
+        let robot = Pose2::new(0.5, 0.3, 0.0);
+        let id = Pose2::IDENTITY;
+        assert_eq!(
+            cm.expire(2, 1.0).expect("no clock"),
+            0,
+            "no clock: nothing expires"
+        );
+        cm.set_clock(10.0).expect("clock");
+        cm.update_obstacles_from(2, &beam(1.0, 0.0), &robot, &id, 1.3)
+            .expect("camera, ahead");
+        cm.update_obstacles_from(2, &beam(0.8, 1.2), &robot, &id, 1.3)
+            .expect("camera, to the left");
+        cm.update_obstacles_from(0, &beam(2.0, 0.0), &robot, &id, 0.0)
+            .expect("lidar");
+        let left = (0.5 + 0.8 * 1.2f64.cos(), 0.3 + 0.8 * 1.2f64.sin());
+        cm.set_clock(12.0).expect("clock");
+        // Only the mark ahead is seen again; its ray and the one to the left clear only
+        // beyond 1.3 m, so neither erases the near marks.
+        cm.update_obstacles_from(2, &beam(1.0, 0.0), &robot, &id, 1.3)
+            .expect("camera, ahead again");
+        cm.update_obstacles_from(2, &beam(f32::INFINITY, 1.2), &robot, &id, 1.3)
+            .expect("camera, nothing to the left");
+        assert_eq!(cm.cost_at(left.0, left.1), Some(LETHAL_OBSTACLE), "kept");
+        assert_eq!(
+            cm.expire(2, 3.0).expect("expire"),
+            0,
+            "all younger than 3 s"
+        );
+        cm.set_clock(14.5).expect("clock");
+        assert_eq!(
+            cm.expire(2, 3.0).expect("expire"),
+            1,
+            "the left mark is 4.5 s old"
+        );
+        assert_eq!(cm.cost_at(left.0, left.1), Some(FREE_SPACE), "forgotten");
+        assert_eq!(
+            cm.cost_at(1.5, 0.3),
+            Some(LETHAL_OBSTACLE),
+            "renewed at 12 s"
+        );
+        cm.set_clock(30.0).expect("clock");
+        assert_eq!(cm.expire(2, 3.0).expect("expire"), 1);
+        assert_eq!(
+            cm.cost_at(2.5, 0.3),
+            Some(LETHAL_OBSTACLE),
+            "the lidar's stays"
+        );
+        assert!(cm.expire(8, 1.0).is_err());
+        assert!(cm.expire(2, f64::NAN).is_err());
+        assert!(cm.set_clock(f64::INFINITY).is_err());
+    }
+
     fn ring(r: f32, range_max: f32) -> LaserScan {
         LaserScan {
             stamp: 0.0,
