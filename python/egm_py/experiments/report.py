@@ -111,7 +111,13 @@ def report_lines(by_exp: dict[str, list[dict]], out: Path) -> list[str]:
                 f"{what[n]} (`egm experiment {n} --seeds 10 --out R`, then the report)"
                 for n in missing
             )
-            + ".",
+            + "."
+            + (
+                " The last full 10-seed run of Tables 1–4, from before issue 18's navigation"
+                " changes, is kept in [paper-previous.md](paper-previous.md)."
+                if {"setups", "environments"} & set(missing)
+                else ""
+            ),
             "",
         ]
     failed = [e for rows in by_exp.values() for e in errors(rows)]
