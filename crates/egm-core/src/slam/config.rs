@@ -4,6 +4,7 @@
 use super::motion::MotionModel;
 use super::plausibility::OdometryBounds;
 use super::resampling::ResamplingScheme;
+use crate::check;
 use crate::error::{EgmError, Result};
 use crate::matching::MatcherConfig;
 use serde::{Deserialize, Serialize};
@@ -56,6 +57,18 @@ impl Default for JitterConfig {
     }
 }
 
+/// Where the particles start: Gaussian around the start pose with these standard
+/// deviations (the paper's Table 5 starts its 1000 particles "initialised randomly").
+/// Zero (the default) puts them all at the start pose, as GMapping does.
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+#[serde(default)]
+pub struct InitialSpread {
+    /// Position (m, each axis).
+    pub sigma_xy: f64,
+    /// Heading (rad).
+    pub sigma_theta: f64,
+}
+
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(default)]
 pub struct SlamConfig {
@@ -90,6 +103,8 @@ pub struct SlamConfig {
     pub obs_gain_particles: Option<usize>,
     pub resampling: ResamplingConfig,
     pub jitter: JitterConfig,
+    /// The particles' spread at the start (see [`InitialSpread`]).
+    pub initial_spread: InitialSpread,
     /// Poses between two updates are blended from both neighbouring corrected poses
     /// (offline smoothing of the output trajectory); else chained from the previous one.
     pub interpolate_trajectory: bool,
@@ -136,6 +151,7 @@ impl Default for SlamConfig {
             obs_gain_particles: None,
             resampling: ResamplingConfig::default(),
             jitter: JitterConfig::default(),
+            initial_spread: InitialSpread::default(),
             interpolate_trajectory: true,
             match_every_scan: false,
             seed: 0,
@@ -189,13 +205,6 @@ impl SlamConfig {
     }
 
     pub fn validate(&self) -> Result<()> {
-        let pos = |name: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(EgmError::invalid(name, v, "must be finite and > 0"))
-            }
-        };
         if self.particles == 0 || self.particles > 1_000_000 {
             return Err(EgmError::invalid(
                 "particles",
@@ -203,7 +212,7 @@ impl SlamConfig {
                 "must be between 1 and 1000000",
             ));
         }
-        pos("resolution", self.resolution)?;
+        check::positive("resolution", self.resolution)?;
         if self.resolution < MIN_RESOLUTION {
             return Err(EgmError::invalid(
                 "resolution",
@@ -211,7 +220,7 @@ impl SlamConfig {
                 format!("must be >= {MIN_RESOLUTION} m"),
             ));
         }
-        pos("usable_range", self.usable_range)?;
+        check::positive("usable_range", self.usable_range)?;
         if self.usable_range > MAX_USABLE_RANGE {
             return Err(EgmError::invalid(
                 "usable_range",
@@ -219,7 +228,7 @@ impl SlamConfig {
                 format!("must be <= {MAX_USABLE_RANGE} m"),
             ));
         }
-        pos("memory_limit_mib", self.memory_limit_mib)?;
+        check::positive("memory_limit_mib", self.memory_limit_mib)?;
         self.odometry_bounds.validate()?;
         let need = self.memory_estimate();
         let limit = self.memory_limit_mib * MIB;
@@ -240,7 +249,7 @@ impl SlamConfig {
                 ),
             ));
         }
-        pos("obs_gain", self.obs_gain)?;
+        check::positive("obs_gain", self.obs_gain)?;
         if self.obs_gain_particles == Some(0) {
             return Err(EgmError::invalid(
                 "obs_gain_particles",
@@ -293,6 +302,17 @@ impl SlamConfig {
                 self.jitter.sigma_xy,
                 "sigmas must be >= 0",
             ));
+        }
+        for (name, v) in [
+            ("initial_spread.sigma_xy", self.initial_spread.sigma_xy),
+            (
+                "initial_spread.sigma_theta",
+                self.initial_spread.sigma_theta,
+            ),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(EgmError::invalid(name, v, "must be finite and >= 0"));
+            }
         }
         Ok(())
     }
