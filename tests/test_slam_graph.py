@@ -25,9 +25,18 @@ def test_graph_has_the_filters_methods_on_the_synthetic_drive():
     assert slam.particles.shape == (1, 4) and slam.particles[0, 3] == 1.0
     traj = slam.trajectory()
     assert traj.shape == (600, 4) and np.allclose(traj[:, 0], log.stamps[:600])
-    # The graph's frame starts at the first scan; truth starts at (0.5, 0.5, 0).
-    err = np.hypot(traj[:, 1] + 0.5 - truth[:600, 1], traj[:, 2] + 0.5 - truth[:600, 2])
+    # The graph's frame starts at the first scan; truth starts at (0.5, 0.5, 0). The error
+    # is the trajectory's after a rigid (SE(2)) alignment, as ATE is defined and as
+    # tests/graph_synthetic.rs measures it; the alignment itself stays small (the first
+    # scans' heading, about 1 degree, sets the frame).
+    est, ref = traj[:, 1:3], truth[:600, 1:3]
+    a, b = est - est.mean(0), ref - ref.mean(0)
+    u, _, vt = np.linalg.svd(a.T @ b)
+    rot = (u @ vt).T
+    err = np.hypot(*((rot @ a.T).T - b).T)
     assert err.max() < 0.1, err.max()
+    assert abs(np.degrees(np.arctan2(rot[1, 0], rot[0, 0]))) < 2.0
+    assert np.hypot(*(est.mean(0) + 0.5 - ref.mean(0))) < 0.3
     grid, res, origin = slam.map()
     assert res == 0.05 and (grid == 1).any() and (grid == 0).any() and (grid == -1).any()
     hits, visits, res2, origin2 = slam.map_counts()
