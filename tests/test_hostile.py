@@ -298,6 +298,23 @@ def mcap_log(tmp_path_factory) -> Path:
     return path
 
 
+def test_a_readers_own_value_error_is_named_with_the_bag(tmp_path, monkeypatch):
+    """A damaged bag makes the reader raise ValueErrors of its own (a UnicodeDecodeError
+    in a header string, found by scripts/fuzz_bags.py): the error names the file."""
+    from egm_py import logs
+
+    bag = tmp_path / "damaged.bag"
+    bag.write_bytes(b"#ROSBAG V2.0\n" + bytes(64))
+
+    def damaged(path, topics):
+        raise UnicodeDecodeError("utf-8", b"\x80", 0, 1, "invalid start byte")
+        yield  # pragma: no cover
+
+    monkeypatch.setattr(logs, "_rosbags_messages", damaged)
+    with pytest.raises(ValueError, match=r"damaged.bag: cannot read the bag \(UnicodeDecodeError"):
+        logs.read_bag(bag)
+
+
 def test_a_topic_of_the_wrong_type_is_named(tmp_path, mcap_log):
     p = run_cli("slam", mcap_log, "--odom-topic", "/scan", "--out", tmp_path / "o")
     assert_one_line_error(p, "slam", "both '/scan'")

@@ -155,8 +155,15 @@ def read_bag(
         else:
             messages = _rosbags_messages(path, (scan_topic, odom_topic))
         return _pair_scans(path, messages, scan_topic, odom_topic, beam_layout)
-    except (ValueError, OSError, ImportError):
+    except (OSError, ImportError):
         raise
+    except ValueError as e:
+        if str(path) in str(e):
+            raise  # ours: it names the bag already
+        raise ValueError(
+            f"{path}: cannot read the bag ({type(e).__name__}: {' '.join(str(e).split())})"
+            " - truncated, damaged or of an unsupported version?"
+        ) from e
     except MemoryError:
         raise ValueError(
             f"{path}: cannot read the bag (a length field asks for more memory than there"
