@@ -108,9 +108,10 @@ def _corrupt(i, odom, stamp):
     return odom, stamp
 
 
-def test_a_corrupt_odometry_reading_is_skipped_counted_and_never_mapped(tmp_path):
+@pytest.mark.parametrize("preset", ["egm", "graph"])
+def test_a_corrupt_odometry_reading_is_skipped_counted_and_never_mapped(tmp_path, preset):
     log = write_carmen(tmp_path / "corrupt.clf", edit=_corrupt)
-    p = run_cli("slam", log, "--out", tmp_path / "out", "--particles", 5)
+    p = run_cli("slam", log, "--out", tmp_path / "out", "--particles", 5, "--preset", preset)
     assert p.returncode == 0, p.stderr
     assert "2 scans not mapped for an implausible odometry jump" in p.stderr
     run = json.loads((tmp_path / "out" / "run.json").read_text())

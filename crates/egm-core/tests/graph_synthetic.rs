@@ -144,6 +144,52 @@ fn bad_input_is_an_error_not_a_panic() {
 }
 
 #[test]
+fn an_implausible_odometry_reading_is_skipped_and_reported_never_mapped() {
+    let Drive { odom, scans, .. } = drive(2);
+    let n = 300;
+    let cfg = GraphConfig::preset("graph").expect("preset");
+    let clean = run_graph(cfg.clone(), &odom[..n], &scans[..n]);
+    // One corrupt field: scan 150's odometry x a kilometre away.
+    let mut bad = odom[..n].to_vec();
+    bad[150].x += 1000.0;
+    let g = run_graph(cfg.clone(), &bad, &scans[..n]);
+    let r = g.input_report();
+    assert_eq!(r.odometry_jumps_total, 1, "{r:?}");
+    assert_eq!(r.odometry_jumps[0].scan_index, 150);
+    assert_eq!(r.odometry_jumps[0].action, "skipped");
+    let (m, c) = (g.map(), clean.map());
+    assert!(
+        m.width * m.height <= 2 * c.width * c.height,
+        "the map grew to the jump"
+    );
+    let (t, tc) = (g.trajectory(), clean.trajectory());
+    assert_eq!(t.len(), n);
+    let worst = t
+        .iter()
+        .zip(&tc)
+        .map(|(a, b)| (a.pose.x - b.pose.x).hypot(a.pose.y - b.pose.y))
+        .fold(0.0, f64::max);
+    assert!(
+        worst < 0.2,
+        "one skipped scan moved the trajectory {worst} m"
+    );
+    // With on_violation = error the scan is named.
+    let mut strict = cfg;
+    strict.odometry_bounds.on_violation = egm_core::slam::OnImplausible::Error;
+    let mut g = GraphSlam::new(strict).expect("config");
+    let mut err = None;
+    for (i, (o, s)) in bad.iter().zip(&scans[..n]).enumerate() {
+        if let Err(e) = g.process(*o, s, &Pose2::IDENTITY) {
+            err = Some((i, e.to_string()));
+            break;
+        }
+    }
+    let (i, msg) = err.expect("an error");
+    assert_eq!(i, 150);
+    assert!(msg.contains("150"), "{msg}");
+}
+
+#[test]
 fn bad_config_values_are_named_errors() {
     for (json, field) in [
         (r#"{"resolution": 0}"#, "resolution"),

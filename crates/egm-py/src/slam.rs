@@ -254,11 +254,11 @@ impl Backend {
         }
     }
 
-    /// What the filter noticed about its inputs (the graph back end checks none yet).
+    /// What the back end noticed about its inputs (stamps, odometry jumps).
     fn input_report(&self) -> egm_core::slam::InputReport {
         match self {
             Backend::Rbpf(s) => s.input_report().clone(),
-            Backend::Graph(_) => Default::default(),
+            Backend::Graph(g) => g.input_report().clone(),
         }
     }
 

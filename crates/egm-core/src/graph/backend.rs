@@ -19,6 +19,7 @@ use crate::grid::{OccupancyMap, SlamGrid};
 use crate::io::tum::StampedPose;
 use crate::matching::PreparedScan;
 use crate::scan::LaserScan;
+use crate::slam::{InputReport, OnImplausible, SkippedScan};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -88,6 +89,12 @@ pub struct GraphSlam {
     nodes: Vec<Node>,
     scans: Vec<ScanRecord>,
     last_odom: Option<Pose2>,
+    /// Stamp of the last accepted odometry, and of the last scan fed.
+    last_odom_stamp: f64,
+    last_stamp: Option<f64>,
+    /// The reading right after an implausible jump, to tell a reset from a glitch.
+    after_jump: Option<(Pose2, f64)>,
+    report: InputReport,
     local_pose: Pose2,
     last_node_stamp: f64,
     nodes_since_optimisation: usize,
@@ -108,6 +115,10 @@ impl GraphSlam {
             nodes: Vec::new(),
             scans: Vec::new(),
             last_odom: None,
+            last_odom_stamp: 0.0,
+            last_stamp: None,
+            after_jump: None,
+            report: InputReport::default(),
             local_pose: Pose2::IDENTITY,
             last_node_stamp: f64::NEG_INFINITY,
             nodes_since_optimisation: 0,
@@ -139,6 +150,16 @@ impl GraphSlam {
                 format!("{mount:?}"),
                 "must be finite",
             ));
+        }
+        if !self.admit_odometry(odom, scan.stamp)? {
+            // Not matched or mapped; the scan keeps the last accepted pose.
+            self.scans.push(ScanRecord {
+                stamp: scan.stamp,
+                local: self.local_pose,
+                node: self.nodes.len().saturating_sub(1),
+            });
+            self.stats.scans = self.scans.len();
+            return Ok(false);
         }
         let cfg = &self.cfg;
         let prepared = PreparedScan::new(
@@ -209,6 +230,51 @@ impl GraphSlam {
         });
         self.stats.scans = self.scans.len();
         Ok(is_node)
+    }
+
+    /// Checks `odom` against the odometry bounds (as the filter does): `false` skips the
+    /// scan; two consecutive readings that agree after a jump are an odometry reset, and
+    /// the back end continues from the new frame as if the robot had not moved over it.
+    fn admit_odometry(&mut self, odom: Pose2, stamp: f64) -> Result<bool> {
+        let index = self.scans.len();
+        self.report.note_stamp(index, self.last_stamp, stamp);
+        self.last_stamp = Some(stamp);
+        let Some(prev) = self.last_odom else {
+            self.last_odom_stamp = stamp;
+            return Ok(true);
+        };
+        let b = self.cfg.odometry_bounds;
+        let Some(j) = b.check(&prev, self.last_odom_stamp, &odom, stamp) else {
+            self.after_jump = None;
+            self.last_odom_stamp = stamp;
+            return Ok(true);
+        };
+        if b.on_violation == OnImplausible::Error {
+            return Err(b.error(index, stamp, &j));
+        }
+        let reset = self
+            .after_jump
+            .is_some_and(|(p, t)| b.check(&p, t, &odom, stamp).is_none());
+        self.report.note_jump(SkippedScan {
+            scan_index: index,
+            stamp,
+            jump_m: j.distance,
+            turn_rad: j.turn,
+            action: if reset { "reanchored" } else { "skipped" },
+        });
+        if !reset {
+            self.after_jump = Some((odom, stamp));
+            return Ok(false);
+        }
+        self.after_jump = None;
+        self.last_odom = Some(odom); // no motion over the jump
+        self.last_odom_stamp = stamp;
+        Ok(true)
+    }
+
+    /// What the back end noticed about its inputs (stamps, odometry jumps).
+    pub fn input_report(&self) -> &InputReport {
+        &self.report
     }
 
     /// Map-frame pose minus local pose at the last node: what carries a new local pose

@@ -4,6 +4,7 @@
 use super::robust::RobustKernel;
 use crate::check;
 use crate::error::{EgmError, Result};
+use crate::slam::OdometryBounds;
 use serde::{Deserialize, Serialize};
 
 /// The probability grid of a submap (Cartographer's hit/miss model).
@@ -248,6 +249,8 @@ pub struct GraphConfig {
     pub interpolate_trajectory: bool,
     /// Cells whose reflection probability exceeds this are occupied in the saved map.
     pub map_occupied_threshold: f32,
+    /// Odometry readings beyond these bounds are never matched or mapped (as the filter's).
+    pub odometry_bounds: OdometryBounds,
 }
 
 impl Default for GraphConfig {
@@ -264,6 +267,7 @@ impl Default for GraphConfig {
             optimizer: OptimizerConfig::default(),
             interpolate_trajectory: true,
             map_occupied_threshold: 0.25,
+            odometry_bounds: OdometryBounds::default(),
         }
     }
 }
@@ -309,6 +313,7 @@ impl GraphConfig {
     }
 
     pub fn validate(&self) -> Result<()> {
+        self.odometry_bounds.validate()?;
         check::positive("resolution", self.resolution)?;
         check::positive("usable_range", self.usable_range)?;
         check::non_negative("no_return_range", self.no_return_range)?;
