@@ -38,6 +38,7 @@ def localize_from_unknown_start(mission) -> dict:
     never localized within the tour."""
     from egm_py.geometry import wrap_angle
     from egm_py.mission.metrics import MODULES
+    from egm_py.mission.runner import AMCL_CONFIG
     from egm_py.nav import Amcl
 
     cfg = mission.cfg
@@ -50,19 +51,7 @@ def localize_from_unknown_start(mission) -> dict:
         grid,
         res,
         origin,
-        # The mission's AMCL settings (egm_py.mission.runner.run_navigation).
-        config={
-            "update_min_d": 0.1,
-            "update_min_a": 0.15,
-            "laser_max_beams": 90,
-            "laser_sigma_hit": 0.1,
-            "odom_alpha1": 0.1,
-            "odom_alpha2": 0.1,
-            "odom_alpha3": 0.1,
-            "odom_alpha4": 0.1,
-            "recover_alpha_slow": 0.001,
-            "recover_alpha_fast": 0.1,
-        },
+        config=AMCL_CONFIG,  # the mission's (egm_py.mission.runner)
         min_particles=cfg.amcl_min_particles,
         max_particles=max(cfg.amcl_max_particles, GLOBAL_MAX_PARTICLES),
         seed=cfg.seed + 2,

@@ -19,6 +19,22 @@ from egm_py.mission.sensors import fusion_views
 from egm_py.nav import Amcl, Navigator, overlap_ratio
 from egm_py.sim import World, scenario_path
 
+#: The mission's AMCL settings on the built map (the rest are ROS amcl's defaults).
+AMCL_CONFIG = {
+    "update_min_d": 0.1,
+    "update_min_a": 0.15,
+    "laser_max_beams": 90,
+    "laser_sigma_hit": 0.1,
+    "odom_alpha1": 0.1,
+    "odom_alpha2": 0.1,
+    "odom_alpha3": 0.1,
+    "odom_alpha4": 0.1,
+    # Random particles when the fit collapses (a walker may push the robot, which the
+    # wheel odometry does not see).
+    "recover_alpha_slow": 0.001,
+    "recover_alpha_fast": 0.1,
+}
+
 
 class Mission:
     """Runs the two phases; `run()` returns (mapping, navigation) PhaseResults."""
@@ -328,20 +344,7 @@ class Mission:
             grid,
             res,
             origin,
-            config={
-                "update_min_d": 0.1,
-                "update_min_a": 0.15,
-                "laser_max_beams": 90,
-                "laser_sigma_hit": 0.1,
-                "odom_alpha1": 0.1,
-                "odom_alpha2": 0.1,
-                "odom_alpha3": 0.1,
-                "odom_alpha4": 0.1,
-                # Random particles when the fit collapses (a walker may push the robot,
-                # which the wheel odometry does not see).
-                "recover_alpha_slow": 0.001,
-                "recover_alpha_fast": 0.1,
-            },
+            config=AMCL_CONFIG,
             min_particles=cfg.amcl_min_particles,
             max_particles=cfg.amcl_max_particles,
             seed=cfg.seed,
