@@ -42,7 +42,8 @@ def run_view(args) -> int:
     else:
         out = Path(args.out) if args.out else run_dir / "run.rrd"
         names = [out.name, "view"]
-    inputs = [run, *run_dir.glob("*.npz")]
+    # The files read (the run folder holds them and receives the view: it is no input).
+    inputs = [p for p in (run, *run_dir.glob("*.npz")) if p.is_file()]
     # Written beside the final place, moved there when complete.
     with AtomicOutput(out.parent, inputs, names, "view", owns_folder=False) as tmp:
         if static:
