@@ -161,7 +161,7 @@ def run_node(make: Callable[[], Node], argv: list[str] | None) -> int:
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     signal.signal(signal.SIGTERM, _interrupt)
     signal.signal(signal.SIGINT, _interrupt)
-    node = None
+    node = ex = None
     try:
         node = make()
         # rclpy's EventsExecutor (C++ event queue) files several hundred messages a second
@@ -174,10 +174,21 @@ def run_node(make: Callable[[], Node], argv: list[str] | None) -> int:
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
     finally:
+        # Teardown in order, every thread ended before the interpreter finalizes: a thread
+        # still inside rclpy's C++ then is killed there and the process aborts.
         if node is not None:
             close = getattr(node, "close", None)
             if close is not None:
                 close()
+        if ex is not None:
+            ex.shutdown(timeout_sec=5.0)
+            if node is not None:
+                ex.remove_node(node)
+        if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        join = getattr(node, "join", None)
+        if join is not None:
+            join()
+        del ex
     return 0

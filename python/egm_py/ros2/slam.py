@@ -77,10 +77,12 @@ class SlamNode(Node):
             "egm-slam", self._process, self._error, depth=int(p["scan_queue"])
         )
         self._run = True
+        self._tf_thread = None
         if float(p["transform_publish_period"]) > 0:
             # a thread of its own sleeping on the ROS clock: the period holds even while the
             # executor is busy filing scans and TF at several times real time
-            threading.Thread(target=self._tf_loop, name="egm-slam-tf", daemon=True).start()
+            self._tf_thread = threading.Thread(target=self._tf_loop, name="egm-slam-tf")
+            self._tf_thread.start()
         self.create_timer(1.0, self._publish_status, clock=base.WALL)  # on after /clock stops
         self.get_logger().info(
             f"egm slam ({p['preset']}, {p['particles']} particles, seed {p['seed']}):"
@@ -247,6 +249,14 @@ class SlamNode(Node):
             Path(self.p["map_out"]).parent.mkdir(parents=True, exist_ok=True)
             self.filter.save_map(self.p["map_out"])
             self.get_logger().info(f"map written to {self.p['map_out']}")
+
+    def join(self) -> None:
+        """After the context is shut down: the TF thread, asleep on a ROS clock that may have
+        stopped (/clock ends with the bag), wakes on the shutdown and is joined here. A thread
+        left running into interpreter finalization is killed inside rclpy's C++ and aborts
+        the process ("terminate called without an active exception")."""
+        if self._tf_thread is not None:
+            self._tf_thread.join(timeout=5.0)
 
 
 def main(argv: list[str] | None = None) -> int:

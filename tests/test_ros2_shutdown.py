@@ -1,0 +1,31 @@
+"""Every egm node ends with exit status 0 on Ctrl-C, also under sim time with no /clock (its
+threads asleep on a stopped clock): a thread left running into interpreter finalization is
+killed inside rclpy's C++ and aborts the process (SIGABRT, "terminate called without an
+active exception"), which lost the node's outputs in about half the runs before."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+from ros2_support import ros2  # noqa: F401 - fixture
+
+#: The slam node raced most often (its TF thread sleeps on the ROS clock); 4 runs of it
+#: aborted 2 on average before the fix.
+RUNS = {"slam": 4, "localize": 1, "fuse": 1, "sim": 1}
+#: What a node needs to start at all (fuse refuses to run without an input).
+PARAMS = {"fuse": {"laser_inputs": ["scan_front"], "cloud_inputs": ["camera/points"]}}
+
+
+@pytest.mark.parametrize("node", sorted(RUNS))
+def test_node_exits_cleanly_on_sigint_under_sim_time(ros2, node):  # noqa: F811
+    from egm_py.ros2.harness import spawn, stop
+
+    env, _domain, tmp = ros2
+    params = {"use_sim_time": node != "sim", **PARAMS.get(node, {})}
+    for i in range(RUNS[node]):
+        log = tmp / f"{node}-{i}.log"
+        proc = spawn(node, params, env=env, log=log)
+        time.sleep(3.0)
+        code = stop(proc)
+        assert code == 0, f"egm ros2 {node} run {i} exited {code}:\n{log.read_text()[-1500:]}"
