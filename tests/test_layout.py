@@ -87,3 +87,14 @@ def test_module_imports_have_no_cycle():
     for n in graph:
         if n not in state:
             visit(n, [])
+
+
+def test_only_the_plots_package_imports_matplotlib():
+    users = sorted(
+        name
+        for name, path in modules().items()
+        for mod, _item in imports(path, top_level_only=False)
+        if mod.split(".")[0] == "matplotlib"
+    )
+    assert users, "no module draws: the check reads the wrong files"
+    assert [u for u in users if u != "egm_py.plots" and not u.startswith("egm_py.plots.")] == []

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from egm_py import Slam, synthetic_drive
+from egm_py import Slam, plots, synthetic_drive
 from egm_py.atomic import AtomicOutput
 from egm_py.cli_slam import map_log
 from egm_py.progress import Progress
@@ -41,21 +41,16 @@ def ate(est: np.ndarray, truth: np.ndarray) -> float:
 
 
 def run_demo(args) -> int:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     if args.seeds < 1:
         raise ValueError(f"--seeds {args.seeds}: must be >= 1")
     if args.particles < 1:
         raise ValueError(f"--particles {args.particles}: must be >= 1")
     final = Path(args.out)
     with AtomicOutput(final, (), (), "demo") as out:
-        return _demo(args, out, final, plt)
+        return _demo(args, out, final)
 
 
-def _demo(args, out: Path, final: Path, plt) -> int:
+def _demo(args, out: Path, final: Path) -> int:
     log, truth = synthetic_drive(0)
     odom = np.column_stack([truth[:, 0], log.odom])
     rows = []
@@ -79,15 +74,8 @@ def _demo(args, out: Path, final: Path, plt) -> int:
         }
     summary["odometry"] = {"ate_m": ate(odom, truth)}
     (out / "demo.json").write_text(json.dumps({"runs": rows, "summary": summary}, indent=1))
-    fig, ax = plt.subplots(figsize=(8, 5.5))
-    ax.plot(truth[:, 1], truth[:, 2], "k-", lw=2, label="ground truth")
-    ax.plot(odom[:, 1], odom[:, 2], ":", color="grey", label="odometry")
-    for preset, style in (("egm", "C0-"), ("gm", "C1--")):
-        xy = align(trajs[preset], truth)
-        ax.plot(xy[:, 0], xy[:, 1], style, lw=1, label=f"{preset} (seed 1, aligned)")
-    ax.set(title="Synthetic room: trajectories", xlabel="x (m)", ylabel="y (m)", aspect="equal")
-    ax.legend(loc="upper right")
-    fig.savefig(out / "trajectories.png", dpi=110, bbox_inches="tight")
+    aligned = {preset: align(trajs[preset], truth) for preset in ("egm", "gm")}
+    plots.demo_trajectories(out / "trajectories.png", truth[:, 1:3], odom[:, 1:3], aligned)
     print(f"ATE over {args.seeds} seeds (median [min, max]), {args.particles} particles:")
     for preset in ("egm", "gm"):
         s = summary[preset]

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from egm_py import plots
 from egm_py.atomic import AtomicOutput
 from egm_py.mission import (
     MODULES,
@@ -158,67 +159,6 @@ def write_summary(path: Path, cfg: MissionConfig, phases: list[PhaseResult], cmd
     path.write_text("\n".join(out))
 
 
-def plot_map(path: Path, grid: np.ndarray, res: float, origin, waypoints, home) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(9, 6.5), dpi=110)
-    _draw_map(ax, grid, res, origin)
-    _draw_waypoints(ax, waypoints, home)
-    ax.set_title("SLAM map (saved) with home and P0…P9")
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-
-
-def _draw_map(ax, grid, res, origin) -> None:
-    img = np.where(grid < 0, 0.75, 1.0 - np.clip(grid, 0, 1))
-    h, w = grid.shape
-    ext = (origin[0], origin[0] + w * res, origin[1], origin[1] + h * res)
-    ax.imshow(img, origin="lower", extent=ext, cmap="gray", vmin=0, vmax=1)
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_aspect("equal")
-
-
-def _draw_waypoints(ax, waypoints, home) -> None:
-    ax.plot(home[0], home[1], "bs", ms=8)
-    ax.annotate("home", (home[0] + 0.15, home[1] - 0.35), color="blue", fontsize=9)
-    for i, (x, y) in enumerate(waypoints):
-        ax.plot(x, y, "o", color="crimson", ms=7)
-        ax.annotate(f"P{i}", (x + 0.15, y + 0.12), color="crimson", fontsize=10, weight="bold")
-
-
-def plot_trajectory(path: Path, grid, res, origin, phases, waypoints, home) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(9, 6.5), dpi=110)
-    _draw_map(ax, grid, res, origin)
-    for ph in phases:
-        tr, es = ph.truth, ph.estimate
-        if ph.phase == "mapping":
-            ax.plot(tr[:, 1], tr[:, 2], "-", color="0.55", lw=1.0, label="mapping tour (truth)")
-        else:
-            ax.plot(tr[:, 1], tr[:, 2], "-", color="green", lw=2.0, label="navigation: truth")
-            ax.plot(es[:, 1], es[:, 2], "--", color="orange", lw=1.2, label="navigation: AMCL")
-            refs = [s._reference for s in ph.segments if s._reference is not None]
-            for k, ref in enumerate(refs):
-                label = "shortest collision-free path" if k == 0 else None
-                ax.plot(ref[:, 0], ref[:, 1], ":", color="black", lw=1.2, label=label)
-    _draw_waypoints(ax, waypoints, home)
-    # Below the map: inside, it covered the waypoints in the top right corner (P4).
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=4, fontsize=8)
-    ax.set_title("Navigation: ground truth, AMCL estimate and the shortest collision-free path")
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-
-
 def run_mission(args) -> int:
 
     cfg = MissionConfig(
@@ -295,8 +235,20 @@ def _run(args, cfg: MissionConfig, out: Path, final: Path) -> int:
     grid, res, origin = read_map(str(out / "map.yaml"))
     world_wps = [s.goal for s in nav.segments]
     home = tuple(nav.truth[0, 1:3])
-    plot_map(out / "map.png", grid, res, origin, world_wps, home)
-    plot_trajectory(out / "trajectory.png", grid, res, origin, phases, world_wps, home)
+    plots.mission_map(out / "map.png", grid, res, origin, world_wps, home)
+    refs = [s._reference for s in nav.segments if s._reference is not None]
+    plots.mission_trajectory(
+        out / "trajectory.png",
+        grid,
+        res,
+        origin,
+        mapping.truth[:, 1:3],
+        nav.truth[:, 1:3],
+        nav.estimate[:, 1:3],
+        refs,
+        world_wps,
+        home,
+    )
     t = nav.totals()
     print((out / "summary.md").read_text())
     print(

@@ -20,7 +20,7 @@ import numpy.typing as npt
 
 from egm_py._egm import Pose2, wrap_angle
 
-__all__ = ["GridMap", "Pose2", "compose_array", "wrap_angle"]
+__all__ = ["GridMap", "Pose2", "compose_array", "points_in_polygon", "wrap_angle"]
 
 
 class GridMap(NamedTuple):
@@ -43,3 +43,23 @@ def compose_array(a: Pose2 | tuple[float, float, float], poses: npt.ArrayLike) -
     out[:, 1] = a[1] + s * x + c * y
     out[:, 2] = (out[:, 2] + a[2] + math.pi) % (2 * math.pi) - math.pi
     return out
+
+
+def points_in_polygon(points: npt.ArrayLike, outline: npt.ArrayLike) -> np.ndarray:
+    """Which of `points` (n, 2) lie inside the closed polygon `outline` (k, 2; the last
+    vertex joins the first): the even-odd crossing test along +x (Haines, "Point in Polygon
+    Strategies", Graphics Gems IV, 1994), with the same half-open convention for vertices
+    on the test line as matplotlib's ``Path.contains_points``."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    v = np.asarray(outline, dtype=np.float64).reshape(-1, 2)
+    inside = np.zeros(len(pts), dtype=bool)
+    if len(v) < 3:
+        return inside
+    tx, ty = pts[:, 0], pts[:, 1]
+    for (x0, y0), (x1, y1) in zip(v, np.roll(v, -1, axis=0), strict=True):
+        above0, above1 = y0 >= ty, y1 >= ty
+        crosses = above0 != above1
+        # The edge crosses the horizontal line through the point right of it.
+        right = ((y1 - ty) * (x0 - x1) >= (x1 - tx) * (y0 - y1)) == above1
+        inside ^= crosses & right
+    return inside

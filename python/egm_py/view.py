@@ -160,25 +160,6 @@ def _log_phase(rr, stream, root: str, ph: Phase, off: float, radius: float) -> N
 
 
 # ----- static figures -----
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _draw_map(ax, ph: Phase) -> None:
-    if len(ph.map_t):
-        m = ph.map()
-        img = np.where(m.grid < 0, 0.75, 1.0 - np.clip(m.grid, 0, 1))
-        ax.imshow(img, origin="lower", extent=m.extent, cmap="gray", vmin=0, vmax=1)
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_aspect("equal")
-
-
 def position_error(ph: Phase) -> np.ndarray:
     """|estimate − truth| in the plane at every tick (m)."""
     return np.hypot(ph.estimate[:, 0] - ph.truth[:, 0], ph.estimate[:, 1] - ph.truth[:, 1])
@@ -191,95 +172,43 @@ def heading_error(ph: Phase) -> np.ndarray:
 
 
 def write_static(rec: Recording, out_dir: str | Path) -> list[Path]:
-    """PNG figures in `out_dir`: per phase the final map with the true and estimated
-    trajectories, the error over time, and the last particle snapshot of each phase."""
-    plt = _pyplot()
+    """PNG figures in `out_dir` (drawn by `egm_py.plots`): per phase the final map with the
+    true and estimated trajectories, the error over time, and the last particle snapshot
+    of each phase."""
+    from egm_py import plots
+
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     title = _title(rec)
     written = []
     for name, ph in rec.phases.items():
-        fig, ax = plt.subplots(figsize=(9, 6.5), dpi=110)
-        _draw_map(ax, ph)
-        ax.plot(ph.truth[:, 0], ph.truth[:, 1], "-", color="green", lw=1.8, label="ground truth")
-        ax.plot(
-            ph.estimate[:, 0], ph.estimate[:, 1], "--", color="darkorange", lw=1.2, label="estimate"
-        )
-        if len(ph):
-            ax.plot(*ph.truth[0, :2], "bs", ms=7, label="start")
-        ax.legend(loc="upper right", fontsize=8)
-        ax.set_title(f"{name}: final map, true and estimated trajectory\n{title}", fontsize=10)
-        fig.tight_layout()
-        written.append(out_dir / f"{name}_map.png")
-        fig.savefig(written[-1])
-        plt.close(fig)
-
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), dpi=110, sharex=True)
+        final = ph.map() if len(ph.map_t) else None
+        path = out_dir / f"{name}_map.png"
+        written.append(plots.phase_map(path, name, final, ph.truth, ph.estimate, title))
     offsets = phase_offsets(rec)
-    for name, ph in rec.phases.items():
-        t = ph.t + offsets[name]
-        e = position_error(ph)
-        mean = f"{e.mean():.3f}" if len(e) else "–"
-        a1.plot(t, e, lw=1.0, label=f"{name} (mean {mean} m)")
-        a2.plot(t, heading_error(ph), lw=1.0, label=name)
-    a1.set_ylabel("position error (m)")
-    a2.set_ylabel("heading error (deg)")
-    a2.set_xlabel("simulated time (s)")
-    a1.legend(fontsize=8)
-    a2.legend(fontsize=8)
-    a1.grid(alpha=0.3)
-    a2.grid(alpha=0.3)
-    a1.set_title(f"Estimate vs ground truth over time\n{title}", fontsize=10)
-    fig.tight_layout()
-    written.append(out_dir / "error.png")
-    fig.savefig(written[-1])
-    plt.close(fig)
-
-    with_particles = [ph for ph in rec.phases.values() if len(ph.particle_t)]
-    if with_particles:
-        fig, axes = plt.subplots(
-            1, len(with_particles), figsize=(6 * len(with_particles), 5.5), dpi=110, squeeze=False
-        )
-        for ax, ph in zip(axes[0], with_particles, strict=True):
-            _draw_particles(ax, ph)
-        fig.suptitle(f"Last particle snapshot per phase\n{title}", fontsize=10)
-        fig.tight_layout()
-        written.append(out_dir / "particles.png")
-        fig.savefig(written[-1])
-        plt.close(fig)
+    series = {
+        name: (ph.t + offsets[name], position_error(ph), heading_error(ph))
+        for name, ph in rec.phases.items()
+    }
+    written.append(plots.errors_over_time(out_dir / "error.png", series, title))
+    panels = [_particle_panel(ph) for ph in rec.phases.values() if len(ph.particle_t)]
+    if panels:
+        written.append(plots.particle_snapshots(out_dir / "particles.png", panels, title))
     return written
 
 
-def _draw_particles(ax, ph: Phase) -> None:
-    _draw_map(ax, ph)
+def _particle_panel(ph: Phase) -> dict:
+    """The last particle snapshot of a phase with the true and estimated pose at its time."""
     t = float(ph.particle_t[-1])
-    p = ph.particles(len(ph.particle_t) - 1)
     i = int(np.clip(np.searchsorted(ph.t, t), 0, len(ph.t) - 1)) if len(ph.t) else None
-    w = np.clip(np.nan_to_num(p[:, 3]), 0.0, None)
-    size = 6 + 40 * (w / w.max() if w.max() > 0 else np.ones_like(w))  # marker area ∝ weight
-    ax.scatter(p[:, 0], p[:, 1], s=size, c="royalblue", alpha=0.5, label=f"particles ({len(p)})")
-    ax.quiver(
-        p[:, 0],
-        p[:, 1],
-        np.cos(p[:, 2]),
-        np.sin(p[:, 2]),
-        color="royalblue",
-        alpha=0.4,
-        width=0.003,
-    )
-    pts = [p[:, :2]]
-    if i is not None:
-        tr, es = ph.truth[i], ph.estimate[i]
-        ax.plot(*tr[:2], "o", color="green", ms=9, label="ground truth")
-        ax.plot(*es[:2], "x", color="darkorange", ms=10, mew=2, label="estimate")
-        pts.append(np.array([tr[:2], es[:2]]))
-    allp = np.vstack(pts)
-    c = allp.mean(axis=0)
-    half = max(1.0, float(np.abs(allp - c).max()) + 0.5)
-    ax.set_xlim(c[0] - half, c[0] + half)
-    ax.set_ylim(c[1] - half, c[1] + half)
-    ax.legend(loc="upper right", fontsize=8)
-    ax.set_title(f"{ph.name} at t = {t:.1f} s (phase clock)")
+    return {
+        "name": ph.name,
+        "t": t,
+        "particles": ph.particles(len(ph.particle_t) - 1),
+        "snapshot": ph.map() if len(ph.map_t) else None,
+        "truth": ph.truth[i] if i is not None else None,
+        "estimate": ph.estimate[i] if i is not None else None,
+    }
 
 
 def _title(rec: Recording) -> str:

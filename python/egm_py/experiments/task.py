@@ -95,7 +95,7 @@ def overhang_recall(scenario: str, grid, resolution: float, origin) -> float:
     seats, torsos over legs), the fraction of edge points that the saved map marks occupied
     within 0.1 m — leaving out edge points within 0.15 m of a part the LiDAR plane cuts
     (a leg under the top would count as seeing the top)."""
-    from matplotlib.path import Path as Polygon
+    from egm_py.geometry import points_in_polygon
 
     above, cut = _overhangs(scenario)
     occ = np.asarray(grid) > 0.25  # the saved map's occupied threshold (GMapping occ_thresh)
@@ -114,7 +114,7 @@ def overhang_recall(scenario: str, grid, resolution: float, origin) -> float:
             d2 = ((pts[:, None, :] - cut_edges[None, :, :]) ** 2).sum(axis=2).min(axis=1)
             inside = np.zeros(len(pts), dtype=bool)
             for q in cut:
-                inside |= Polygon(q["outline"]).contains_points(pts)
+                inside |= points_in_polygon(pts, q["outline"])
             pts = pts[(d2 > 0.15**2) & ~inside]
         dx, dy = pts[:, 0] - origin[0], pts[:, 1] - origin[1]
         col = np.floor((c * dx + s * dy) / resolution).astype(int)
