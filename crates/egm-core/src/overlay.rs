@@ -39,6 +39,33 @@ pub fn overlay_json<T: Serialize + DeserializeOwned>(base: &T, json: &str) -> Re
     Ok(out)
 }
 
+/// A (partial) JSON configuration read over the struct's serde defaults (every config
+/// struct is `#[serde(default)]`); a syntax or type error names `what` ("slam config",
+/// "graph config") with the line and column. Validation is the caller's.
+pub fn parse_json<T: DeserializeOwned>(what: &str, text: &str) -> Result<T> {
+    serde_json::from_str(text).map_err(|e| {
+        EgmError::invalid(
+            what,
+            format!("line {} column {}", e.line(), e.column()),
+            e.to_string(),
+        )
+    })
+}
+
+/// The JSON text of the preset `name` in a table of (name, JSON) pairs; an unknown name is
+/// an error on field "preset" that lists the table's names after `listing` ("known
+/// presets").
+pub fn preset_text<'a>(presets: &[(&str, &'a str)], name: &str, listing: &str) -> Result<&'a str> {
+    presets
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, text)| *text)
+        .ok_or_else(|| {
+            let names: Vec<&str> = presets.iter().map(|(n, _)| *n).collect();
+            EgmError::invalid("preset", name, format!("{listing}: {}", names.join(", ")))
+        })
+}
+
 /// The dotted path of the first key of `over` that `known` lacks (objects only).
 fn first_unknown(over: &serde_json::Value, known: &serde_json::Value, at: &str) -> Option<String> {
     let (serde_json::Value::Object(o), serde_json::Value::Object(k)) = (over, known) else {

@@ -31,6 +31,25 @@ pub fn to_py(e: EgmError) -> PyErr {
     }
 }
 
+/// A wrong array shape (ValueError): `what` names the dimension and its meaning.
+pub fn shape_err(what: &str, expected: usize, got: usize) -> PyErr {
+    to_py(EgmError::ShapeMismatch {
+        what: what.to_string(),
+        expected,
+        got,
+    })
+}
+
+/// `Ok` when a 2-D array has `expected` columns; else [`shape_err`] naming `what`
+/// ("path columns (x, y, θ)").
+pub fn columns(cols: usize, expected: usize, what: &str) -> PyResult<()> {
+    if cols == expected {
+        Ok(())
+    } else {
+        Err(shape_err(what, expected, cols))
+    }
+}
+
 /// Where the last panic happened (set by the hook, read by [`guard`]).
 static LAST_PANIC: Mutex<Option<String>> = Mutex::new(None);
 

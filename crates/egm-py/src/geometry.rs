@@ -163,6 +163,11 @@ impl PoseArg {
     pub fn get(&self, what: &str) -> PyResult<Pose2> {
         finite(self.0, what)
     }
+
+    /// An optional pose argument (a mount, an origin), checked; the identity when absent.
+    pub fn or_identity(arg: Option<PoseArg>, what: &str) -> PyResult<Pose2> {
+        arg.map_or(Ok(Pose2::IDENTITY), |p| p.get(what))
+    }
 }
 
 static GRID_MAP: PyOnceLock<Py<PyType>> = PyOnceLock::new();

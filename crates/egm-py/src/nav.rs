@@ -5,7 +5,7 @@
 //! (x, y, θ) tuples; scans as `LaserScan`.
 
 use crate::config;
-use crate::errors::{pose_of, to_py};
+use crate::errors::{columns, pose_of, to_py};
 use crate::geometry::{grid_map, tuple, PoseArg};
 use crate::scan::PyLaserScan;
 use egm_core::grid::OccupancyMap;
@@ -25,10 +25,7 @@ pub(crate) fn map_of(
     resolution: f64,
     origin: Option<PoseArg>,
 ) -> PyResult<OccupancyMap> {
-    let origin = match origin {
-        Some(o) => o.get("origin")?,
-        None => Pose2::IDENTITY,
-    };
+    let origin = PoseArg::or_identity(origin, "origin")?;
     let (data, h, w): (Vec<f32>, usize, usize) =
         if let Ok(a) = grid.extract::<PyReadonlyArray2<'_, f32>>() {
             let s = a.shape();
@@ -361,33 +358,18 @@ impl PyCostmap {
 
 /// A costmap update's robot pose in `map` and sensor pose in `base_link`, checked.
 fn located(robot_pose: PoseArg, sensor_pose: Option<PoseArg>) -> PyResult<(Pose2, Pose2)> {
-    let s = match sensor_pose {
-        Some(p) => p.get("sensor_pose")?,
-        None => Pose2::IDENTITY,
-    };
-    Ok((robot_pose.get("robot_pose")?, s))
+    let sensor = PoseArg::or_identity(sensor_pose, "sensor_pose")?;
+    Ok((robot_pose.get("robot_pose")?, sensor))
 }
 
 fn points2(points: PyReadonlyArray2<'_, f64>) -> PyResult<Vec<(f64, f64)>> {
-    if points.shape()[1] != 2 {
-        return Err(to_py(EgmError::ShapeMismatch {
-            what: "points columns (x, y)".into(),
-            expected: 2,
-            got: points.shape()[1],
-        }));
-    }
+    columns(points.shape()[1], 2, "points columns (x, y)")?;
     let a = points.as_array();
     Ok((0..a.nrows()).map(|i| (a[[i, 0]], a[[i, 1]])).collect())
 }
 
 fn path_of(path: PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Pose2>> {
-    if path.shape()[1] != 3 {
-        return Err(to_py(EgmError::ShapeMismatch {
-            what: "path columns (x, y, θ)".into(),
-            expected: 3,
-            got: path.shape()[1],
-        }));
-    }
+    columns(path.shape()[1], 3, "path columns (x, y, θ)")?;
     let a = path.as_array();
     (0..a.nrows())
         .map(|i| pose_of((a[[i, 0]], a[[i, 1]], a[[i, 2]]), "path pose"))

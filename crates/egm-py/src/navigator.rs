@@ -1,7 +1,7 @@
 //! Python binding of the navigation loop, `Navigator`: one `step` per control tick takes
 //! the pose, the velocity and a `FusionViews` (read in place) and returns the command.
 
-use crate::config::dict_json;
+use crate::config;
 use crate::errors::to_py;
 use crate::geometry::PoseArg;
 use crate::nav::{behavior_name, map_of};
@@ -46,12 +46,7 @@ impl PyNavigator {
         config: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let map = map_of(grid, resolution, origin)?;
-        let cfg: NavigatorConfig = match dict_json(py, config)? {
-            None => NavigatorConfig::default(),
-            Some(j) => {
-                egm_core::overlay::overlay_json(&NavigatorConfig::default(), &j).map_err(to_py)?
-            }
-        };
+        let cfg: NavigatorConfig = config::overlay(py, &NavigatorConfig::default(), config)?;
         let nav = py.detach(|| Navigator::new(&map, cfg)).map_err(to_py)?;
         Ok(PyNavigator {
             nav,

@@ -2,7 +2,7 @@
 //! `evaluate_relations`, map and trajectory writers.
 
 use crate::config;
-use crate::errors::{array_arg, guard, pose_of, to_py};
+use crate::errors::{array_arg, columns, guard, pose_of, shape_err, to_py};
 use crate::geometry::{grid_map, tuple, PoseArg};
 use crate::scan::PyLaserScan;
 use egm_core::eval::relations_error;
@@ -91,10 +91,7 @@ impl LaserLog {
         let ainc = per_scan(angle_increment, n, "angle_increment")?;
         let rmin = per_scan(range_min, n, "range_min")?;
         let rmax = per_scan(range_max, n, "range_max")?;
-        let mount = match mount {
-            Some(m) => m.get("mount")?,
-            None => Pose2::IDENTITY,
-        };
+        let mount = PoseArg::or_identity(mount, "mount")?;
         let (st, od) = (stamps.as_array(), odom.as_array());
         let mut records = Vec::with_capacity(n);
         for (i, ranges) in rows.into_iter().enumerate() {
@@ -170,14 +167,6 @@ impl LaserLog {
             scan: r.scan.clone(),
         })
     }
-}
-
-fn shape_err(what: &str, expected: usize, got: usize) -> PyErr {
-    to_py(EgmError::ShapeMismatch {
-        what: what.to_string(),
-        expected,
-        got,
-    })
 }
 
 /// The ranges of `n` scans: an (n, beams) float32 array or a sequence of n 1-D arrays.
@@ -373,10 +362,7 @@ impl PySlam {
         mount: Option<PoseArg>,
     ) -> PyResult<bool> {
         let odom = odom.get("odom")?;
-        let mount = match mount {
-            Some(m) => m.get("mount")?,
-            None => Pose2::IDENTITY,
-        };
+        let mount = PoseArg::or_identity(mount, "mount")?;
         let (slam, scan) = (&mut self.slam, scan.valid()?);
         guard("Slam.update", || {
             py.detach(|| slam.process(odom, scan, &mount))
@@ -575,13 +561,7 @@ impl PySlam {
 
 /// An (N, 4) array (stamp, x, y, θ) as stamped poses.
 fn stamped_poses(arr: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<tum::StampedPose>> {
-    if arr.shape()[1] != 4 {
-        return Err(to_py(EgmError::ShapeMismatch {
-            what: "trajectory columns (stamp, x, y, θ)".into(),
-            expected: 4,
-            got: arr.shape()[1],
-        }));
-    }
+    columns(arr.shape()[1], 4, "trajectory columns (stamp, x, y, θ)")?;
     let a = arr.as_array();
     Ok((0..a.nrows())
         .map(|i| tum::StampedPose {

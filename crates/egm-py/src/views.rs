@@ -2,7 +2,7 @@
 //! camera cloud of a tick in one call, the named views (full 360°, cameras, low band,
 //! full view) out of one merge. The navigator reads the views without a copy.
 
-use crate::config::dict_json;
+use crate::config;
 use crate::errors::to_py;
 use crate::fusion::{mount_of, points_of, Points};
 use crate::geometry::PoseArg;
@@ -49,12 +49,7 @@ impl PyFusionViews {
     #[new]
     #[pyo3(signature = (config=None))]
     fn new(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
-        let cfg: FusionViewsConfig = match dict_json(py, config)? {
-            None => FusionViewsConfig::default(),
-            Some(j) => {
-                egm_core::overlay::overlay_json(&FusionViewsConfig::default(), &j).map_err(to_py)?
-            }
-        };
+        let cfg: FusionViewsConfig = config::overlay(py, &FusionViewsConfig::default(), config)?;
         Ok(PyFusionViews {
             inner: Mutex::new(FusionViews::new(cfg).map_err(to_py)?),
         })

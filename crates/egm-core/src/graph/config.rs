@@ -4,6 +4,7 @@
 use super::robust::RobustKernel;
 use crate::check;
 use crate::error::{EgmError, Result};
+use crate::overlay;
 use crate::slam::OdometryBounds;
 use serde::{Deserialize, Serialize};
 
@@ -286,28 +287,12 @@ impl GraphConfig {
     }
 
     pub fn preset(name: &str) -> Result<Self> {
-        let (_, text) = GRAPH_PRESETS
-            .iter()
-            .find(|(n, _)| *n == name)
-            .ok_or_else(|| {
-                EgmError::invalid(
-                    "preset",
-                    name,
-                    format!("graph presets: {}", Self::preset_names().join(", ")),
-                )
-            })?;
-        Self::from_json(text)
+        Self::from_json(overlay::preset_text(GRAPH_PRESETS, name, "graph presets")?)
     }
 
     /// Parses a (partial) JSON configuration over the defaults.
     pub fn from_json(text: &str) -> Result<Self> {
-        let cfg: GraphConfig = serde_json::from_str(text).map_err(|e| {
-            EgmError::invalid(
-                "graph config",
-                format!("line {} column {}", e.line(), e.column()),
-                e.to_string(),
-            )
-        })?;
+        let cfg: GraphConfig = overlay::parse_json("graph config", text)?;
         cfg.validate()?;
         Ok(cfg)
     }

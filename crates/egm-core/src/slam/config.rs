@@ -7,6 +7,7 @@ use super::resampling::ResamplingScheme;
 use crate::check;
 use crate::error::{EgmError, Result};
 use crate::matching::MatcherConfig;
+use crate::overlay;
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
@@ -181,25 +182,12 @@ impl SlamConfig {
 
     /// A built-in preset (`gm`: classic GMapping as the paper's baseline, `egm`: Enhanced).
     pub fn preset(name: &str) -> Result<Self> {
-        let (_, text) = PRESETS.iter().find(|(n, _)| *n == name).ok_or_else(|| {
-            EgmError::invalid(
-                "preset",
-                name,
-                format!("known presets: {}", Self::preset_names().join(", ")),
-            )
-        })?;
-        Self::from_json(text)
+        Self::from_json(overlay::preset_text(PRESETS, name, "known presets")?)
     }
 
     /// Parses a (partial) JSON configuration over the defaults.
     pub fn from_json(text: &str) -> Result<Self> {
-        let cfg: SlamConfig = serde_json::from_str(text).map_err(|e| {
-            EgmError::invalid(
-                "slam config",
-                format!("line {} column {}", e.line(), e.column()),
-                e.to_string(),
-            )
-        })?;
+        let cfg: SlamConfig = overlay::parse_json("slam config", text)?;
         cfg.validate()?;
         Ok(cfg)
     }
