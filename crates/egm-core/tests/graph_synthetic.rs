@@ -1,32 +1,15 @@
 //! The graph back end on the synthetic world of `egm_core::synthetic` (known truth), beside
 //! the filter on the same drive, and its answers to bad input.
 
+mod common;
+
+use common::{run_graph, run_rbpf, stamped};
 use egm_core::eval::absolute_trajectory_error;
 use egm_core::graph::{GraphConfig, GraphSlam};
 use egm_core::io::tum::StampedPose;
-use egm_core::slam::{Slam, SlamConfig};
+use egm_core::slam::SlamConfig;
 use egm_core::synthetic::{drive, Drive};
-use egm_core::{LaserScan, Pose2};
-
-fn stamped(poses: &[Pose2]) -> Vec<StampedPose> {
-    poses
-        .iter()
-        .enumerate()
-        .map(|(i, &pose)| StampedPose {
-            stamp: i as f64 * 0.1,
-            pose,
-        })
-        .collect()
-}
-
-fn run_graph(cfg: GraphConfig, odom: &[Pose2], scans: &[LaserScan]) -> GraphSlam {
-    let mut g = GraphSlam::new(cfg).expect("config");
-    for (o, s) in odom.iter().zip(scans) {
-        g.process(*o, s, &Pose2::IDENTITY).expect("process");
-    }
-    g.finish().expect("finish");
-    g
-}
+use egm_core::Pose2;
 
 /// Mean absolute heading error after the rigid alignment of the ATE (a rotation of the
 /// whole trajectory is the map frame's freedom, not an error; aligning on the first pose
@@ -68,11 +51,7 @@ fn both_presets_map_the_synthetic_drive_and_the_graph_is_at_least_as_good() {
     );
     let mut cfg = SlamConfig::preset("egm").expect("preset");
     cfg.particles = 15;
-    let mut rbpf = Slam::new(cfg).expect("config");
-    for (o, s) in odom.iter().zip(&scans) {
-        rbpf.process(*o, s, &Pose2::IDENTITY).expect("process");
-    }
-    let rbpf_est = rbpf.trajectory();
+    let rbpf_est = run_rbpf(cfg, &odom, &scans).trajectory();
     let rbpf_ate = absolute_trajectory_error(&rbpf_est, &gt, 1e-3)
         .expect("ate")
         .rmse;

@@ -9,8 +9,6 @@ use nav_world::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-const DT: f64 = 0.05;
-
 #[test]
 fn drives_to_a_goal_in_free_space() {
     let map = room(8.0, 6.0, &[(3.5, 2.0, 4.5, 3.0)]);
@@ -43,7 +41,7 @@ fn drives_to_a_goal_in_free_space() {
         // The command lies inside the dynamic window.
         assert!((cmd.v - robot.v).abs() <= cfg.acc_lim_x * cfg.sim_period + 1e-9);
         if cmd.status == DwaStatus::GoalReached {
-            reached = Some(k as f64 * DT);
+            reached = Some(k as f64 * PERIOD);
             break;
         }
         if std::env::var("NAV_DEBUG").is_ok() && k % 10 == 0 {
@@ -60,7 +58,7 @@ fn drives_to_a_goal_in_free_space() {
                 cmd.score
             );
         }
-        robot.apply(cmd.v, cmd.w, DT, cfg.acc_lim_x, cfg.acc_lim_theta);
+        robot.apply(cmd.v, cmd.w, PERIOD, cfg.acc_lim_x, cfg.acc_lim_theta);
         max_v = max_v.max(robot.v);
         if k % 10 == 0 {
             min_clear = min_clear.min(clearance(&map, &robot.pose));
@@ -123,7 +121,7 @@ fn stops_before_a_person_who_steps_in_front() {
         let cmd = dwa
             .step(&cm, &robot.pose, (robot.v, robot.w), &path, &pts)
             .expect("step");
-        robot.apply(cmd.v, cmd.w, DT, cfg.acc_lim_x, cfg.acc_lim_theta);
+        robot.apply(cmd.v, cmd.w, PERIOD, cfg.acc_lim_x, cfg.acc_lim_theta);
         if let Some(d) = person {
             let gap = (d.x - robot.pose.x).hypot(d.y - robot.pose.y) - d.r;
             min_gap = min_gap.min(gap);
@@ -194,63 +192,17 @@ fn bad_inputs_are_errors() {
 }
 
 /// The control loop of a mission, driven by the same [`Navigator`] as `egm mission`: scan →
-/// costmap → replan when the path is blocked → DWA → recovery.
-struct Loop {
-    map: egm_core::grid::OccupancyMap,
-    nav: Navigator,
-    robot: Robot,
-    rng: ChaCha8Rng,
-    t: f64,
-}
-
-impl Loop {
-    fn new(map: egm_core::grid::OccupancyMap, start: Pose2, goal: Pose2) -> Self {
-        let mut nav = Navigator::new(&map, NavigatorConfig::default()).expect("navigator");
-        nav.set_goal(goal.x, goal.y).expect("goal");
-        Loop {
-            map,
-            nav,
-            robot: Robot::new(start),
-            rng: ChaCha8Rng::seed_from_u64(3),
-            t: 0.0,
-        }
-    }
-
-    fn replans(&self) -> usize {
-        self.nav.stats().replans
-    }
-
-    fn step(&mut self, discs: &[Disc]) -> NavStatus {
-        let scan = cast_scan(
-            &self.map,
-            &self.robot.pose,
-            360,
-            8.0,
-            discs,
-            0.005,
-            &mut self.rng,
-        );
-        let cmd = self
-            .nav
-            .step(
-                &self.robot.pose,
-                (self.robot.v, self.robot.w),
-                &NavScans::main(&scan),
-                self.t,
-            )
-            .expect("navigator");
-        let c = &self.nav.config().dwa;
-        self.robot
-            .apply(cmd.v, cmd.w, DT, c.acc_lim_x, c.acc_lim_theta);
-        self.t += DT;
-        cmd.status
-    }
+/// costmap → replan when the path is blocked → DWA → recovery; default settings.
+fn mission_loop(map: egm_core::grid::OccupancyMap, start: Pose2, goal: Pose2) -> NavLoop {
+    let mut l = NavLoop::new(map, start, NavigatorConfig::default(), 3);
+    l.nav.set_goal(goal.x, goal.y).expect("goal");
+    l
 }
 
 #[test]
 fn resumes_when_the_person_walks_away() {
     let start = Pose2::new(1.0, 0.8, 0.0);
-    let mut l = Loop::new(room(12.0, 1.6, &[]), start, Pose2::new(9.0, 0.8, 0.0));
+    let mut l = mission_loop(room(12.0, 1.6, &[]), start, Pose2::new(9.0, 0.8, 0.0));
     let person = Disc {
         x: 4.5,
         y: 0.8,
@@ -263,7 +215,7 @@ fn resumes_when_the_person_walks_away() {
         // The person stands in the corridor for the first 12 s, then is gone.
         let present = k < 240;
         let discs: Vec<Disc> = if present { vec![person] } else { vec![] };
-        let status = l.step(&discs);
+        let status = l.step(&discs).status;
         if present {
             min_gap =
                 min_gap.min(dist(&l.robot.pose, &Pose2::new(person.x, person.y, 0.0)) - person.r);
@@ -292,7 +244,7 @@ fn resumes_when_the_person_walks_away() {
 fn replans_around_a_person_standing_on_the_path() {
     let start = Pose2::new(1.0, 3.0, 0.0);
     let goal = Pose2::new(7.0, 3.0, 0.0);
-    let mut l = Loop::new(room(8.0, 6.0, &[]), start, goal);
+    let mut l = mission_loop(room(8.0, 6.0, &[]), start, goal);
     let person = Disc {
         x: 4.0,
         y: 3.0,
@@ -301,7 +253,7 @@ fn replans_around_a_person_standing_on_the_path() {
     let mut min_gap = f64::INFINITY;
     let mut reached = false;
     for _ in 0..1200 {
-        let status = l.step(&[person]);
+        let status = l.step(&[person]).status;
         min_gap = min_gap.min(dist(&l.robot.pose, &Pose2::new(person.x, person.y, 0.0)) - person.r);
         if status == NavStatus::GoalReached {
             reached = true;
@@ -359,7 +311,7 @@ fn drives_out_when_the_estimate_lies_in_inscribed_space() {
             reached = true;
             break;
         }
-        robot.apply(cmd.v, cmd.w, DT, cfg.acc_lim_x, cfg.acc_lim_theta);
+        robot.apply(cmd.v, cmd.w, PERIOD, cfg.acc_lim_x, cfg.acc_lim_theta);
         if k % 5 == 0 {
             min_clear = min_clear.min(clearance(&map, &robot.pose));
         }
@@ -408,7 +360,7 @@ fn drives_out_when_scan_points_lie_within_the_margin() {
             "at {:?}",
             robot.pose
         );
-        robot.apply(cmd.v, cmd.w, DT, cfg.acc_lim_x, cfg.acc_lim_theta);
+        robot.apply(cmd.v, cmd.w, PERIOD, cfg.acc_lim_x, cfg.acc_lim_theta);
         min_clear = min_clear.min(clearance(&robot.pose));
     }
     assert!(clearance(&robot.pose) > 0.32, "got out: {:?}", robot.pose);
@@ -457,7 +409,7 @@ fn rotates_onto_a_path_behind_it_before_driving() {
                 return (before_aligned, total, true);
             }
             let before = robot.pose;
-            robot.apply(cmd.v, cmd.w, DT, cfg.acc_lim_x, cfg.acc_lim_theta);
+            robot.apply(cmd.v, cmd.w, PERIOD, cfg.acc_lim_x, cfg.acc_lim_theta);
             let d = (robot.pose.x - before.x).hypot(robot.pose.y - before.y);
             total += d;
             let heading_err =
@@ -507,7 +459,7 @@ fn a_reconfigured_goal_tolerance_takes_effect_at_the_next_step() {
             if cmd.status == DwaStatus::GoalReached {
                 return true;
             }
-            robot.apply(cmd.v, cmd.w, DT, loose.acc_lim_x, loose.acc_lim_theta);
+            robot.apply(cmd.v, cmd.w, PERIOD, loose.acc_lim_x, loose.acc_lim_theta);
         }
         false
     };

@@ -10,68 +10,6 @@ use nav_world::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-const DT: f64 = 0.05;
-
-/// A navigator, the robot it drives and the world its scans come from.
-struct Sim {
-    map: egm_core::grid::OccupancyMap,
-    nav: Navigator,
-    robot: Robot,
-    rng: ChaCha8Rng,
-    t: f64,
-    statuses: Vec<NavStatus>,
-}
-
-impl Sim {
-    fn new(map: egm_core::grid::OccupancyMap, start: Pose2, cfg: NavigatorConfig) -> Self {
-        let nav = Navigator::new(&map, cfg).expect("navigator");
-        Sim {
-            map,
-            nav,
-            robot: Robot::new(start),
-            rng: ChaCha8Rng::seed_from_u64(5),
-            t: 0.0,
-            statuses: Vec::new(),
-        }
-    }
-
-    /// One period with the people `discs`; returns the navigator's command.
-    fn step(&mut self, discs: &[Disc]) -> NavCommand {
-        let scan = cast_scan(
-            &self.map,
-            &self.robot.pose,
-            360,
-            8.0,
-            discs,
-            0.005,
-            &mut self.rng,
-        );
-        self.step_scan(&scan)
-    }
-
-    fn step_scan(&mut self, scan: &LaserScan) -> NavCommand {
-        let cmd = self
-            .nav
-            .step(
-                &self.robot.pose,
-                (self.robot.v, self.robot.w),
-                &NavScans::main(scan),
-                self.t,
-            )
-            .expect("step");
-        let c = &self.nav.config().dwa;
-        self.robot
-            .apply(cmd.v, cmd.w, DT, c.acc_lim_x, c.acc_lim_theta);
-        self.t += DT;
-        self.statuses.push(cmd.status);
-        cmd
-    }
-
-    fn gap(&self, d: &Disc) -> f64 {
-        dist(&self.robot.pose, &Pose2::new(d.x, d.y, 0.0)) - d.r
-    }
-}
-
 /// The mission's settings for its 0.27 m base (`Mission._navigator`): the costmap's
 /// inscribed radius r + 0.03, DWA's raw-scan margin r + 0.03 (footprint r + 0.01), the
 /// base's acceleration limits, turning onto the path on the spot.
@@ -86,7 +24,7 @@ fn config() -> NavigatorConfig {
     d.max_vel_x = 0.5;
     d.acc_lim_x = 1.0;
     d.acc_lim_theta = 2.0;
-    d.sim_period = DT;
+    d.sim_period = PERIOD;
     d.xy_goal_tolerance = 0.15;
     d.yaw_goal_tolerance = std::f64::consts::PI; // waypoints have no heading
     d.robot_radius = r + 0.03;
@@ -105,7 +43,12 @@ fn a_person_stepping_onto_the_path_makes_it_replan() {
         ..config()
     };
     let run = |with_person: bool| {
-        let mut s = Sim::new(room(8.0, 6.0, &[]), Pose2::new(1.0, 3.0, 0.0), cfg.clone());
+        let mut s = NavLoop::new(
+            room(8.0, 6.0, &[]),
+            Pose2::new(1.0, 3.0, 0.0),
+            cfg.clone(),
+            5,
+        );
         s.nav.set_goal(7.0, 3.0).expect("goal");
         let person = Disc {
             x: 4.0,
@@ -145,7 +88,7 @@ fn a_person_stepping_onto_the_path_makes_it_replan() {
 fn waits_at_an_occupied_goal_then_reaches_it_when_the_person_leaves() {
     // The goal near the end of a dead-end corridor (1.4 m wide): with a person standing on
     // it, the only free edge lies on the robot's side, 0.5 m out.
-    let mut s = Sim::new(room(8.0, 1.6, &[]), Pose2::new(1.0, 0.8, 0.0), config());
+    let mut s = NavLoop::new(room(8.0, 1.6, &[]), Pose2::new(1.0, 0.8, 0.0), config(), 5);
     let goal = (7.45, 0.8);
     s.nav.set_goal(goal.0, goal.1).expect("goal");
     let person = Disc {
@@ -204,7 +147,7 @@ fn ring(r: f32) -> LaserScan {
 
 #[test]
 fn boxed_in_it_runs_the_recoveries_then_gives_the_goal_up() {
-    let mut s = Sim::new(room(8.0, 6.0, &[]), Pose2::new(3.0, 3.0, 0.0), config());
+    let mut s = NavLoop::new(room(8.0, 6.0, &[]), Pose2::new(3.0, 3.0, 0.0), config(), 5);
     s.nav.set_goal(6.0, 3.0).expect("goal");
     // A ring 0.27 m round the robot: inside DWA's margin, every trajectory refused; the
     // ring's cells are lethal, so no plan leaves it.
@@ -240,7 +183,12 @@ fn stuck_within_the_margin_of_the_goal_counts_as_reached() {
     let cage = ring(0.27);
     let mut cfg = config();
     cfg.planner.goal_tolerance = 0.0;
-    let mut s = Sim::new(room(8.0, 6.0, &[]), Pose2::new(3.0, 3.0, 0.0), cfg.clone());
+    let mut s = NavLoop::new(
+        room(8.0, 6.0, &[]),
+        Pose2::new(3.0, 3.0, 0.0),
+        cfg.clone(),
+        5,
+    );
     s.nav.set_goal(3.15, 3.0).expect("goal");
     let mut last = None;
     for _ in 0..400 {
@@ -259,7 +207,7 @@ fn stuck_within_the_margin_of_the_goal_counts_as_reached() {
     );
     assert_eq!(s.nav.stats().recoveries, 0);
     // 0.3 m out is beyond that margin: it recovers.
-    let mut s = Sim::new(room(8.0, 6.0, &[]), Pose2::new(3.0, 3.0, 0.0), cfg);
+    let mut s = NavLoop::new(room(8.0, 6.0, &[]), Pose2::new(3.0, 3.0, 0.0), cfg, 5);
     s.nav.set_goal(3.3, 3.0).expect("goal");
     for _ in 0..400 {
         if let NavStatus::Recovering(_) = s.step_scan(&cage).status {

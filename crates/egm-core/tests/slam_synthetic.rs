@@ -1,5 +1,8 @@
 //! The filter on the synthetic world of `egm_core::synthetic`, whose truth is known.
 
+mod common;
+
+use common::{run_rbpf, stamped};
 use egm_core::eval::absolute_trajectory_error;
 use egm_core::io::carmen::{flaser_layout, parse_carmen, CarmenOptions};
 use egm_core::io::tum::StampedPose;
@@ -9,22 +12,7 @@ use egm_core::{LaserScan, Pose2};
 use std::fmt::Write as _;
 
 fn run(cfg: SlamConfig, odom: &[Pose2], scans: &[LaserScan]) -> Vec<StampedPose> {
-    let mut slam = Slam::new(cfg).expect("config");
-    for (o, s) in odom.iter().zip(scans) {
-        slam.process(*o, s, &Pose2::IDENTITY).expect("process");
-    }
-    slam.trajectory()
-}
-
-fn stamped(poses: &[Pose2]) -> Vec<StampedPose> {
-    poses
-        .iter()
-        .enumerate()
-        .map(|(i, &pose)| StampedPose {
-            stamp: i as f64 * 0.1,
-            pose,
-        })
-        .collect()
+    run_rbpf(cfg, odom, scans).trajectory()
 }
 
 #[test]
@@ -211,10 +199,7 @@ fn matching_every_scan_gives_an_accurate_pose_for_every_scan() {
         "off by default (see docs/slam-benchmarks.md)"
     );
     cfg.match_every_scan = true;
-    let mut slam = Slam::new(cfg).expect("config");
-    for (o, s) in odom.iter().zip(&scans) {
-        slam.process(*o, s, &Pose2::IDENTITY).expect("process");
-    }
+    let slam = run_rbpf(cfg, &odom, &scans);
     let ate = |t: &[StampedPose]| absolute_trajectory_error(t, &gt, 1e-3).expect("ate").rmse;
     let (matched, filled) = (slam.trajectory(), slam.trajectory_with(false));
     assert_eq!(matched.len(), truth.len());

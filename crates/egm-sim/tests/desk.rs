@@ -2,38 +2,32 @@
 //! top, and the body hits the top when commanded between the legs. Also: a table higher
 //! than the robot can be driven under.
 
+mod common;
+
+use common::{room_toml, scenario, world};
 use egm_core::Pose2;
-use egm_sim::{Reading, Scenario, SensorSetup, World, WorldConfig};
+use egm_sim::{Reading, SensorSetup, World};
 use nalgebra::Point3;
-use std::path::Path;
 
-const ROOM: &str = r#"
-name = "desk_test"
-size = [8.0, 6.0]
-home = [2.0, 3.0, 0.0]
-waypoints = [[1.0, 1.0]]
-
+/// A desk turned across the robot's way, 2 m ahead of home.
+fn room() -> String {
+    room_toml("desk_test", [8.0, 6.0], [2.0, 3.0, 0.0], [1.0, 1.0])
+        + r#"
 [[objects]]
 type = "desk"
 name = "desk"
 pose = [4.0, 3.0, 1.5707963]
-"#;
+"#
+}
 
-fn world(text: &str, setup: &str) -> World {
-    let sc = Scenario::from_toml_str(text, Path::new("desk_test.toml"), 0.27)
-        .unwrap_or_else(|e| panic!("{e}"));
-    World::new(
-        sc,
-        SensorSetup::by_name(setup).expect("setup"),
-        WorldConfig::default(),
-        7,
-    )
-    .expect("world")
+fn world_of(text: &str, setup: &str) -> World {
+    let setup = SensorSetup::by_name(setup).expect("setup");
+    world(scenario(text, "desk_test.toml"), setup, 7)
 }
 
 #[test]
 fn front_lidar_sees_legs_only_camera_sees_top_body_hits_top() {
-    let mut w = world(ROOM, "FB_CL");
+    let mut w = world_of(&room(), "FB_CL");
     w.step(0.0, 0.0, 0.12).expect("step");
     let names = w.part_names();
     let geoms = w.geoms().to_vec();
@@ -150,12 +144,8 @@ fn front_lidar_sees_legs_only_camera_sees_top_body_hits_top() {
 
 #[test]
 fn a_table_higher_than_the_robot_is_driven_under() {
-    let high = r#"
-name = "high_table"
-size = [8.0, 6.0]
-home = [2.0, 3.0, 0.0]
-waypoints = [[6.0, 3.0]]
-
+    let high = room_toml("high_table", [8.0, 6.0], [2.0, 3.0, 0.0], [6.0, 3.0])
+        + r#"
 [[objects]]
 type = "custom"
 name = "bar_table"
@@ -168,7 +158,7 @@ parts = [
   { name = "leg3", shape = "circle", radius = 0.03, offset = [-0.35, -0.75, 0.0], z = [0.0, 1.25] },
 ]
 "#;
-    let mut w = world(high, "FB_L");
+    let mut w = world_of(&high, "FB_L");
     for _ in 0..80 {
         w.step(0.6, 0.0, 0.1).expect("step");
     }

@@ -2,11 +2,13 @@
 //! semantics, depth noise growing with distance, determinism with parallel cameras,
 //! walkers walking and objects appearing.
 
+mod common;
+
+use common::{room_toml, scenario, world};
 use egm_core::geometry::Pose3;
 use egm_core::Pose2;
 use egm_sim::scenario::scenarios_dir;
-use egm_sim::{CameraConfig, LidarConfig, Reading, Scenario, SensorSetup, World, WorldConfig};
-use std::path::Path;
+use egm_sim::{CameraConfig, LidarConfig, Reading, Scenario, SensorSetup, World};
 
 fn quiet_lidar() -> LidarConfig {
     LidarConfig {
@@ -33,7 +35,7 @@ fn world_with(
         lidars,
         cameras,
     };
-    World::new(sc, setup, WorldConfig::default(), seed).expect("world")
+    world(sc, setup, seed)
 }
 
 #[test]
@@ -79,13 +81,8 @@ fn lidar_agrees_with_rapier_colliders_in_the_complex_world() {
 
 #[test]
 fn rep117_no_return_is_inf_dropout_is_nan() {
-    let text = r#"
-name = "hall"
-size = [30.0, 6.0]
-home = [3.0, 3.0, 0.0]
-waypoints = [[5.0, 3.0]]
-"#;
-    let sc = Scenario::from_toml_str(text, Path::new("hall.toml"), 0.27).expect("hall");
+    let text = room_toml("hall", [30.0, 6.0], [3.0, 3.0, 0.0], [5.0, 3.0]);
+    let sc = scenario(&text, "hall.toml");
     let lidar = LidarConfig {
         range_max: 10.0,
         dropout_prob: 0.1,
@@ -124,13 +121,8 @@ waypoints = [[5.0, 3.0]]
 
 #[test]
 fn depth_noise_grows_with_distance_squared() {
-    let text = r#"
-name = "wall"
-size = [12.0, 12.0]
-home = [6.0, 6.0, 0.0]
-waypoints = [[5.0, 6.0]]
-"#;
-    let sc = Scenario::from_toml_str(text, Path::new("wall.toml"), 0.27).expect("room");
+    let text = room_toml("wall", [12.0, 12.0], [6.0, 6.0, 0.0], [5.0, 6.0]);
+    let sc = scenario(&text, "wall.toml");
     let cam = CameraConfig {
         name: "c".into(),
         mount: Pose3 {
@@ -222,7 +214,7 @@ fn all_setups_are_deterministic_per_seed() {
 #[test]
 fn walkers_walk_and_obstacles_appear_on_time() {
     let sc = Scenario::from_file(scenarios_dir().join("complex.toml")).expect("complex");
-    let mut w = World::new(sc, SensorSetup::none(), WorldConfig::default(), 0).expect("world");
+    let mut w = world(sc, SensorSetup::none(), 0);
     let names = w.part_names();
     let find = |obj: &str, part: &str| {
         names
@@ -252,12 +244,9 @@ fn walkers_walk_and_obstacles_appear_on_time() {
 #[test]
 fn walkers_yield_to_the_robot_unless_told_not_to() {
     let run = |yields: bool| {
-        let toml = format!(
-            r#"
-name = "corridor"
-size = [8.0, 4.0]
-home = [4.0, 2.0, 0.0]
-waypoints = [[1.0, 2.0]]
+        let toml = room_toml("corridor", [8.0, 4.0], [4.0, 2.0, 0.0], [1.0, 2.0])
+            + &format!(
+                r#"
 [[objects]]
 type = "person"
 name = "walker"
@@ -266,9 +255,8 @@ speed = 0.8
 loop = false
 yields = {yields}
 "#
-        );
-        let sc = Scenario::from_toml_str(&toml, Path::new("corridor.toml"), 0.27).expect("toml");
-        let mut w = World::new(sc, SensorSetup::none(), WorldConfig::default(), 0).expect("world");
+            );
+        let mut w = world(scenario(&toml, "corridor.toml"), SensorSetup::none(), 0);
         let torso = w
             .part_names()
             .iter()

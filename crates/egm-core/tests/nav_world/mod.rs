@@ -1,11 +1,13 @@
 //! Synthetic worlds for the navigation tests: occupancy maps of rooms with boxes, scans by
-//! ray casting on them (plus round obstacles such as people), noisy odometry.
+//! ray casting on them (plus round obstacles such as people), noisy odometry, and the
+//! closed loop of a navigator driving a unicycle through them ([`NavLoop`]).
 #![allow(dead_code)]
 
 use egm_core::geometry::normalize_angle;
 use egm_core::grid::OccupancyMap;
+use egm_core::planning::{NavCommand, NavScans, NavStatus, Navigator, NavigatorConfig};
 use egm_core::{LaserScan, Pose2};
-use rand::Rng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
@@ -219,4 +221,76 @@ pub fn clearance(map: &OccupancyMap, p: &Pose2) -> f64 {
         }
     }
     best
+}
+
+/// The control period of the closed-loop tests (s).
+pub const PERIOD: f64 = 0.05;
+
+/// A mission's control loop in miniature: a [`Navigator`] on `map`, the unicycle it drives
+/// within the DWA's acceleration limits, and ray-cast scans of the map plus people.
+pub struct NavLoop {
+    pub map: OccupancyMap,
+    pub nav: Navigator,
+    pub robot: Robot,
+    pub rng: ChaCha8Rng,
+    pub t: f64,
+    /// The status of every period so far.
+    pub statuses: Vec<NavStatus>,
+}
+
+impl NavLoop {
+    /// Scan noise from `seed`; set the goal on `nav`.
+    pub fn new(map: OccupancyMap, start: Pose2, cfg: NavigatorConfig, seed: u64) -> Self {
+        let nav = Navigator::new(&map, cfg).expect("navigator");
+        NavLoop {
+            map,
+            nav,
+            robot: Robot::new(start),
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            t: 0.0,
+            statuses: Vec::new(),
+        }
+    }
+
+    /// One period with the people `discs` (a 360-beam, 8 m scan); the navigator's command.
+    pub fn step(&mut self, discs: &[Disc]) -> NavCommand {
+        let scan = cast_scan(
+            &self.map,
+            &self.robot.pose,
+            360,
+            8.0,
+            discs,
+            0.005,
+            &mut self.rng,
+        );
+        self.step_scan(&scan)
+    }
+
+    /// One period on a given scan.
+    pub fn step_scan(&mut self, scan: &LaserScan) -> NavCommand {
+        let cmd = self
+            .nav
+            .step(
+                &self.robot.pose,
+                (self.robot.v, self.robot.w),
+                &NavScans::main(scan),
+                self.t,
+            )
+            .expect("step");
+        let c = &self.nav.config().dwa;
+        self.robot
+            .apply(cmd.v, cmd.w, PERIOD, c.acc_lim_x, c.acc_lim_theta);
+        self.t += PERIOD;
+        self.statuses.push(cmd.status);
+        cmd
+    }
+
+    /// The robot's distance to the edge of a person.
+    pub fn gap(&self, d: &Disc) -> f64 {
+        dist(&self.robot.pose, &Pose2::new(d.x, d.y, 0.0)) - d.r
+    }
+
+    pub fn replans(&self) -> usize {
+        self.nav.stats().replans
+    }
 }
