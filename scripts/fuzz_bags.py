@@ -22,8 +22,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-
 
 class Hang(BaseException):
     pass
@@ -34,20 +32,13 @@ def _alarm(signum, frame):
 
 
 def _items(n: int = 12):
-    from egm_py import _egm
+    from egm_py import synthetic_drive
     from egm_py.export import Ros2Messages
 
-    log, _ = _egm.synthetic_drive(0)
+    log, _ = synthetic_drive(0)
     msgs = Ros2Messages()
-    out = []
-    for i in range(n):
-        s = log.scan(i)
-        t = s.stamp
-        out.append(("/odom", t, msgs.odometry(t, tuple(log.odom[i]))))
-        r = np.ascontiguousarray(s.ranges[::8], dtype=np.float32)  # small messages: fast inputs
-        ainc = s.angle_increment * 8
-        out.append(("/scan", t, msgs.laser_scan(t, s.angle_min, ainc, 0.0, 30.0, r)))
-    return msgs, out
+    # Every 8th beam: small messages, fast inputs.
+    return msgs, msgs.log_items(log, n, beam_stride=8, range_limits=(0.0, 30.0))
 
 
 def seed_mcap(d: Path) -> Path:

@@ -48,6 +48,20 @@ def test_no_module_imports_a_private_name_of_another():
     assert bad == []
 
 
+def test_scripts_import_no_private_name_of_the_package():
+    scripts = sorted((Path(__file__).parent.parent / "scripts").rglob("*.py"))
+    assert scripts, "no scripts found beside tests/"
+    bad = []
+    for path in scripts:
+        for mod, item in imports(path, top_level_only=False):
+            if not mod.startswith("egm_py"):
+                continue
+            names = mod.split(".")[1:] + ([item] if item else [])
+            if any(n.startswith("_") and n != "__version__" for n in names):
+                bad.append(f"{path.name}: {mod} {item or ''}".strip())
+    assert bad == []
+
+
 def test_only_the_public_faces_import_the_compiled_core():
     faces = {"egm_py", "egm_py.geometry", "egm_py.fusion", "egm_py.nav", "egm_py.sim"}
     faces |= {"egm_py.logs"}  # LaserLog's readers, re-exported by egm_py

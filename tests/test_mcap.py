@@ -94,16 +94,7 @@ def _synthetic_messages(n=120):
     """The synthetic drive's first n scans and odometry (odometry written before its scan)."""
     log, _ = synthetic_drive(0)
     msgs = Ros2Messages()
-    out = []
-    for i in range(n):
-        s = log.scan(i)
-        t = s.stamp
-        out.append(("/odom", t, msgs.odometry(t, tuple(log.odom[i]))))
-        scan = msgs.laser_scan(
-            t, s.angle_min, s.angle_increment, s.range_min, s.range_max, s.ranges
-        )
-        out.append(("/scan", t, scan))
-    return log, msgs, out
+    return log, msgs, msgs.log_items(log, n)
 
 
 def _same_as_log(got, log, n):

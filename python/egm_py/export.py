@@ -92,6 +92,22 @@ class Ros2Messages:
             intensities=np.zeros(0, dtype=np.float32),
         )
 
+    def log_items(self, log, n: int, beam_stride: int = 1, range_limits=None) -> list:
+        """The first `n` scans of a `LaserLog` with their odometry as (topic, stamp s,
+        message), `/odom` written before its `/scan`: a bag's content for tests and seeds.
+        `beam_stride` keeps every k-th beam (smaller messages); `range_limits` (min, max)
+        replaces the scans' own."""
+        out = []
+        for i in range(n):
+            s = log.scan(i)
+            t = s.stamp
+            out.append(("/odom", t, self.odometry(t, tuple(log.odom[i]))))
+            r = np.ascontiguousarray(s.ranges[::beam_stride], dtype=np.float32)
+            lo, hi = range_limits if range_limits is not None else (s.range_min, s.range_max)
+            scan = self.laser_scan(t, s.angle_min, s.angle_increment * beam_stride, lo, hi, r)
+            out.append(("/scan", t, scan))
+        return out
+
     def odometry(self, stamp: float, pose, twist=(0.0, 0.0, 0.0)):
         """`pose` (x, y, θ) of base_link in odom; `twist` (vx, vy, ω) in base_link."""
         t = self.t

@@ -110,11 +110,13 @@ def _stamp(header) -> float:
     return header.stamp.sec + header.stamp.nanosec * 1e-9
 
 
-def _write_order(reader, conns, n: int) -> list[int]:
-    """Indices into `reader.messages(conns)` (stamp order) in the order the messages were
-    written. ROS 1 bags index each message by (stamp, chunk, offset); the stamp order is
-    that index sorted, so sorting it by (chunk, offset) instead gives the write order.
-    Other bags keep the stamp order."""
+def write_order(reader, conns, n: int) -> list[int]:
+    """Indices into `reader.messages(conns)` (a rosbags AnyReader's stamp order) in the
+    order the messages were written. ROS 1 bags index each message by (stamp, chunk,
+    offset); the stamp order is that index sorted, so sorting it by (chunk, offset) instead
+    gives the write order. Other bags keep the stamp order. Logs converted from CARMEN have
+    stamps that run backwards in places: in write order they are read as `egm slam` and the
+    ROS 2 replay (`egm_py.ros2.replay`) both see them."""
     ros1 = [r for r in getattr(reader, "readers", []) if hasattr(r, "indexes")]
     if len(ros1) != 1:
         return list(range(n))
@@ -213,7 +215,7 @@ def _rosbags_messages(path: Path, topics: tuple[str, str]):
         _check_topics(path, topics, {c.topic: c.msgtype for c in reader.connections})
         conns = [c for c in reader.connections if c.topic in topics]
         n = sum(c.msgcount for c in conns)
-        order = _write_order(reader, conns, n)
+        order = write_order(reader, conns, n)
         # Each message is decoded as it is read and kept in its compact form only (a pose,
         # or the ranges as float32): the raw bytes are never all held at once.
         rank = np.empty(len(order), dtype=np.int64)
