@@ -1,6 +1,7 @@
 """`egm ros2 bringup`: sim, fuse and slam as three processes map the moderate office over
 DDS (setup AS: two LiDARs, four RGB-D cameras), and the map scores like the in-process
-mission's on the same tour. The tour is cut to the first WAYPOINTS legs to keep the test
+mission's on the same tour; then sim, fuse and localize drive the tour again and AMCL stays
+on the true pose on that map. The tour is cut to the first WAYPOINTS legs to keep the test
 short (`egm ros2 bringup --scenario moderate --setup AS` runs all of them)."""
 
 from __future__ import annotations
@@ -32,3 +33,7 @@ def test_bringup_maps_the_moderate_office_like_the_in_process_mission(ros2):  # 
     assert ours["precision"] >= ref["precision"] - 0.05, (ours, ref)
     assert ours["recall"] >= ref["recall"] - 0.05, (ours, ref)
     assert ours["precision"] > 0.8 and ours["recall"] > 0.6, ours
+    # phase 2: AMCL on the saved map, from where the map started, along the same tour
+    loc = r["localization"]
+    assert loc["updates"] >= 10, loc
+    assert loc["error_median"] < 0.15 and loc["error_max"] < 0.5, loc

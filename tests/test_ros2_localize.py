@@ -8,7 +8,6 @@ import math
 import time
 
 import numpy as np
-import pytest
 from ros2_support import ros2  # noqa: F401 - fixture
 
 
@@ -25,11 +24,6 @@ def write_map(path, grid, resolution, origin) -> None:
     )
 
 
-@pytest.mark.xfail(
-    reason="flaky under CPU load (issue 16): on a loaded 2-core machine the sim's scans reach"
-    " AMCL late and it drifted 3-5 m; on a quiet machine it converges to 0.05-0.07 m (XPASS)",
-    strict=False,
-)
 def test_localize_converges_from_a_rough_initial_pose(ros2):  # noqa: F811
     from egm_py.ros2 import core, harness
     from egm_py.ros2.base import LATCHED
