@@ -19,7 +19,7 @@ use crate::grid::{OccupancyMap, SlamGrid};
 use crate::io::tum::StampedPose;
 use crate::matching::PreparedScan;
 use crate::scan::LaserScan;
-use crate::slam::{InputReport, OnImplausible, SkippedScan};
+use crate::slam::{Admission, InputReport, OdometryGate};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -88,13 +88,8 @@ pub struct GraphSlam {
     active: Vec<usize>,
     nodes: Vec<Node>,
     scans: Vec<ScanRecord>,
-    last_odom: Option<Pose2>,
-    /// Stamp of the last accepted odometry, and of the last scan fed.
-    last_odom_stamp: f64,
-    last_stamp: Option<f64>,
-    /// The reading right after an implausible jump, to tell a reset from a glitch.
-    after_jump: Option<(Pose2, f64)>,
-    report: InputReport,
+    /// Odometry plausibility, as the filter's; holds the last accepted reading.
+    gate: OdometryGate,
     local_pose: Pose2,
     last_node_stamp: f64,
     nodes_since_optimisation: usize,
@@ -108,17 +103,13 @@ impl GraphSlam {
     pub fn new(cfg: GraphConfig) -> Result<Self> {
         cfg.validate()?;
         Ok(GraphSlam {
+            gate: OdometryGate::new(cfg.odometry_bounds),
             cfg,
             graph: PoseGraph::default(),
             submaps: Vec::new(),
             active: Vec::new(),
             nodes: Vec::new(),
             scans: Vec::new(),
-            last_odom: None,
-            last_odom_stamp: 0.0,
-            last_stamp: None,
-            after_jump: None,
-            report: InputReport::default(),
             local_pose: Pose2::IDENTITY,
             last_node_stamp: f64::NEG_INFINITY,
             nodes_since_optimisation: 0,
@@ -151,7 +142,8 @@ impl GraphSlam {
                 "must be finite",
             ));
         }
-        if !self.admit_odometry(odom, scan.stamp)? {
+        let admission = self.gate.admit(self.scans.len(), odom, scan.stamp)?;
+        if let Admission::Skipped { .. } = admission {
             // Not matched or mapped; the scan keeps the last accepted pose.
             self.scans.push(ScanRecord {
                 stamp: scan.stamp,
@@ -170,11 +162,12 @@ impl GraphSlam {
             0,
             cfg.no_return_range.min(cfg.usable_range),
         );
-        let predicted = match self.last_odom {
-            None => Pose2::IDENTITY,
-            Some(prev) => self.local_pose.compose(&odom.relative_to(&prev)),
+        let predicted = match admission {
+            Admission::First => Pose2::IDENTITY,
+            Admission::Moved { prev } => self.local_pose.compose(&odom.relative_to(&prev)),
+            // a reset: no motion over the jump
+            Admission::Reanchored { .. } | Admission::Skipped { .. } => self.local_pose,
         };
-        self.last_odom = Some(odom);
         let points = voxel_filter(&prepared.hits, cfg.local_match.voxel_size);
         let t0 = Instant::now();
         let mut local = predicted;
@@ -235,46 +228,9 @@ impl GraphSlam {
     /// Checks `odom` against the odometry bounds (as the filter does): `false` skips the
     /// scan; two consecutive readings that agree after a jump are an odometry reset, and
     /// the back end continues from the new frame as if the robot had not moved over it.
-    fn admit_odometry(&mut self, odom: Pose2, stamp: f64) -> Result<bool> {
-        let index = self.scans.len();
-        self.report.note_stamp(index, self.last_stamp, stamp);
-        self.last_stamp = Some(stamp);
-        let Some(prev) = self.last_odom else {
-            self.last_odom_stamp = stamp;
-            return Ok(true);
-        };
-        let b = self.cfg.odometry_bounds;
-        let Some(j) = b.check(&prev, self.last_odom_stamp, &odom, stamp) else {
-            self.after_jump = None;
-            self.last_odom_stamp = stamp;
-            return Ok(true);
-        };
-        if b.on_violation == OnImplausible::Error {
-            return Err(b.error(index, stamp, &j));
-        }
-        let reset = self
-            .after_jump
-            .is_some_and(|(p, t)| b.check(&p, t, &odom, stamp).is_none());
-        self.report.note_jump(SkippedScan {
-            scan_index: index,
-            stamp,
-            jump_m: j.distance,
-            turn_rad: j.turn,
-            action: if reset { "reanchored" } else { "skipped" },
-        });
-        if !reset {
-            self.after_jump = Some((odom, stamp));
-            return Ok(false);
-        }
-        self.after_jump = None;
-        self.last_odom = Some(odom); // no motion over the jump
-        self.last_odom_stamp = stamp;
-        Ok(true)
-    }
-
     /// What the back end noticed about its inputs (stamps, odometry jumps).
     pub fn input_report(&self) -> &InputReport {
-        &self.report
+        self.gate.report()
     }
 
     /// Map-frame pose minus local pose at the last node: what carries a new local pose

@@ -15,6 +15,8 @@ pub use config::{
     MIN_RESOLUTION,
 };
 pub use motion::MotionModel;
-pub use plausibility::{InputReport, Jump, OdometryBounds, OnImplausible, SkippedScan};
+pub use plausibility::{
+    Admission, InputReport, Jump, OdometryBounds, OdometryGate, OnImplausible, SkippedScan,
+};
 pub use rbpf::{Particle, Slam, UpdateStats};
 pub use resampling::{effective_sample_size, normalize_log_weights, resample, ResamplingScheme};

@@ -160,6 +160,98 @@ impl InputReport {
     }
 }
 
+/// What [`OdometryGate::admit`] decided about one scan's odometry.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Admission {
+    /// The first reading: there is nothing to move from.
+    First,
+    /// Within the bounds: the robot moved from `prev`, the last accepted reading.
+    Moved { prev: Pose2 },
+    /// Two consecutive readings agreed with each other after a jump (an odometry reset):
+    /// the odometry goes on in a new frame, with no motion over the jump. `prev` is the
+    /// last accepted reading, in the old frame.
+    Reanchored { prev: Pose2 },
+    /// Beyond the bounds: the scan is neither matched nor mapped and keeps the pose of
+    /// `kept`, the last accepted reading.
+    Skipped { kept: Pose2 },
+}
+
+/// The odometry plausibility check both back ends (the filter and the graph) put in front
+/// of their update: it keeps the last accepted reading, tells a glitch (skipped) from a
+/// reset (re-anchored) and notes stamps and jumps in the [`InputReport`].
+#[derive(Debug, Clone, Default)]
+pub struct OdometryGate {
+    bounds: OdometryBounds,
+    /// The last accepted reading and its scan's stamp.
+    accepted: Option<(Pose2, f64)>,
+    /// The stamp of the last scan fed.
+    last_stamp: Option<f64>,
+    /// The reading right after an implausible jump, to tell a reset from a glitch.
+    after_jump: Option<(Pose2, f64)>,
+    report: InputReport,
+}
+
+impl OdometryGate {
+    pub fn new(bounds: OdometryBounds) -> Self {
+        OdometryGate {
+            bounds,
+            ..Default::default()
+        }
+    }
+
+    /// Decides on the odometry `odom` of scan `index` (stamped `stamp`). Errors only with
+    /// [`OnImplausible::Error`], naming the scan.
+    pub fn admit(&mut self, index: usize, odom: Pose2, stamp: f64) -> Result<Admission> {
+        self.report.note_stamp(index, self.last_stamp, stamp);
+        self.last_stamp = Some(stamp);
+        let Some((prev, prev_stamp)) = self.accepted else {
+            self.accepted = Some((odom, stamp));
+            return Ok(Admission::First);
+        };
+        let b = self.bounds;
+        let Some(j) = b.check(&prev, prev_stamp, &odom, stamp) else {
+            self.after_jump = None;
+            self.accepted = Some((odom, stamp));
+            return Ok(Admission::Moved { prev });
+        };
+        if b.on_violation == OnImplausible::Error {
+            return Err(b.error(index, stamp, &j));
+        }
+        let reset = self
+            .after_jump
+            .is_some_and(|(p, t)| b.check(&p, t, &odom, stamp).is_none());
+        self.report.note_jump(SkippedScan {
+            scan_index: index,
+            stamp,
+            jump_m: j.distance,
+            turn_rad: j.turn,
+            action: if reset { "reanchored" } else { "skipped" },
+        });
+        if reset {
+            self.after_jump = None;
+            self.accepted = Some((odom, stamp));
+            Ok(Admission::Reanchored { prev })
+        } else {
+            self.after_jump = Some((odom, stamp));
+            Ok(Admission::Skipped { kept: prev })
+        }
+    }
+
+    /// The last accepted reading.
+    pub fn last(&self) -> Option<Pose2> {
+        self.accepted.map(|(p, _)| p)
+    }
+
+    pub fn report(&self) -> &InputReport {
+        &self.report
+    }
+
+    /// For what the back end itself counts (beams outside the map's bound).
+    pub fn report_mut(&mut self) -> &mut InputReport {
+        &mut self.report
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -191,5 +283,47 @@ mod tests {
         assert!(b.validate().is_err());
         b.max_speed = f64::NAN;
         assert!(b.validate().is_err());
+    }
+
+    #[test]
+    fn the_gate_skips_a_glitch_and_reanchors_on_a_reset() {
+        let mut g = OdometryGate::new(OdometryBounds::default());
+        let at = |x: f64| Pose2::new(x, 0.0, 0.0);
+        assert_eq!(g.admit(0, at(0.0), 0.0).unwrap(), Admission::First);
+        assert_eq!(
+            g.admit(1, at(0.1), 0.1).unwrap(),
+            Admission::Moved { prev: at(0.0) }
+        );
+        // One corrupt reading, then back on track: skipped, the track goes on.
+        assert_eq!(
+            g.admit(2, at(500.0), 0.2).unwrap(),
+            Admission::Skipped { kept: at(0.1) }
+        );
+        assert_eq!(
+            g.admit(3, at(0.2), 0.3).unwrap(),
+            Admission::Moved { prev: at(0.1) }
+        );
+        // A reset: the jump, then a reading that agrees with it.
+        assert_eq!(
+            g.admit(4, at(900.0), 0.4).unwrap(),
+            Admission::Skipped { kept: at(0.2) }
+        );
+        assert_eq!(
+            g.admit(5, at(900.05), 0.5).unwrap(),
+            Admission::Reanchored { prev: at(0.2) }
+        );
+        assert_eq!(g.last(), Some(at(900.05)));
+        let r = g.report();
+        assert_eq!((r.scans, r.odometry_jumps_total), (6, 3));
+        let actions: Vec<_> = r.odometry_jumps.iter().map(|s| s.action).collect();
+        assert_eq!(actions, ["skipped", "skipped", "reanchored"]);
+        // With on_violation = error the jump names its scan.
+        let mut strict = OdometryGate::new(OdometryBounds {
+            on_violation: OnImplausible::Error,
+            ..Default::default()
+        });
+        strict.admit(0, at(0.0), 0.0).unwrap();
+        let e = strict.admit(1, at(50.0), 0.1).unwrap_err().to_string();
+        assert!(e.contains("scan 1"), "{e}");
     }
 }

@@ -1,7 +1,7 @@
 //! The particle filter (the paper's Algorithm 1 over GMapping's structure).
 
 use super::config::{ResamplingPolicy, SlamConfig};
-use super::plausibility::{InputReport, OnImplausible, SkippedScan};
+use super::plausibility::{Admission, InputReport, OdometryGate};
 use super::resampling::{effective_sample_size, normalize_log_weights, resample};
 use super::trajectory::TrajectoryNode;
 use crate::error::{EgmError, Result};
@@ -89,7 +89,6 @@ pub struct Slam {
     cfg: SlamConfig,
     particles: Vec<Particle>,
     rng: ChaCha8Rng,
-    last_odom: Option<Pose2>,
     since_update: (f64, f64),
     last_update_stamp: f64,
     scans: Vec<ScanRecord>,
@@ -97,12 +96,8 @@ pub struct Slam {
     keyframe_scans: Vec<usize>,
     stats: Vec<UpdateStats>,
     weights: Vec<f64>,
-    /// Stamp of the last scan fed, and of the last accepted odometry.
-    last_stamp: Option<f64>,
-    last_odom_stamp: f64,
-    /// The reading right after an implausible jump, to tell a reset from a glitch.
-    after_jump: Option<(Pose2, f64)>,
-    report: InputReport,
+    /// Odometry plausibility; holds the last accepted reading.
+    gate: OdometryGate,
 }
 
 impl Slam {
@@ -141,18 +136,14 @@ impl Slam {
         Ok(Slam {
             rng,
             weights: vec![1.0 / cfg.particles as f64; cfg.particles],
+            gate: OdometryGate::new(cfg.odometry_bounds),
             cfg,
             particles,
-            last_odom: None,
             since_update: (0.0, 0.0),
             last_update_stamp: f64::NEG_INFINITY,
             scans: Vec::new(),
             keyframe_scans: Vec::new(),
             stats: Vec::new(),
-            last_stamp: None,
-            last_odom_stamp: 0.0,
-            after_jump: None,
-            report: InputReport::default(),
         })
     }
 
@@ -180,66 +171,38 @@ impl Slam {
             ));
         }
         let index = self.scans.len();
-        self.report.note_stamp(index, self.last_stamp, scan.stamp);
-        self.last_stamp = Some(scan.stamp);
-        let mut reanchor = false;
-        if let Some(prev) = self.last_odom {
-            let b = self.cfg.odometry_bounds;
-            if let Some(j) = b.check(&prev, self.last_odom_stamp, &odom, scan.stamp) {
-                if b.on_violation == OnImplausible::Error {
-                    return Err(b.error(index, scan.stamp, &j));
+        let first = match self.gate.admit(index, odom, scan.stamp)? {
+            Admission::First => true,
+            Admission::Moved { prev } => {
+                let delta = odom.relative_to(&prev);
+                let motion = self.cfg.motion;
+                for p in &mut self.particles {
+                    p.pose = motion.sample(&p.pose, &delta, &mut self.rng);
                 }
-                // Two consecutive readings that agree after a jump: the odometry was reset.
-                let reset = self
-                    .after_jump
-                    .is_some_and(|(p, t)| b.check(&p, t, &odom, scan.stamp).is_none());
-                self.report.note_jump(SkippedScan {
-                    scan_index: index,
+                self.since_update.0 += delta.translation_norm();
+                self.since_update.1 += delta.theta.abs();
+                false
+            }
+            Admission::Reanchored { prev } => {
+                // Continue from the new frame as if the robot had not moved over the jump:
+                // the recorded odometry of the earlier scans is moved into the new frame.
+                let shift = odom.compose(&prev.inverse());
+                for s in &mut self.scans {
+                    s.odom = shift.compose(&s.odom);
+                }
+                false
+            }
+            Admission::Skipped { kept } => {
+                // Not mapped; the scan keeps the pose of the last accepted odometry.
+                self.scans.push(ScanRecord {
                     stamp: scan.stamp,
-                    jump_m: j.distance,
-                    turn_rad: j.turn,
-                    action: if reset { "reanchored" } else { "skipped" },
+                    odom: kept,
+                    updates: self.keyframe_scans.len(),
+                    refined: None,
                 });
-                if reset {
-                    self.after_jump = None;
-                    reanchor = true;
-                } else {
-                    self.after_jump = Some((odom, scan.stamp));
-                    // Not mapped; the scan keeps the pose of the last accepted odometry.
-                    self.scans.push(ScanRecord {
-                        stamp: scan.stamp,
-                        odom: prev,
-                        updates: self.keyframe_scans.len(),
-                        refined: None,
-                    });
-                    return Ok(false);
-                }
-            } else {
-                self.after_jump = None;
+                return Ok(false);
             }
-        }
-        if reanchor {
-            // Continue from the new frame as if the robot had not moved over the jump: the
-            // recorded odometry of the earlier scans is moved into the new frame with it.
-            let prev = self.last_odom.unwrap_or(odom);
-            let shift = odom.compose(&prev.inverse());
-            for s in &mut self.scans {
-                s.odom = shift.compose(&s.odom);
-            }
-            self.last_odom = Some(odom);
-        }
-        self.last_odom_stamp = scan.stamp;
-        let first = self.last_odom.is_none();
-        if let Some(prev) = self.last_odom {
-            let delta = odom.relative_to(&prev);
-            let motion = self.cfg.motion;
-            for p in &mut self.particles {
-                p.pose = motion.sample(&p.pose, &delta, &mut self.rng);
-            }
-            self.since_update.0 += delta.translation_norm();
-            self.since_update.1 += delta.theta.abs();
-        }
-        self.last_odom = Some(odom);
+        };
         let due = first
             || self.since_update.0 >= self.cfg.linear_update
             || self.since_update.1 >= self.cfg.angular_update
@@ -370,7 +333,7 @@ impl Slam {
             })
             .max()
             .unwrap_or(0);
-        self.report.beams_outside_map_bound += dropped as u64;
+        self.gate.report_mut().beams_outside_map_bound += dropped as u64;
         let scores: Vec<f64> = results.iter().map(|r| r.0).collect();
         self.stats.push(UpdateStats {
             scan_index: self.scans.len(),
@@ -421,7 +384,7 @@ impl Slam {
     /// What the filter noticed about its inputs: stamps out of order, odometry jumps it
     /// skipped, beams beyond the map's memory bound.
     pub fn input_report(&self) -> &InputReport {
-        &self.report
+        self.gate.report()
     }
 
     pub fn scans_processed(&self) -> usize {
