@@ -34,7 +34,6 @@ def test_localize_converges_from_a_rough_initial_pose(ros2):  # noqa: F811
     env, domain, tmp = ros2
     world = core.open_world("moderate", "FB_L", 0)
     write_map(tmp / "map.yaml", *core.world_occupancy(world))
-    home = world.home
     sim = harness.spawn(
         "sim",
         {"scenario": "moderate", "setup": "FB_L", "autopilot": True,
@@ -56,7 +55,10 @@ def test_localize_converges_from_a_rough_initial_pose(ros2):  # noqa: F811
             init = s.node.create_publisher(PoseWithCovarianceStamped, "/initialpose", 10)
             s.wait_until(lambda: init.get_subscription_count() > 0, 30.0, "localize\n" + logs())
             s.wait_until(lambda: len(truth) > 0, 30.0, "the sim\n" + logs())
-            rough = (home[0] + 0.35, home[1] - 0.25, home[2] + math.radians(12))
+            # rough: 0.43 m and 12° off where the robot is now (it may have left home)
+            now = truth[-1][1].pose.pose
+            x, y, yaw = now.position.x, now.position.y, yaw_of(now.orientation)
+            rough = (x + 0.35, y - 0.25, yaw + math.radians(12))
             m = PoseWithCovarianceStamped()
             m.header.frame_id = "map"
             m.pose.pose = pose_msg(rough)

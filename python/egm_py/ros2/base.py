@@ -3,6 +3,7 @@ that drops (and counts) what it cannot take, diagnostics, and `run_node`."""
 
 from __future__ import annotations
 
+import os
 import signal
 import threading
 import time
@@ -23,7 +24,7 @@ from rclpy.qos import (
 )
 from rclpy.signals import SignalHandlerOptions
 
-from egm_py.ros2.msgs import to_stamp
+from egm_py.ros2.msgs import to_sec, to_stamp
 
 try:
     from rclpy.experimental import EventsExecutor
@@ -119,6 +120,41 @@ class Worker:
         self._thread.join(timeout=5.0)
 
 
+class TfMessageFilter:
+    """As tf2_ros's MessageFilter: messages wait here, in arrival order, until the TF edge
+    of `frame` covers their stamp, or they have waited `tolerance` s of the node's clock
+    (sim time under use_sim_time, so a simulator that lags behind the wall clock does not
+    make them expire); then `ready(msg)` takes them. At most `depth` wait; the oldest gives
+    way and is counted in `dropped`. Call `add` for each message and `release` when TF
+    arrives, both from the executor thread."""
+
+    def __init__(
+        self, node: Node, tf, frame: str, tolerance: float, ready: Callable, depth: int = 10
+    ):
+        self._node, self._tf, self._frame = node, tf, frame
+        self._tolerance, self._ready, self._depth = tolerance, ready, depth
+        self._waiting: deque = deque()
+        self.dropped = 0
+
+    def add(self, msg) -> None:
+        self._waiting.append(msg)
+        if len(self._waiting) > self._depth:
+            self.dropped += 1
+            self._waiting.popleft()
+        self.release()
+
+    def release(self) -> None:
+        if not self._waiting:
+            return
+        newest = self._tf.latest(self._frame)
+        now = now_s(self._node)
+        while self._waiting:
+            t = to_sec(self._waiting[0].header.stamp)
+            if (newest is None or newest < t) and now - t < self._tolerance:
+                break
+            self._ready(self._waiting.popleft())
+
+
 def diagnostic(name: str, level: int, message: str, hardware_id: str = "", **values):
     s = DiagnosticStatus()
     s.level = level
@@ -158,6 +194,10 @@ def run_node(make: Callable[[], Node], argv: list[str] | None) -> int:
     Ctrl-C / SIGTERM, then calls its `close()` (if any) and shuts down."""
     # Ctrl-C / SIGTERM end the spin with KeyboardInterrupt while the context is still valid,
     # so `close()` can still log and publish (rclpy's own handlers shut the context first).
+    # egm's Fast DDS profile unless the user has one (read when the participant is made)
+    from egm_py.ros2.harness import FASTDDS_PROFILE
+
+    os.environ.setdefault("FASTDDS_DEFAULT_PROFILES_FILE", str(FASTDDS_PROFILE))
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     signal.signal(signal.SIGTERM, _interrupt)
     signal.signal(signal.SIGINT, _interrupt)

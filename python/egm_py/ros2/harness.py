@@ -18,6 +18,9 @@ from rclpy.node import Node
 
 from egm_py.ros2.base import EventsExecutor
 
+#: egm's Fast DDS profile (a large shared-memory segment: see the file).
+FASTDDS_PROFILE = Path(__file__).with_name("params") / "fastdds.xml"
+
 
 def ros_env(domain_id: int | None = None, base: dict | None = None) -> dict:
     """The environment for a node process: loopback discovery only, a domain of its own."""
@@ -26,6 +29,7 @@ def ros_env(domain_id: int | None = None, base: dict | None = None) -> dict:
     if domain_id is not None:
         env["ROS_DOMAIN_ID"] = str(domain_id)
     env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+    env.setdefault("FASTDDS_DEFAULT_PROFILES_FILE", str(FASTDDS_PROFILE))
     env["PYTHONUNBUFFERED"] = "1"
     return env
 
@@ -81,6 +85,9 @@ class Session:
     publishers are made with `node.create_publisher` as usual."""
 
     def __init__(self, name: str = "egm_harness", domain_id: int | None = None):
+        # the nodes' Fast DDS profile here too (read when this process makes its first
+        # participant)
+        os.environ.setdefault("FASTDDS_DEFAULT_PROFILES_FILE", str(FASTDDS_PROFILE))
         self.context = Context()
         kw = {"domain_id": domain_id} if domain_id is not None else {}
         rclpy.init(context=self.context, **kw)

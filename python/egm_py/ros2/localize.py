@@ -15,8 +15,6 @@ counted (`~/status`).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from geometry_msgs.msg import PoseArray, PoseWithCovarianceStamped
 from nav_msgs.msg import OccupancyGrid
@@ -46,7 +44,7 @@ class LocalizeNode(Node):
                 (p["initial_pose.x"], p["initial_pose.y"], p["initial_pose.yaw"]),
                 None,
             )
-        self.create_subscription(TFMessage, "/tf", self.tf.add, base.TF)
+        self.create_subscription(TFMessage, "/tf", self._on_tf, base.TF)
         self.create_subscription(
             TFMessage, "/tf_static", lambda m: self.tf.add(m, static=True), base.LATCHED
         )
@@ -62,6 +60,10 @@ class LocalizeNode(Node):
         self.tf_pub = self.create_publisher(TFMessage, "/tf", base.TF)
         self.status_pub = self.create_publisher(base.DiagnosticArray, "~/status", 10)
         self.worker = base.Worker("egm-amcl", self._process, self._error)
+        # scans wait for odometry TF at their stamp (as nav2_amcl's tf2 message filter)
+        self.waiting = base.TfMessageFilter(
+            self, self.tf, p["base_frame_id"], float(p["tf_wait"]), self.worker.submit
+        )
         self.create_timer(0.1, self._republish_tf)
         self.create_timer(1.0, self._publish_status, clock=base.WALL)  # on after /clock stops
 
@@ -91,9 +93,13 @@ class LocalizeNode(Node):
         self.get_logger().info("global localization requested")
         return resp
 
+    def _on_tf(self, msg: TFMessage) -> None:
+        self.tf.add(msg)
+        self.waiting.release()
+
     def _on_scan(self, msg: LaserScan) -> None:
         if self.map is not None:
-            self.worker.submit(msg)
+            self.waiting.add(msg)
 
     # worker thread
     def _build(self, frame: str) -> None:
@@ -123,13 +129,14 @@ class LocalizeNode(Node):
             self.pending_pose = None
             self.amcl.set_initial_pose(pose, cov)
         odom_f, base_f = self.p["odom_frame_id"], self.p["base_frame_id"]
-        self.tf.wait_for(base_f, scan.stamp, float(self.p["tf_wait"]))
         odom = self.tf.lookup(odom_f, base_f, scan.stamp)
         if odom is None:
             self.no_tf += 1
             if self.no_tf in (1, 10, 100, 1000):
+                newest = self.tf.latest(base_f)
                 self.get_logger().warning(
-                    f"no transform {odom_f} → {base_f} at {scan.stamp:.3f} ({self.no_tf} scans)"
+                    f"no transform {odom_f} → {base_f} at {scan.stamp:.3f} (TF reaches"
+                    f" {newest if newest is None else round(newest, 3)}; {self.no_tf} scans)"
                 )
             return
         if not self.amcl.update(odom, scan):
@@ -163,7 +170,8 @@ class LocalizeNode(Node):
 
     def _publish_status(self) -> None:
         w = self.worker
-        ok = self.map is not None and math.isfinite(w.dropped) and self.no_tf == 0
+        no_tf = self.no_tf + self.waiting.dropped
+        ok = self.map is not None and no_tf == 0
         s = base.diagnostic(
             f"{self.get_name()}: localize",
             base.OK if ok else base.WARN,
@@ -171,13 +179,18 @@ class LocalizeNode(Node):
             scans_received=w.received,
             scans_processed=w.done,
             scans_dropped=w.dropped,
-            scans_without_tf=self.no_tf,
+            scans_without_tf=no_tf,
             updates=self.updates,
         )
         self.status_pub.publish(base.diagnostics([s], base.now_s(self)))
 
     def close(self) -> None:
         self.worker.stop()
+        w = self.worker
+        self.get_logger().info(
+            f"{w.received} scans received, {w.done} processed, {w.dropped} dropped while busy,"
+            f" {self.no_tf + self.waiting.dropped} without odometry TF, {self.updates} updates"
+        )
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import threading
 import time
-from collections import deque
 from pathlib import Path
 
 import numpy as np
@@ -30,9 +29,6 @@ from std_msgs.msg import Float64
 from tf2_msgs.msg import TFMessage
 
 from egm_py.ros2 import base, config, core, msgs
-
-#: Scans that may wait for odometry TF at once (the oldest gives way).
-WAITING = 10
 
 
 class SlamNode(Node):
@@ -60,7 +56,11 @@ class SlamNode(Node):
             )
         self.mode = p["odom_lookup"]
         self.held = 0  # scans paired with the latest odometry, older than they are
-        self.waiting: deque = deque()  # scans waiting for odometry TF at their stamp
+        # scans wait for odometry TF at their stamp (in the executor, not the worker)
+        self.waiting = base.TfMessageFilter(
+            self, self.tf, p["base_frame"], float(p["tf_wait"]),
+            lambda m: self.worker.submit((m, None)),
+        )  # fmt: skip
 
         self.create_subscription(TFMessage, "/tf", self._on_tf, base.TF)
         self.create_subscription(
@@ -92,8 +92,7 @@ class SlamNode(Node):
     # executor thread: file the message, never block
     def _on_tf(self, msg: TFMessage) -> None:
         self.tf.add(msg)
-        if self.waiting:
-            self._release()
+        self.waiting.release()
 
     def _on_scan(self, msg: LaserScan) -> None:
         self.scans_seen += 1
@@ -103,24 +102,7 @@ class SlamNode(Node):
             odom = self.tf.lookup(self.p["odom_frame"], self.p["base_frame"])
             self.worker.submit((msg, odom))
             return
-        # as tf2's message filter: a scan waits (here, not in the worker) until odometry
-        # TF covers its stamp; at most WAITING scans wait, the oldest giving way
-        self.waiting.append(msg)
-        if len(self.waiting) > WAITING:
-            self.no_tf += 1
-            self.waiting.popleft()
-        self._release()
-
-    def _release(self) -> None:
-        """Hands the waiting scans to the worker, in order, once odometry TF covers their
-        stamp or they waited `tf_wait` s (then the worker looks up what TF has)."""
-        newest = self.tf.latest(self.p["base_frame"])
-        now, limit = base.now_s(self), float(self.p["tf_wait"])
-        while self.waiting:
-            t = msgs.to_sec(self.waiting[0].header.stamp)
-            if (newest is None or newest < t) and now - t < limit:
-                break
-            self.worker.submit((self.waiting.popleft(), None))
+        self.waiting.add(msg)
 
     def _odometry(self, t: float):
         odom_f, base_f = self.p["odom_frame"], self.p["base_frame"]
@@ -214,7 +196,8 @@ class SlamNode(Node):
 
     def _publish_status(self) -> None:
         w = self.worker
-        level = base.OK if w.dropped == 0 and self.no_tf == 0 else base.WARN
+        no_tf = self.no_tf + self.waiting.dropped
+        level = base.OK if w.dropped == 0 and no_tf == 0 else base.WARN
         s = base.diagnostic(
             f"{self.get_name()}: slam",
             level,
@@ -222,7 +205,7 @@ class SlamNode(Node):
             scans_received=w.received,
             scans_processed=w.done,
             scans_dropped=w.dropped,
-            scans_without_tf=self.no_tf,
+            scans_without_tf=no_tf,
             scans_with_older_tf=self.held,
             updates=self.updates,
             busy_s=f"{w.busy_s:.3f}",
@@ -235,7 +218,8 @@ class SlamNode(Node):
         w = self.worker
         self.get_logger().info(
             f"{w.received} scans received, {w.done} processed, {w.dropped} dropped while busy,"
-            f" {self.no_tf} without odometry TF ({self.held} with the latest, older),"
+            f" {self.no_tf + self.waiting.dropped} without odometry TF"
+            f" ({self.held} with the latest, older),"
             f" {self.updates} filter updates"
             f" (median {np.median(self.update_ms) if self.update_ms else 0:.0f} ms);"
             f" worker busy {w.busy_s:.1f} s"

@@ -38,4 +38,4 @@ amcl:
     first_map_only: false
     yaml_filename: ""               # map_server's: load this map instead of the map topic
     seed: 0
-    tf_wait: 0.2
+    tf_wait: 0.2                    # s (node clock) a scan may wait for odometry TF at its stamp
