@@ -550,6 +550,23 @@ def test_a_finished_run_replaces_exactly_the_previous_runs_files(tmp_path, small
     assert {"map.yaml", "map.pgm", "map.png", "trajectory.tum", "run.json"} <= names
 
 
+def test_a_single_output_file_is_replaced_whole_or_not_at_all(tmp_path):
+    """Reports, tables, docs/paper.md and each sweep cell's run.npz are written through
+    `atomic.replacing`: a writer that fails midway leaves the previous file as it was."""
+    from egm_py import atomic
+
+    path = tmp_path / "tables.md"
+    atomic.write_file(path, "old\n")
+    with pytest.raises(RuntimeError), atomic.replacing(path) as tmp:
+        tmp.write_text("half of the new")
+        raise RuntimeError("killed midway")
+    assert path.read_text() == "old\n"
+    with atomic.replacing(path) as tmp:
+        tmp.write_text("new\n")
+    assert path.read_text() == "new\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["tables.md"]  # no temporary left
+
+
 # ---- 6. confusing messages ---------------------------------------------------------------
 
 

@@ -11,6 +11,7 @@ writable, and no output may replace an input.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
@@ -54,6 +55,35 @@ def check_input(path: str | Path, what: str = "input", kind: str = "file") -> Pa
     if kind == "file" and stat.S_ISREG(st.st_mode) and st.st_size == 0:
         raise ValueError(f"{what} {p}: the file is empty")
     return p
+
+
+@contextlib.contextmanager
+def replacing(path: str | Path):
+    """One file written whole or not at all: yields a temporary path beside `path` (same
+    folder, so the rename is atomic) to write to by any means (np.savez, savefig, open);
+    when the block ends without an error the file is synced and renamed over `path`,
+    otherwise removed. A kill meanwhile leaves the old `path` as it was."""
+    path = Path(path)
+    fd, name = tempfile.mkstemp(prefix=f"{PARTIAL_PREFIX}{path.name}.", dir=path.parent)
+    os.close(fd)
+    tmp = Path(name)
+    try:
+        yield tmp
+        with tmp.open("rb+") as f:
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def write_file(path: str | Path, data: str | bytes) -> Path:
+    """Writes `data` (text as UTF-8) to `path` atomically (see `replacing`)."""
+    with replacing(path) as tmp:
+        if isinstance(data, str):
+            tmp.write_text(data, encoding="utf-8")
+        else:
+            tmp.write_bytes(data)
+    return Path(path)
 
 
 class AtomicOutput:

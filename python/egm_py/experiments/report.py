@@ -5,9 +5,9 @@ ours), from one or more runs.csv."""
 from __future__ import annotations
 
 import csv
-import shutil
 from pathlib import Path
 
+from egm_py import atomic
 from egm_py.experiments import figures as figs
 from egm_py.experiments.design import NAMES, VERSION, Options, cells
 from egm_py.experiments.tables import (
@@ -144,7 +144,7 @@ def report(by_exp: dict[str, list[dict]], out: Path, opt: Options | None = None)
     out.mkdir(parents=True, exist_ok=True)
     lines = ["# egm: the paper's experiments", "", *report_lines(by_exp, out)]
     path = out / "tables.md"
-    path.write_text("\n".join(lines) + "\n")
+    atomic.write_file(path, "\n".join(lines) + "\n")
     return path
 
 
@@ -215,12 +215,12 @@ def write_doc(by_exp: dict[str, list[dict]], out: str | Path, doc: str | Path) -
         if line.startswith("![") and "](" in line and line.endswith(".png)"):
             name = line[line.index("](") + 2 : -1]
             if (out / name).exists():
-                shutil.copyfile(out / name, img / name)
+                atomic.write_file(img / name, (out / name).read_bytes())
                 line = line.replace(f"]({name})", f"](img/paper/{name})")
         text.append(line)
     sources = sorted({r.get("_source", "") for rows in by_exp.values() for r in rows} - {""})
     head = [DOC_INTRO, "## The runs", ""]
     if sources:
         head += ["From " + ", ".join(f"`{s}`" for s in sources) + ".", ""]
-    doc.write_text("\n".join([*head, *text]).rstrip() + "\n")
+    atomic.write_file(doc, "\n".join([*head, *text]).rstrip() + "\n")
     return doc

@@ -6,7 +6,7 @@ import csv
 import math
 from pathlib import Path
 
-from egm_py import stats
+from egm_py import atomic, stats
 from egm_py.experiments import paper_data
 from egm_py.experiments.design import ENV_MAPPERS, ENVIRONMENTS, SETUPS
 from egm_py.experiments.task import LIDAR_PLANE
@@ -35,7 +35,7 @@ def _write_csv(path: Path, rows: list[dict]) -> None:
     if not rows:
         return
     cols = list(dict.fromkeys(k for r in rows for k in r))
-    with path.open("w", newline="") as f:
+    with atomic.replacing(path) as tmp, tmp.open("w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=cols)
         w.writeheader()
         w.writerows(rows)

@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 
+from egm_py import atomic
 from egm_py.experiments.design import run_dir
 
 
@@ -217,5 +218,6 @@ def experiment_task(params: dict, seed: int) -> dict:
             arrays["particle_t"] = np.asarray(rec.t)
             arrays["particle_start"] = np.cumsum([0] + [len(s) for s in rec.sets])
             arrays["particles"] = np.concatenate(rec.sets)
-        np.savez_compressed(d / "run.npz", **arrays)
+        with atomic.replacing(d / "run.npz") as tmp, tmp.open("wb") as f:
+            np.savez_compressed(f, **arrays)
     return out
