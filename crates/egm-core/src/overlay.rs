@@ -25,7 +25,19 @@ pub fn overlay_json<T: Serialize + DeserializeOwned>(base: &T, json: &str) -> Re
         return Err(EgmError::invalid("config", json, "must be a JSON object"));
     }
     merge(&mut v, over.clone());
-    let out: T = serde_json::from_value(v).map_err(bad)?;
+    // The field that fails is named, with the value given for it (not the whole JSON).
+    let out: T = serde_path_to_error::deserialize(v).map_err(|e| {
+        let path = e.path().to_string();
+        let given = path
+            .split('.')
+            .try_fold(&over, |v, key| v.get(key))
+            .map_or_else(|| json.to_string(), |v| v.to_string());
+        EgmError::invalid(
+            format!("config field `{path}`"),
+            given,
+            e.into_inner().to_string(),
+        )
+    })?;
     // A struct without `deny_unknown_fields` drops unknown keys silently; a key of the
     // overlay that is not in the result read back is such a key (a typo, most often).
     let back = serde_json::to_value(&out).map_err(bad)?;
@@ -72,6 +84,26 @@ mod tests {
         assert_eq!(c.jitter.sigma_xy, base.jitter.sigma_xy);
         assert!(overlay_json(&base, "[1, 2]").is_err());
         assert!(overlay_json(&base, r#"{"particles": "many"}"#).is_err());
+    }
+
+    #[test]
+    fn a_value_of_the_wrong_kind_names_its_field_and_value() {
+        let base = SlamConfig::default();
+        let e = overlay_json(&base, r#"{"particles": -5}"#)
+            .expect_err("negative count")
+            .to_string();
+        assert!(e.contains("`particles`") && e.contains("-5"), "{e}");
+        assert!(
+            !e.contains("resolution"),
+            "the whole config in the message: {e}"
+        );
+        let e = overlay_json(&base, r#"{"jitter": {"fraction": "a lot"}}"#)
+            .expect_err("a string for a number")
+            .to_string();
+        assert!(
+            e.contains("`jitter.fraction`") && e.contains("a lot"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -31,6 +31,9 @@ class LocalizeNode(Node):
         super().__init__(name)
         self.p = p = base.declare(self, config.AMCL)
         self.overlay = config.amcl_overlay(p)
+        # the filter is built at the first scan (it needs the laser's mount); a bad parameter
+        # is refused now, at start-up: the same config on a one-cell map
+        core.Localizer(np.zeros((1, 1), np.float32), 1.0, (0.0, 0.0, 0.0), self.overlay, 0)
         self.tf = msgs.TfBuffer()
         self.map = None
         self.amcl: core.Localizer | None = None

@@ -289,27 +289,30 @@ mod tests {
     fn the_gate_skips_a_glitch_and_reanchors_on_a_reset() {
         let mut g = OdometryGate::new(OdometryBounds::default());
         let at = |x: f64| Pose2::new(x, 0.0, 0.0);
-        assert_eq!(g.admit(0, at(0.0), 0.0).unwrap(), Admission::First);
         assert_eq!(
-            g.admit(1, at(0.1), 0.1).unwrap(),
+            g.admit(0, at(0.0), 0.0).expect("admitted"),
+            Admission::First
+        );
+        assert_eq!(
+            g.admit(1, at(0.1), 0.1).expect("admitted"),
             Admission::Moved { prev: at(0.0) }
         );
         // One corrupt reading, then back on track: skipped, the track goes on.
         assert_eq!(
-            g.admit(2, at(500.0), 0.2).unwrap(),
+            g.admit(2, at(500.0), 0.2).expect("admitted"),
             Admission::Skipped { kept: at(0.1) }
         );
         assert_eq!(
-            g.admit(3, at(0.2), 0.3).unwrap(),
+            g.admit(3, at(0.2), 0.3).expect("admitted"),
             Admission::Moved { prev: at(0.1) }
         );
         // A reset: the jump, then a reading that agrees with it.
         assert_eq!(
-            g.admit(4, at(900.0), 0.4).unwrap(),
+            g.admit(4, at(900.0), 0.4).expect("admitted"),
             Admission::Skipped { kept: at(0.2) }
         );
         assert_eq!(
-            g.admit(5, at(900.05), 0.5).unwrap(),
+            g.admit(5, at(900.05), 0.5).expect("admitted"),
             Admission::Reanchored { prev: at(0.2) }
         );
         assert_eq!(g.last(), Some(at(900.05)));
@@ -322,8 +325,11 @@ mod tests {
             on_violation: OnImplausible::Error,
             ..Default::default()
         });
-        strict.admit(0, at(0.0), 0.0).unwrap();
-        let e = strict.admit(1, at(50.0), 0.1).unwrap_err().to_string();
+        strict.admit(0, at(0.0), 0.0).expect("admitted");
+        let e = strict
+            .admit(1, at(50.0), 0.1)
+            .expect_err("a jump beyond the bound")
+            .to_string();
         assert!(e.contains("scan 1"), "{e}");
     }
 }

@@ -1,4 +1,5 @@
-"""Every egm node ends with exit status 0 on Ctrl-C, also under sim time with no /clock (its
+"""A bad parameter stops every egm node at start-up with one line (exit 2); every node
+ends with exit status 0 on Ctrl-C, also under sim time with no /clock (its
 threads asleep on a stopped clock): a thread left running into interpreter finalization is
 killed inside rclpy's C++ and aborts the process (SIGABRT, "terminate called without an
 active exception"), which lost the node's outputs in about half the runs before."""
@@ -29,3 +30,26 @@ def test_node_exits_cleanly_on_sigint_under_sim_time(ros2, node):  # noqa: F811
         time.sleep(3.0)
         code = stop(proc)
         assert code == 0, f"egm ros2 {node} run {i} exited {code}:\n{log.read_text()[-1500:]}"
+
+
+@pytest.mark.parametrize(
+    "node, param, needle",
+    [
+        ("slam", "particles:=-5", "`particles`"),
+        ("slam", "delta:=0.0", "resolution"),
+        ("localize", "max_particles:=100000000", "MiB"),
+        ("sim", "scenario:=nowhere", "nowhere.toml"),
+    ],
+)
+def test_a_bad_parameter_stops_the_node_at_start_with_one_line(ros2, node, param, needle):  # noqa: F811
+    """Refused at start-up (not at the first message), exit 2, one line naming it."""
+    import subprocess
+    import sys
+
+    env, _domain, _tmp = ros2
+    cmd = [sys.executable, "-m", "egm_py.cli", "ros2", node, "--ros-args", "-p", param]
+    r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=60)
+    errors = [ln for ln in r.stderr.splitlines() if "error:" in ln]
+    assert r.returncode == 2, r.stderr
+    assert len(errors) == 1 and needle in errors[0], r.stderr
+    assert "Traceback" not in r.stderr and len(errors[0]) < 400, r.stderr
