@@ -8,7 +8,6 @@ import math
 import time
 
 import numpy as np
-import pytest
 from ros2_support import ros2  # noqa: F401 - fixture
 
 
@@ -25,11 +24,6 @@ def write_map(path, grid, resolution, origin) -> None:
     )
 
 
-@pytest.mark.xfail(
-    reason="flaky under CPU load (issue 16): on a loaded 2-core machine the sim's scans reach"
-    " AMCL late and it drifted 3-5 m; on a quiet machine it converges to 0.05-0.07 m (XPASS)",
-    strict=False,
-)
 def test_localize_converges_from_a_rough_initial_pose(ros2):  # noqa: F811
     from egm_py.ros2 import core, harness
     from egm_py.ros2.base import LATCHED
@@ -40,7 +34,6 @@ def test_localize_converges_from_a_rough_initial_pose(ros2):  # noqa: F811
     env, domain, tmp = ros2
     world = core.open_world("moderate", "FB_L", 0)
     write_map(tmp / "map.yaml", *core.world_occupancy(world))
-    home = world.home
     sim = harness.spawn(
         "sim",
         {"scenario": "moderate", "setup": "FB_L", "autopilot": True,
@@ -62,7 +55,10 @@ def test_localize_converges_from_a_rough_initial_pose(ros2):  # noqa: F811
             init = s.node.create_publisher(PoseWithCovarianceStamped, "/initialpose", 10)
             s.wait_until(lambda: init.get_subscription_count() > 0, 30.0, "localize\n" + logs())
             s.wait_until(lambda: len(truth) > 0, 30.0, "the sim\n" + logs())
-            rough = (home[0] + 0.35, home[1] - 0.25, home[2] + math.radians(12))
+            # rough: 0.43 m and 12° off where the robot is now (it may have left home)
+            now = truth[-1][1].pose.pose
+            x, y, yaw = now.position.x, now.position.y, yaw_of(now.orientation)
+            rough = (x + 0.35, y - 0.25, yaw + math.radians(12))
             m = PoseWithCovarianceStamped()
             m.header.frame_id = "map"
             m.pose.pose = pose_msg(rough)
