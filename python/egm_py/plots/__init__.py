@@ -2,8 +2,8 @@
 
 `style` holds what the figures share: the headless Agg backend (`pyplot()`), the colours
 of truth, estimate, map, waypoints, paths, particles and collisions, the map raster and
-`save(fig, path)`, which writes through a temporary file so a figure is never left half
-written. `runs` draws single runs (`egm demo`, `egm mission`, `egm view --static`),
+`save(fig, path)`, which writes through `egm_py.atomic.replacing` so a figure is never
+left half written. `runs` draws single runs (`egm demo`, `egm mission`, `egm view --static`),
 `world` the simulated world from above (`egm world`), `experiments` the experiment
 figures. The other modules gather the numbers and call these functions with plain arrays.
 """

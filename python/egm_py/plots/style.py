@@ -6,10 +6,11 @@ display is never needed (the Agg backend renders to files only)."""
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
+
+from egm_py import atomic
 
 #: Colours of what recurs across figures.
 TRUTH = "green"  # the true trajectory
@@ -40,17 +41,16 @@ def pyplot():
 
 
 def save(fig, path: str | Path, **savefig_kw) -> Path:
-    """Writes `fig` to `path` (the format from its suffix) through a temporary file beside it,
-    so the file is either the previous one or the whole new figure, never a part; closes
-    the figure. Keyword arguments go to `Figure.savefig` (dpi, bbox_inches)."""
+    """Writes `fig` to `path` (the format from its suffix) whole or not at all, as every
+    egm output file is written (`atomic.replacing`: a temporary file beside it, synced and
+    renamed over it); closes the figure. Keyword arguments go to `Figure.savefig` (dpi,
+    bbox_inches)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.part")
     try:
-        fig.savefig(tmp, format=path.suffix.lstrip(".") or None, **savefig_kw)
-        os.replace(tmp, path)
+        with atomic.replacing(path) as tmp:
+            fig.savefig(tmp, format=path.suffix.lstrip(".") or None, **savefig_kw)
     finally:
-        tmp.unlink(missing_ok=True)
         pyplot().close(fig)
     return path
 
