@@ -13,6 +13,7 @@ import numpy as np
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
+from egm_py.logs import write_order
 from egm_py.ros2 import base, msgs
 
 #: Message types the player converts (bag type name → rclpy class importer).
@@ -51,21 +52,6 @@ def convert(cls, src):
         else:
             setattr(out, name, v)
     return out
-
-
-def write_order(reader, conns, n: int) -> list[int]:
-    """Indices into `reader.messages(conns)` (stamp order) in the order the messages were
-    written, for a ROS 1 bag (its index entries sorted by chunk and offset); other bags keep
-    the stamp order. Logs converted from CARMEN have stamps that run backwards in places:
-    played in write order, the node sees the sequence `egm slam` reads."""
-    ros1 = [r for r in getattr(reader, "readers", []) if hasattr(r, "indexes")]
-    if len(ros1) != 1:
-        return list(range(n))
-    ids = {c.id for c in conns}
-    entries = sorted(e for cid, idx in ros1[0].indexes.items() if cid in ids for e in idx)
-    if len(entries) != n:
-        return list(range(n))
-    return sorted(range(n), key=lambda k: (entries[k].chunk_pos, entries[k].offset))
 
 
 def load(path: str | Path, topics: list[str], start: float = 0.0, duration: float | None = None):

@@ -13,7 +13,7 @@ use super::local_match::{match_scan, voxel_filter};
 use super::optimizer::{optimize_consistent, OptimizeReport};
 use super::pose_graph::{Edge, EdgeKind, PoseGraph};
 use super::submap::Submap;
-use crate::error::{EgmError, Result};
+use crate::error::Result;
 use crate::geometry::{normalize_angle, Pose2};
 use crate::grid::{OccupancyMap, SlamGrid};
 use crate::io::tum::StampedPose;
@@ -127,22 +127,7 @@ impl GraphSlam {
     /// Feeds one scan with the odometry pose at its time and the laser's mounting in
     /// `base_link`. Returns whether the scan became a node of the graph.
     pub fn process(&mut self, odom: Pose2, scan: &LaserScan, mount: &Pose2) -> Result<bool> {
-        scan.validate()?;
-        if !odom.is_finite() {
-            return Err(EgmError::invalid(
-                "odometry pose",
-                format!("{odom:?}"),
-                "must be finite",
-            ));
-        }
-        if !mount.is_finite() {
-            return Err(EgmError::invalid(
-                "laser mount",
-                format!("{mount:?}"),
-                "must be finite",
-            ));
-        }
-        let admission = self.gate.admit(self.scans.len(), odom, scan.stamp)?;
+        let admission = self.gate.admit_scan(self.scans.len(), odom, scan, mount)?;
         if let Admission::Skipped { .. } = admission {
             // Not matched or mapped; the scan keeps the last accepted pose.
             self.scans.push(ScanRecord {

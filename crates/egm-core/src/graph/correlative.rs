@@ -106,13 +106,7 @@ mod tests {
 
     /// An L-shaped room with a pillar, as hits of a scan from the origin.
     fn room_points() -> Vec<(f64, f64)> {
-        let mut pts = Vec::new();
-        for k in 0..80 {
-            let t = -2.0 + 0.05 * k as f64;
-            pts.push((3.025, t));
-            pts.push((t, 2.525));
-            pts.push((-1.475, t * 0.6));
-        }
+        let mut pts = crate::graph::local_match::tests::room_points();
         for k in 0..10 {
             pts.push((1.0 + 0.02 * k as f64, -1.0));
         }

@@ -123,12 +123,12 @@ pub fn voxel_filter(points: &[(f64, f64)], voxel: f64) -> Vec<(f64, f64)> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::graph::config::SubmapConfig;
 
     /// A room's walls as points of a scan from the origin.
-    fn room_points() -> Vec<(f64, f64)> {
+    pub(crate) fn room_points() -> Vec<(f64, f64)> {
         let mut pts = Vec::new();
         for k in 0..80 {
             // Walls through cell centres (a grid's peak is at the centre of the hit cell).

@@ -5,6 +5,7 @@
 
 use crate::error::{EgmError, Result};
 use crate::geometry::Pose2;
+use crate::scan::LaserScan;
 use serde::{Deserialize, Serialize};
 
 /// What the filter does with a scan whose odometry jumped beyond [`OdometryBounds`].
@@ -197,6 +198,28 @@ impl OdometryGate {
             bounds,
             ..Default::default()
         }
+    }
+
+    /// What both back ends do with each input: checks the scan, the odometry pose and the
+    /// laser mount (a typed error naming what is wrong), then [`Self::admit`]s the odometry.
+    pub fn admit_scan(
+        &mut self,
+        index: usize,
+        odom: Pose2,
+        scan: &LaserScan,
+        mount: &Pose2,
+    ) -> Result<Admission> {
+        scan.validate()?;
+        for (field, pose) in [("odometry pose", &odom), ("laser mount", mount)] {
+            if !pose.is_finite() {
+                return Err(EgmError::invalid(
+                    field,
+                    format!("{pose:?}"),
+                    "must be finite",
+                ));
+            }
+        }
+        self.admit(index, odom, scan.stamp)
     }
 
     /// Decides on the odometry `odom` of scan `index` (stamped `stamp`). Errors only with

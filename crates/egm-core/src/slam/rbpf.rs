@@ -4,7 +4,7 @@ use super::config::{ResamplingPolicy, SlamConfig};
 use super::plausibility::{Admission, InputReport, OdometryGate};
 use super::resampling::{effective_sample_size, normalize_log_weights, resample};
 use super::trajectory::TrajectoryNode;
-use crate::error::{EgmError, Result};
+use crate::error::Result;
 use crate::geometry::{normalize_angle, Pose2};
 use crate::grid::{OccupancyMap, SlamGrid};
 use crate::io::tum::StampedPose;
@@ -153,25 +153,11 @@ impl Slam {
 
     /// Feeds one scan with the odometry pose at its time and the laser's mounting in
     /// `base_link`. Each scan brings its own layout: beam count, start angle and
-    /// increment (and the mount) may change from one scan to the next. Returns whether the filter updated (matched and mapped) on it.
+    /// increment (and the mount) may change from one scan to the next. Returns whether the
+    /// filter updated (matched and mapped) on it.
     pub fn process(&mut self, odom: Pose2, scan: &LaserScan, mount: &Pose2) -> Result<bool> {
-        scan.validate()?;
-        if !odom.is_finite() {
-            return Err(EgmError::invalid(
-                "odometry pose",
-                format!("{odom:?}"),
-                "must be finite",
-            ));
-        }
-        if !mount.is_finite() {
-            return Err(EgmError::invalid(
-                "laser mount",
-                format!("{mount:?}"),
-                "must be finite",
-            ));
-        }
         let index = self.scans.len();
-        let first = match self.gate.admit(index, odom, scan.stamp)? {
+        let first = match self.gate.admit_scan(index, odom, scan, mount)? {
             Admission::First => true,
             Admission::Moved { prev } => {
                 let delta = odom.relative_to(&prev);
