@@ -498,6 +498,10 @@ def _snapshot(d: Path) -> dict[str, bytes]:
     return {p.name: p.read_bytes() for p in sorted(d.iterdir()) if p.is_file()}
 
 
+def _default_sigint():
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_an_interrupted_run_leaves_the_previous_run_intact(tmp_path, small_log):
     out = tmp_path / "o"
     assert run_cli("slam", small_log, "--out", out, "--particles", 3).returncode == 0
@@ -522,6 +526,10 @@ def test_an_interrupted_run_leaves_the_previous_run_intact(tmp_path, small_log):
             stdout=subprocess.PIPE,
             text=True,
             env=e,
+            # SIGINT as at a terminal even when the tests run in the background (a
+            # non-interactive shell starts background jobs with SIGINT ignored, and Python
+            # then keeps it ignored)
+            preexec_fn=_default_sigint,
         )
         # Wait until the run has started writing (its temporary folder exists).
         deadline = time.time() + 60
@@ -529,8 +537,8 @@ def test_an_interrupted_run_leaves_the_previous_run_intact(tmp_path, small_log):
             time.sleep(0.05)
         time.sleep(0.5)
         proc.send_signal(sig)
-        _, err = proc.communicate(timeout=60)
-        assert proc.returncode == 130, err
+        got, err = proc.communicate(timeout=60)
+        assert proc.returncode == 130, (sig, err, got)
         assert "interrupted" in err and "Traceback" not in err, err
         assert _snapshot(out) == before
         assert not list(out.glob(".egm-partial-*"))

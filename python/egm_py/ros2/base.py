@@ -9,6 +9,7 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable
+from pathlib import Path
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -25,6 +26,10 @@ from rclpy.qos import (
 from rclpy.signals import SignalHandlerOptions
 
 from egm_py.ros2.msgs import to_sec, to_stamp
+
+#: egm's Fast DDS profile (a large shared-memory segment: see the file), for every node
+#: and the test harness unless the user names their own (FASTDDS_DEFAULT_PROFILES_FILE).
+FASTDDS_PROFILE = Path(__file__).with_name("params") / "fastdds.xml"
 
 try:
     from rclpy.experimental import EventsExecutor
@@ -195,8 +200,6 @@ def run_node(make: Callable[[], Node], argv: list[str] | None) -> int:
     # Ctrl-C / SIGTERM end the spin with KeyboardInterrupt while the context is still valid,
     # so `close()` can still log and publish (rclpy's own handlers shut the context first).
     # egm's Fast DDS profile unless the user has one (read when the participant is made)
-    from egm_py.ros2.harness import FASTDDS_PROFILE
-
     os.environ.setdefault("FASTDDS_DEFAULT_PROFILES_FILE", str(FASTDDS_PROFILE))
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     signal.signal(signal.SIGTERM, _interrupt)

@@ -16,10 +16,7 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
-from egm_py.ros2.base import EventsExecutor
-
-#: egm's Fast DDS profile (a large shared-memory segment: see the file).
-FASTDDS_PROFILE = Path(__file__).with_name("params") / "fastdds.xml"
+from egm_py.ros2.base import FASTDDS_PROFILE, EventsExecutor
 
 
 def ros_env(domain_id: int | None = None, base: dict | None = None) -> dict:
