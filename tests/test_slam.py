@@ -109,6 +109,31 @@ def test_from_arrays_checks_shapes():
         )
 
 
+def test_a_one_scan_log_takes_its_per_scan_arrays_as_arrays():
+    # A bag with a single scan gives one-element header arrays: per scan, not numbers
+    # (numpy deprecates taking a one-element array as a number; it will be an error).
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        log = LaserLog.from_arrays(
+            np.zeros(1),
+            np.zeros((1, 3)),
+            [np.full(23, 2.0, np.float32)],
+            np.array([-1.5], np.float32),
+            np.array([0.125], np.float32),
+            np.array([0.0], np.float32),
+            np.array([30.0], np.float32),
+        )
+    assert [str(w.message) for w in caught] == []
+    assert np.isclose(log.scan(0).angle_min, -1.5)
+    assert np.isclose(log.scan(0).angle_increment, 0.125)
+    with pytest.raises(ValueError, match="angle_min"):
+        LaserLog.from_arrays(
+            np.zeros(2), np.zeros((2, 3)), np.zeros((2, 5), np.float32), [-1.0], 0.5, 0.0, 10.0
+        )
+
+
 def test_from_arrays_takes_scans_of_different_layouts():
     ranges = [np.full(n, 2.0, np.float32) for n in (180, 181, 361)]
     amin = np.radians([-89.5, -90.0, -90.0])

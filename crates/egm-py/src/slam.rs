@@ -198,8 +198,12 @@ fn scan_rows(ranges: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<Vec<f32>>> {
 
 /// One number for every scan, or `n` numbers (one per scan).
 fn per_scan(v: &Bound<'_, PyAny>, n: usize, what: &str) -> PyResult<Vec<f32>> {
-    if let Ok(x) = v.extract::<f32>() {
-        return Ok(vec![x; n]);
+    // A number is one value for every scan; anything with a length holds one per scan (a
+    // one-element array too: taking it as a number is deprecated in numpy).
+    if v.len().is_err() {
+        if let Ok(x) = v.extract::<f32>() {
+            return Ok(vec![x; n]);
+        }
     }
     let list: Vec<f32> = v.extract().map_err(|_| {
         to_py(EgmError::invalid(
