@@ -59,7 +59,8 @@ def test_fuse_keeps_publishing_when_an_input_dies_and_names_it(ros2):  # noqa: F
                 )
 
             s.wait_until(both_ok, 40.0, "both inputs ok on ~/status\n" + logs())
-            assert len(scans) > 3
+            # (the status may say both are ok before the fourth merged scan has arrived)
+            s.wait_until(lambda: len(scans) > 3, 10.0, "merged scans on /scan\n" + logs())
             beams = len(scans[-1][1].ranges)
             assert beams == 720  # 360° at 0.5°
 
