@@ -78,7 +78,7 @@ def test_the_mission_navigator_takes_the_bases_limits():
     w = World.from_file(str(scenario_path("simple")), setup="AS", seed=0)
     m = Mission(MissionConfig(scenario="simple"))
     grid, res, origin = w.occupancy(resolution=0.05)
-    nav = m._navigator(w, grid, res, origin, clear_static=True)
+    nav = m.make_navigator(w, grid, res, origin, clear_static=True)
     import json
 
     cfg = json.loads(nav.config_json())
@@ -105,3 +105,31 @@ def test_the_mission_navigator_takes_the_bases_limits():
     inside = ~np.isnan(full_view.ranges)
     assert 0 < inside.sum() < len(inside)
     np.testing.assert_array_equal(full_view.ranges[inside], cams.ranges[inside])
+
+
+def test_sense_is_the_tick_of_add_odometry_feed_and_merge():
+    """`FusionViews.sense(world)` (the mission's one call per tick) gives every view the
+    dict path gives (`add_odometry`, `feed(world.read_sensors())`, `merge`), on twin
+    worlds driven alike; `World.step` returns the state the getters report."""
+    path = str(scenario_path("complex"))
+    a, b = World.from_file(path, "AS", 3), World.from_file(path, "AS", 3)
+    band = (0.05, a.robot_size[1] + 0.05)
+    cfg = MissionConfig(scenario="complex")
+    va, vb = fusion_views(band, cfg), fusion_views(band, cfg)
+    for k in range(12):
+        sa, sb = a.step(0.3, 0.2 * math.sin(k), 0.1), b.step(0.3, 0.2 * math.sin(k), 0.1)
+        assert sa == sb == (a.time, a.true_pose, a.odom_pose)
+        assert sa.odom_pose == a.odom_pose and sa.time == pytest.approx(0.1 * (k + 1))
+        full_a = va.sense(a)
+        vb.add_odometry(b.time, b.odom_pose)
+        vb.feed(b.read_sensors())
+        full_b = vb.merge(b.time)
+        np.testing.assert_array_equal(full_a.ranges, full_b.ranges)
+        assert full_a.stamp == full_b.stamp
+        for view in ("cameras", "low", "full_view"):
+            ra, rb = getattr(va, view)(), getattr(vb, view)()
+            assert ra is not None and rb is not None
+            np.testing.assert_array_equal(ra.ranges, rb.ranges)
+    assert np.isfinite(full_a.ranges).sum() > 100  # the views saw the office
+    # AS: two LiDARs and four cameras.
+    assert va.sensor_ids() == vb.sensor_ids() and len(va.sensor_ids()) == 6

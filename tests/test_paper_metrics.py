@@ -190,7 +190,7 @@ def test_kidnap_shifts_what_slam_sees_once_and_keeps_increments():
     from egm_py.mission import Mission, MissionConfig
 
     m = Mission(MissionConfig(scenario="hexagon", kidnap=(0.5, 0.3, 0.0, 0.2)))
-    w = m._world(0)
+    w = m.make_world(0)
     before = m._slam_odom(w)
     assert before == w.odom_pose
     for _ in range(10):

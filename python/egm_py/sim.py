@@ -14,7 +14,7 @@ from typing import NamedTuple
 
 from egm_py._egm import SENSOR_SETUPS, World
 
-__all__ = ["SENSOR_SETUPS", "Contact", "World", "render_top_view", "scenario_path"]
+__all__ = ["SENSOR_SETUPS", "Contact", "World", "WorldState", "render_top_view", "scenario_path"]
 
 
 class Contact(NamedTuple):
@@ -24,6 +24,15 @@ class Contact(NamedTuple):
     object: str
     kind: str
     part: str
+
+
+class WorldState(NamedTuple):
+    """`World.state`: the clock (s) and the robot's true and wheel-odometry poses (x, y, θ),
+    read in one call."""
+
+    time: float
+    true_pose: tuple[float, float, float]
+    odom_pose: tuple[float, float, float]
 
 
 #: The shipped scenarios: package data (the repository's `scenarios/` links here), so an

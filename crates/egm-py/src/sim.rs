@@ -13,6 +13,7 @@ use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyList, PyType};
 
 static CONTACT: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+static STATE: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 
 fn pose2(p: Pose2) -> (f64, f64, f64) {
     (p.x, p.y, p.theta)
@@ -35,7 +36,7 @@ type Walker = (String, Vec<(f64, f64)>, bool, f64);
 /// The simulated world: a Tiago-like robot in a scenario, with a named sensor setup.
 #[pyclass(name = "World", module = "egm_py._egm")]
 pub struct PyWorld {
-    inner: egm_sim::World,
+    pub(crate) inner: egm_sim::World,
 }
 
 #[pymethods]
@@ -65,12 +66,20 @@ impl PyWorld {
         Ok(PyWorld { inner })
     }
 
-    /// Advances by `dt` s commanding (v m/s, w rad/s); the GIL is released meanwhile.
-    fn step(&mut self, py: Python<'_>, v: f64, w: f64, dt: f64) -> PyResult<()> {
+    /// Advances by `dt` s commanding (v m/s, w rad/s), the GIL released meanwhile; returns
+    /// the new `state`.
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        v: f64,
+        w: f64,
+        dt: f64,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let inner = &mut self.inner;
         guard("World.step", || {
             py.detach(|| inner.step(v, w, dt)).map_err(to_py)
-        })
+        })?;
+        self.state(py)
     }
 
     /// Readings produced since the last call: a list of dicts, in time order.
@@ -109,6 +118,15 @@ impl PyWorld {
             out.append(d)?;
         }
         Ok(out)
+    }
+
+    /// The clock and both poses in one read, an `egm_py.sim.WorldState(time, true_pose,
+    /// odom_pose)`: what a control tick needs of the world after `step`.
+    #[getter]
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let cls = STATE.import(py, "egm_py.sim", "WorldState")?;
+        let w = &self.inner;
+        cls.call1((w.time(), pose2(w.true_pose()), pose2(w.odom_pose())))
     }
 
     /// Ground-truth pose (x, y, theta) in `map`.

@@ -7,8 +7,10 @@ use crate::errors::to_py;
 use crate::fusion::{mount_of, points_of, Points};
 use crate::geometry::PoseArg;
 use crate::scan::PyLaserScan;
+use crate::sim::PyWorld;
 use egm_core::fusion::{FusionViews, FusionViewsConfig};
-use egm_core::{EgmError, LaserScan};
+use egm_core::{EgmError, LaserScan, Pose2};
+use egm_sim::Reading;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::sync::{Mutex, MutexGuard};
@@ -42,6 +44,43 @@ fn item<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Bound<'py, PyAny>> {
             "missing key (a reading of World.read_sensors)",
         ))
     })
+}
+
+/// One simulated reading into the views, as `feed` takes its dict: an unknown sensor is
+/// registered from its first reading, its odometry sample added, then its scan or cloud.
+fn feed_reading(views: &mut FusionViews, r: &Reading) -> egm_core::Result<()> {
+    let (id, mount, stamp, odom) = match r {
+        Reading::Lidar(l) => (&l.sensor, l.mount, l.scan.stamp, l.odom_pose),
+        Reading::Camera(c) => (&c.sensor, c.mount, c.stamp, c.odom_pose),
+    };
+    if !views.knows(id) {
+        match r {
+            Reading::Lidar(_) => views.add_lidar(id, mount)?,
+            Reading::Camera(_) => views.add_camera(id, mount)?,
+        }
+    }
+    views.add_odometry(stamp, odom)?;
+    match r {
+        Reading::Lidar(l) => views.add_scan(id, &l.scan).map(|_| ()),
+        Reading::Camera(c) => views
+            .add_cloud(id, c.points.as_chunks::<3>().0, stamp)
+            .map(|_| ()),
+    }
+}
+
+/// `sense`'s work with the GIL released: the odometry at `now`, the world's readings,
+/// the merge.
+fn sense_world(
+    views: &mut FusionViews,
+    world: &mut egm_sim::World,
+    now: f64,
+    odom: Pose2,
+) -> egm_core::Result<()> {
+    views.add_odometry(now, odom)?;
+    for r in world.read_sensors() {
+        feed_reading(views, &r)?;
+    }
+    views.merge(now).map(|_| ())
 }
 
 #[pymethods]
@@ -142,6 +181,20 @@ impl PyFusionViews {
             }
         }
         Ok(())
+    }
+
+    /// A simulated robot's fusion step in one call: the world's odometry at its clock,
+    /// every reading it produced since the last call (as `add_odometry`, `feed(world.
+    /// read_sensors())`), merged at that time; returns the full 360° scan. The readings
+    /// never become Python objects.
+    fn sense(&mut self, py: Python<'_>, mut world: PyRefMut<'_, PyWorld>) -> PyResult<PyLaserScan> {
+        let mut guard = self.lock()?;
+        let views: &mut FusionViews = &mut guard;
+        let w = &mut world.inner;
+        let (now, odom) = (w.time(), w.odom_pose());
+        py.detach(|| sense_world(views, w, now, odom))
+            .map_err(to_py)?;
+        Ok(scan_obj(guard.views().full()))
     }
 
     /// Merges every view at `now`; returns the full 360° scan (a LaserScan). The other views: `cameras()`, `low()`, `full_view()`.

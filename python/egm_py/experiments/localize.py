@@ -45,8 +45,8 @@ def localize_from_unknown_start(mission) -> dict:
     if mission.slam_map is None:
         raise ValueError("localize_from_unknown_start: run the mission's mapping first")
     grid, res, origin = mission.slam_map
-    world = mission._world(cfg.seed + 2)
-    nav = mission._navigator(world, grid, res, origin, clear_static=False)
+    world = mission.make_world(cfg.seed + 2)
+    nav = mission.make_navigator(world, grid, res, origin, clear_static=False)
     amcl = Amcl(
         grid,
         res,
@@ -60,13 +60,13 @@ def localize_from_unknown_start(mission) -> dict:
     errors: list[tuple[float, float, float, float]] = []
     start_t, start_d = world.time, world.distance_driven
 
-    def update(world, scan, now, seg):
-        if amcl.update(world.odom_pose, scan):
+    def update(state, scan, seg):
+        if amcl.update(state.odom_pose, scan):
             (x, y, th), _ = amcl.estimate()
-            tx, ty, tth = world.true_pose
+            tx, ty, tth = state.true_pose
             errors.append(
                 (
-                    now - start_t,
+                    state.time - start_t,
                     world.distance_driven - start_d,
                     math.hypot(x - tx, y - ty),
                     abs(wrap_angle(th - tth)),
@@ -77,13 +77,13 @@ def localize_from_unknown_start(mission) -> dict:
 
     cpu = dict.fromkeys(MODULES, 0.0)
     try:
-        mission._drive(
+        mission.drive(
             world,
             "localize",
-            lambda w: w.true_pose,
+            lambda state: state.true_pose,
             update,
             nav,
-            mission._goals(world),
+            mission.goals(world),
             cpu,
         )
     except _Localized:

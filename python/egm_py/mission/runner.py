@@ -1,5 +1,5 @@
 """The mission runner: phase 1 (mapping) and phase 2 (navigation), both driven by one
-control loop (`Mission._drive`)."""
+control loop (`Mission.drive`)."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from egm_py.mission.metrics import MODULES, PhaseResult, Segment, SegmentContact
 from egm_py.mission.reference import path_length, shortest_paths
 from egm_py.mission.sensors import fusion_views
 from egm_py.nav import Amcl, Navigator, overlap_ratio
-from egm_py.sim import World, scenario_path
+from egm_py.sim import World, WorldState, scenario_path
 
 #: The mission's AMCL settings on the built map (the rest are ROS amcl's defaults).
 AMCL_CONFIG = {
@@ -54,18 +54,18 @@ class Mission:
         self._kidnap_shift: Pose2 | None = None
 
     # ----- helpers -----
-    def _world(self, seed: int) -> World:
+    def make_world(self, seed: int) -> World:
         path = str(scenario_path(self.cfg.scenario))
         return World.from_file(path, self.cfg.setup, seed, config=self.cfg.world_config)
 
-    def _slam_odom(self, world: World) -> tuple[float, float, float]:
+    def _slam_odom(self, state: WorldState) -> tuple[float, float, float]:
         """The odometry SLAM receives: the world's, displaced by `cfg.kidnap` (in the robot
         frame at the kidnap's time) from that time on; the increments after it are the
         world's."""
         k = self.cfg.kidnap
-        if k is None or world.time < k[0]:
-            return world.odom_pose
-        odom = Pose2(*world.odom_pose)
+        if k is None or state.time < k[0]:
+            return state.odom_pose
+        odom = Pose2(*state.odom_pose)
         if self._kidnap_shift is None:
             self._kidnap_shift = odom * Pose2(k[1], k[2], k[3]) * odom.inverse()
         return (self._kidnap_shift * odom).to_tuple()
@@ -75,11 +75,11 @@ class Mission:
             return tuple(self.cfg.height_band)
         return (0.05, world.robot_size[1] + 0.05)
 
-    def _goals(self, world: World) -> list[tuple[float, float]]:
+    def goals(self, world: World) -> list[tuple[float, float]]:
         wps = list(world.waypoints)
         return wps[: self.cfg.waypoints] if self.cfg.waypoints else wps
 
-    def _navigator(self, world: World, grid, res: float, origin, clear_static: bool):
+    def make_navigator(self, world: World, grid, res: float, origin, clear_static: bool):
         """The Rust navigator (costmap on `grid`, A*, DWA, recovery, goal policy) with the
         mission's settings. `clear_static`: the static layer is a saved map, which the
         cameras may correct (`static_clear_from`)."""
@@ -161,20 +161,24 @@ class Mission:
                 seg.contacts.append(SegmentContact(c.time, c.object, c.part, False))
 
     # ----- the control loop shared by both phases -----
-    def _drive(
+    def drive(
         self, world: World, phase: str, locate, update_filter, nav, goals, cpu, estimate=None
     ):
-        """Drives through `goals` with the navigator `nav`; `locate()` gives the pose the
-        robot steers by, `update_filter(world, scan, now, seg)` runs SLAM or
-        AMCL (and records errors), `estimate()` the filter's pose for the logs (default:
-        `locate`). A tick: sensors -> fusion -> localization -> `nav.step` -> `world.step`."""
+        """Drives through `goals` with the navigator `nav`. `locate(state)` gives the pose
+        the robot steers by from the world's `WorldState`, `update_filter(state, scan,
+        seg)` runs SLAM or AMCL (and records errors), `estimate(state)` the filter's pose
+        for the logs (default: `locate`). A tick: sensors and fusion (`FusionViews.sense`)
+        -> localization -> `nav.step` -> `world.step` (which returns the next state) ->
+        metrics: five calls into Rust with data, and a pose composition and `wrap_angle`
+        (the filter's estimate and overlap also when it updates)."""
         estimate = estimate or locate
         cfg = self.cfg
         fusion = fusion_views(self._band(world), cfg)
         segments: list[Segment] = []
         reference = shortest_paths(world, goals)
         truth_log, est_log, self.cmd_log = [], [], []
-        prev_odom = world.odom_pose
+        state = world.state
+        prev_odom = state.odom_pose
         prev_name = "home"
         vel = (0.0, 0.0)
         step_cpu = 0.0
@@ -182,25 +186,23 @@ class Mission:
             seg = Segment(phase, gi, f"{prev_name}→P{gi}", goal)
             seg.shortest, seg._reference = path_length(reference[gi]), reference[gi]
             prev_name = f"P{gi}"
-            t_start = world.time
+            t_start = state.time
             contacts0 = len(world.contacts)
             n_cmd0 = len(self.cmd_log)
             nav.set_goal(*goal)
             while True:
-                now = world.time
+                now = state.time
                 t0 = time.process_time()
-                fusion.add_odometry(now, world.odom_pose)
-                fusion.feed(world.read_sensors())
-                scan = fusion.merge(now)
+                scan = fusion.sense(world)
                 t1 = time.process_time()
                 cpu["fusion"] += t1 - t0
-                update_filter(world, scan, now, seg)
-                pose = locate(world)
-                est = estimate(world)
-                truth_log.append((now, *world.true_pose))
+                update_filter(state, scan, seg)
+                pose = locate(state)
+                est = estimate(state)
+                truth_log.append((now, *state.true_pose))
                 est_log.append((now, *est))
                 if self.rec is not None:
-                    self.rec.tick(phase, now, world.true_pose, est, world.odom_pose, scan)
+                    self.rec.tick(phase, now, state.true_pose, est, state.odom_pose, scan)
                 t2 = time.process_time()
                 v, w, status = nav.step(pose, vel, fusion, now)
                 step_cpu += time.process_time() - t2
@@ -212,9 +214,9 @@ class Mission:
                     break
                 self.cmd_log.append((now, v, w, vel[0], vel[1]))
                 t5 = time.process_time()
-                world.step(v, w, self.dt)
+                state = world.step(v, w, self.dt)
                 cpu["sim"] += time.process_time() - t5
-                odom = world.odom_pose
+                odom = state.odom_pose
                 d = math.hypot(odom[0] - prev_odom[0], odom[1] - prev_odom[1])
                 seg.distance += d
                 # Velocity for DWA from odometry (the base's twist), signed by direction.
@@ -227,11 +229,11 @@ class Mission:
             stats = nav.stats()
             seg.replans, seg.recoveries = stats["replans"], stats["recoveries"]
             seg.static_freed = stats["static_freed"]
-            world.step(0.0, 0.0, self.dt)  # brake command between legs
+            state = world.step(0.0, 0.0, self.dt)  # brake command between legs
             vel = (0.0, 0.0)
-            prev_odom = world.odom_pose
-            seg.time = world.time - t_start
-            tx, ty, _ = world.true_pose
+            prev_odom = state.odom_pose
+            seg.time = state.time - t_start
+            tx, ty, _ = state.true_pose
             seg.final_error = math.hypot(tx - goal[0], ty - goal[1])
             seg.reached = seg.end == "goal_reached" and seg.final_error <= cfg.goal_tolerance
             self._classify_contacts(seg, world.contacts[contacts0:])
@@ -258,9 +260,9 @@ class Mission:
     def run_mapping(self) -> PhaseResult:
         cfg = self.cfg
         wall = time.perf_counter()
-        world = self._world(cfg.seed)
+        world = self.make_world(cfg.seed)
         grid, res, origin = world.occupancy(resolution=0.05)
-        nav = self._navigator(world, grid, res, origin, clear_static=False)
+        nav = self.make_navigator(world, grid, res, origin, clear_static=False)
         # The graph back end has no visit limit (its submaps keep probabilities).
         over = {} if cfg.mapper == "graph" else {"map_visit_limit": cfg.map_visit_limit}
         if cfg.setup == "LRFB_C":
@@ -273,33 +275,33 @@ class Mission:
         # (as an operator places a map), so that map = world frame for phase 2 and the truth.
         home = Pose2(*world.home)
 
-        def update(world, scan, now, seg):
+        def update(state, scan, seg):
             t = time.process_time()
-            if slam.update(self._slam_odom(world), scan):
+            if slam.update(self._slam_odom(state), scan):
                 bx, by, _ = home * slam.best_pose
-                tx, ty, _ = world.true_pose
+                tx, ty, _ = state.true_pose
                 seg._err.append(math.hypot(bx - tx, by - ty))
                 cpu["slam"] += time.process_time() - t
                 # The overlap ratio of the SLAM particles (Table 5), in the world frame.
                 parts = compose_array(home, slam.particles)
-                seg._ovl.append(overlap_ratio(parts, world.true_pose))
+                seg._ovl.append(overlap_ratio(parts, state.true_pose))
                 if self.rec is not None:
-                    self.rec.particles("mapping", now, parts)
-                    if self.rec.wants_map("mapping", now):
+                    self.rec.particles("mapping", state.time, parts)
+                    if self.rec.wants_map("mapping", state.time):
                         grid, res, origin = slam.map()
-                        self.rec.map("mapping", now, grid, res, home * origin)
+                        self.rec.map("mapping", state.time, grid, res, home * origin)
             else:
                 cpu["slam"] += time.process_time() - t
 
-        segments, truth, est = self._drive(
+        segments, truth, est = self.drive(
             world,
             "mapping",
-            lambda w: w.true_pose,
+            lambda state: state.true_pose,
             update,
             nav,
-            self._goals(world),
+            self.goals(world),
             cpu,
-            estimate=lambda w: (home * slam.best_pose).to_tuple(),
+            estimate=lambda state: (home * slam.best_pose).to_tuple(),
         )
         # The estimate of phase 1 is SLAM's trajectory (best particle at each processed scan).
         traj = slam.trajectory()
@@ -336,8 +338,8 @@ class Mission:
             grid, res, origin = self.slam_map
         else:
             raise ValueError("run_navigation needs a map: run_mapping first")
-        world = self._world(cfg.seed + 1)
-        nav = self._navigator(world, grid, res, origin, clear_static=True)
+        world = self.make_world(cfg.seed + 1)
+        nav = self.make_navigator(world, grid, res, origin, clear_static=True)
         if self.rec is not None:
             self.rec.map("navigation", 0.0, grid, res, origin)  # static: once
         amcl = Amcl(
@@ -353,28 +355,32 @@ class Mission:
         amcl.set_initial_pose(home, np.diag([0.05**2, 0.05**2, 0.03**2]))
         cpu = dict.fromkeys(MODULES, 0.0)
         # map <- odom correction, refreshed at each AMCL update (as ROS amcl's tf).
-        state = {"map_odom": home * Pose2(*world.odom_pose).inverse()}
+        tf = {"map_odom": home * Pose2(*world.odom_pose).inverse()}
 
-        def locate(w):
-            return (state["map_odom"] * w.odom_pose).to_tuple()
+        def locate(state):
+            # The pose `update` (which `drive` calls first in each tick) steered by.
+            return tf["pose"]
 
-        def update(world, scan, now, seg):
+        def update(state, scan, seg):
             t = time.process_time()
-            odom = world.odom_pose
+            odom = state.odom_pose
             if amcl.update(odom, scan):
                 est, _ = amcl.estimate()
-                state["map_odom"] = Pose2(*est) * Pose2(*odom).inverse()
-                seg._ovl.append(amcl.overlap_ratio(world.true_pose, 0.5))
+                tf["map_odom"] = Pose2(*est) * Pose2(*odom).inverse()
+                seg._ovl.append(amcl.overlap_ratio(state.true_pose, 0.5))
                 if self.rec is not None:
                     self.rec.particles(
-                        "navigation", now, np.column_stack([amcl.particles(), amcl.weights()])
+                        "navigation",
+                        state.time,
+                        np.column_stack([amcl.particles(), amcl.weights()]),
                     )
             cpu["amcl"] += time.process_time() - t
-            p, tp = locate(world), world.true_pose
+            p = tf["pose"] = (tf["map_odom"] * state.odom_pose).to_tuple()
+            tp = state.true_pose
             seg._err.append(math.hypot(p[0] - tp[0], p[1] - tp[1]))
 
-        segments, truth, est = self._drive(
-            world, "navigation", locate, update, nav, self._goals(world), cpu
+        segments, truth, est = self.drive(
+            world, "navigation", locate, update, nav, self.goals(world), cpu
         )
         res = PhaseResult("navigation", segments, cpu, truth, est)
         res.wall_time = time.perf_counter() - wall
