@@ -75,6 +75,16 @@ impl Pose2 {
     pub fn translation_norm(&self) -> f64 {
         self.x.hypot(self.y)
     }
+
+    /// The pose a fraction `t` of the way from `self` to `other`: position linearly,
+    /// heading along the shorter turn (t = 0: `self`, t = 1: `other`, wrapped).
+    pub fn interpolate(&self, other: &Pose2, t: f64) -> Pose2 {
+        Pose2::new(
+            self.x + t * (other.x - self.x),
+            self.y + t * (other.y - self.y),
+            normalize_angle(self.theta + t * normalize_angle(other.theta - self.theta)),
+        )
+    }
 }
 
 #[cfg(test)]
@@ -86,6 +96,18 @@ mod tests {
         let p = Pose2::new(1.0, -2.0, 0.7);
         let q = p.compose(&p.inverse());
         assert!(q.x.abs() < 1e-12 && q.y.abs() < 1e-12 && q.theta.abs() < 1e-12);
+    }
+
+    #[test]
+    fn interpolate_takes_the_shorter_turn() {
+        let a = Pose2::new(0.0, 2.0, 3.0);
+        let b = Pose2::new(4.0, -2.0, -3.0); // 0.28 rad from `a` across ±π
+        assert_eq!(a.interpolate(&b, 0.0), a);
+        let end = a.interpolate(&b, 1.0);
+        assert!((end.x - 4.0).abs() < 1e-12 && (end.theta + 3.0).abs() < 1e-12);
+        let mid = a.interpolate(&b, 0.5);
+        assert!((mid.x - 2.0).abs() < 1e-12 && mid.y.abs() < 1e-12);
+        assert!((mid.theta.abs() - std::f64::consts::PI).abs() < 1e-12);
     }
 
     #[test]

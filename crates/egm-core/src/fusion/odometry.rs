@@ -4,7 +4,7 @@
 //! a list of `(stamp, pose)` samples; [`NoMotion`] says the robot stood still.
 
 use crate::error::{EgmError, Result};
-use crate::geometry::{normalize_angle, Pose2};
+use crate::geometry::Pose2;
 use std::collections::VecDeque;
 
 /// A pose of `base_link` in `odom` at time `t`, or `None` when unknown.
@@ -110,14 +110,6 @@ impl OdometryBuffer {
     }
 }
 
-fn lerp(a: &Pose2, b: &Pose2, s: f64) -> Pose2 {
-    Pose2::new(
-        a.x + (b.x - a.x) * s,
-        a.y + (b.y - a.y) * s,
-        normalize_angle(a.theta + normalize_angle(b.theta - a.theta) * s),
-    )
-}
-
 impl Odometry for OdometryBuffer {
     fn pose_at(&self, t: f64) -> Option<Pose2> {
         let n = self.samples.len();
@@ -139,7 +131,7 @@ impl Odometry for OdometryBuffer {
             .clamp(1, n - 1);
         let (ta, pa) = self.samples[j - 1];
         let (tb, pb) = self.samples[j];
-        Some(lerp(&pa, &pb, (t - ta) / (tb - ta)))
+        Some(pa.interpolate(&pb, (t - ta) / (tb - ta)))
     }
 }
 

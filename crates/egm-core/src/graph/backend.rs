@@ -14,7 +14,7 @@ use super::optimizer::{optimize_consistent, OptimizeReport};
 use super::pose_graph::{Edge, EdgeKind, PoseGraph};
 use super::submap::Submap;
 use crate::error::Result;
-use crate::geometry::{normalize_angle, Pose2};
+use crate::geometry::Pose2;
 use crate::grid::{OccupancyMap, SlamGrid};
 use crate::io::tum::StampedPose;
 use crate::matching::PreparedScan;
@@ -446,14 +446,7 @@ impl GraphSlam {
                         let from_next = corr(k + 1).compose(&s.local);
                         let a = self.nodes[k].scan_index;
                         let t = (i - a) as f64 / (next.scan_index - a) as f64;
-                        Pose2::new(
-                            from_prev.x + t * (from_next.x - from_prev.x),
-                            from_prev.y + t * (from_next.y - from_prev.y),
-                            normalize_angle(
-                                from_prev.theta
-                                    + t * normalize_angle(from_next.theta - from_prev.theta),
-                            ),
-                        )
+                        from_prev.interpolate(&from_next, t)
                     }
                     _ => from_prev,
                 };

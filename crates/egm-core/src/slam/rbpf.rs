@@ -427,14 +427,7 @@ impl Slam {
                     let next_odom = kf_odom(k + 1).unwrap_or(s.odom);
                     let from_next = next.compose(&s.odom.relative_to(&next_odom));
                     let t = (i - a) as f64 / (b - a) as f64;
-                    Pose2::new(
-                        from_prev.x + t * (from_next.x - from_prev.x),
-                        from_prev.y + t * (from_next.y - from_prev.y),
-                        normalize_angle(
-                            from_prev.theta
-                                + t * normalize_angle(from_next.theta - from_prev.theta),
-                        ),
-                    )
+                    from_prev.interpolate(&from_next, t)
                 }
                 _ => from_prev,
             };
