@@ -20,6 +20,7 @@ use crate::io::tum::StampedPose;
 use crate::matching::PreparedScan;
 use crate::scan::LaserScan;
 use crate::slam::{Admission, InputReport, OdometryGate};
+use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;
 
@@ -94,6 +95,9 @@ pub struct GraphSlam {
     last_node_stamp: f64,
     nodes_since_optimisation: usize,
     closures_since_optimisation: usize,
+    /// Closure searches chosen when their node was added, run (in parallel) just before
+    /// the next optimisation: (node, submap, the node's pose in the submap's frame).
+    pending_searches: Vec<(usize, usize, Pose2)>,
     score_sum: f64,
     stats: GraphStats,
     reports: Vec<OptimizeReport>,
@@ -114,6 +118,7 @@ impl GraphSlam {
             last_node_stamp: f64::NEG_INFINITY,
             nodes_since_optimisation: 0,
             closures_since_optimisation: 0,
+            pending_searches: Vec::new(),
             score_sum: 0.0,
             stats: GraphStats::default(),
             reports: Vec::new(),
@@ -309,16 +314,13 @@ impl GraphSlam {
         Ok(())
     }
 
-    /// Searches the node against every finished submap near its estimate.
+    /// Chooses the finished submaps near the node's estimate to search it against (the
+    /// nearest first, every `every_nth`-th candidate of each submap). The searches wait
+    /// for the next optimisation: until then no pose of the graph changes, so what they
+    /// find does not depend on when they run.
     fn search_closures(&mut self, n: usize) {
-        let t0 = Instant::now();
-        let lc = self.cfg.loop_closure.clone();
+        let lc = &self.cfg.loop_closure;
         let node_pose = self.graph.poses[self.nodes[n].var];
-        let window = SearchWindow {
-            linear: lc.linear_window,
-            angular: lc.angular_window,
-        };
-        // Finished submaps near the node's estimate, the nearest first.
         let mut near: Vec<(f64, usize, Pose2)> = (0..self.submaps.len())
             .filter(|&s| self.submaps[s].submap.finished && !self.nodes[n].submaps.contains(&s))
             .map(|s| {
@@ -331,36 +333,60 @@ impl GraphSlam {
         for &(_, s, rel) in near.iter().take(lc.max_submaps_per_node) {
             let slot = &mut self.submaps[s];
             slot.candidates += 1;
-            if !(slot.candidates - 1).is_multiple_of(lc.every_nth) {
-                continue;
+            if (slot.candidates - 1).is_multiple_of(lc.every_nth) {
+                self.pending_searches.push((n, s, rel));
             }
-            let stack = slot
-                .stack
+        }
+    }
+
+    /// Runs the pending closure searches, in parallel (branch and bound, then the local
+    /// refinement), and adds the closures they find in the order they were chosen.
+    fn run_closure_searches(&mut self) {
+        if self.pending_searches.is_empty() {
+            return;
+        }
+        let t0 = Instant::now();
+        let lc = &self.cfg.loop_closure;
+        let pending = std::mem::take(&mut self.pending_searches);
+        for &(_, s, _) in &pending {
+            let slot = &mut self.submaps[s];
+            slot.stack
                 .get_or_insert_with(|| MaxGridStack::new(&slot.submap.grid, lc.depth));
-            self.stats.closure_searches += 1;
-            let node = &self.nodes[n];
-            let Some(found) = search(stack, &node.closure_points, rel, window, lc.min_score) else {
-                continue;
-            };
-            let refined = match_scan(
-                &slot.submap.grid,
-                &node.refine_points,
-                found.pose,
-                found.pose,
-                &self.cfg.local_match,
-            );
-            if !refined.pose.is_finite() {
-                continue;
-            }
-            let mut e = Edge::new(
-                slot.var,
-                node.var,
-                refined.pose,
-                lc.sigma_xy,
-                lc.sigma_theta,
-                EdgeKind::LoopClosure,
-            );
-            e.kernel = lc.kernel;
+        }
+        let window = SearchWindow {
+            linear: lc.linear_window,
+            angular: lc.angular_window,
+        };
+        let (nodes, submaps, local) = (&self.nodes, &self.submaps, &self.cfg.local_match);
+        let found: Vec<Option<Edge>> = pending
+            .par_iter()
+            .map(|&(n, s, rel)| {
+                let (node, slot) = (&nodes[n], &submaps[s]);
+                let stack = slot.stack.as_ref()?;
+                let found = search(stack, &node.closure_points, rel, window, lc.min_score)?;
+                let refined = match_scan(
+                    &slot.submap.grid,
+                    &node.refine_points,
+                    found.pose,
+                    found.pose,
+                    local,
+                );
+                refined.pose.is_finite().then(|| {
+                    let mut e = Edge::new(
+                        slot.var,
+                        node.var,
+                        refined.pose,
+                        lc.sigma_xy,
+                        lc.sigma_theta,
+                        EdgeKind::LoopClosure,
+                    );
+                    e.kernel = lc.kernel;
+                    e
+                })
+            })
+            .collect();
+        self.stats.closure_searches += pending.len();
+        for e in found.into_iter().flatten() {
             self.graph.add_edge(e);
             self.stats.closures_found += 1;
             self.closures_since_optimisation += 1;
@@ -369,6 +395,7 @@ impl GraphSlam {
     }
 
     fn optimise(&mut self) -> Result<()> {
+        self.run_closure_searches();
         let o = &self.cfg.optimizer;
         let r = optimize_consistent(
             &mut self.graph,

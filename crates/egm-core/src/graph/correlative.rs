@@ -13,6 +13,7 @@
 use super::config::CorrelativeConfig;
 use super::submap::ProbabilityGrid;
 use crate::geometry::{normalize_angle, Pose2};
+use rayon::prelude::*;
 
 #[derive(Debug, Clone, Copy)]
 pub struct CorrelativeMatch {
@@ -53,46 +54,61 @@ pub fn correlative_match(
     let n_ang = (cfg.angular_window / step).ceil() as i32;
     let n_lin = (cfg.linear_window / res).ceil() as i32;
     let inv_n = 1.0 / points.len() as f64;
-    let mut cells: Vec<(i32, i32)> = Vec::with_capacity(points.len());
-    let mut best: Option<(f64, CorrelativeMatch)> = None;
-    let mut candidates = 0;
-    for a in -n_ang..=n_ang {
-        let dth = a as f64 * step;
-        let theta = normalize_angle(prediction.theta + dth);
-        let (s, c) = theta.sin_cos();
-        cells.clear();
-        cells.extend(points.iter().map(|&(qx, qy)| {
-            grid.cell_of(
-                prediction.x + c * qx - s * qy,
-                prediction.y + s * qx + c * qy,
-            )
-        }));
-        let rot_cost = cfg.rotation_delta_cost_weight * dth * dth;
-        for dy in -n_lin..=n_lin {
-            for dx in -n_lin..=n_lin {
-                let (tx, ty) = (dx as f64 * res, dy as f64 * res);
-                let prior =
-                    (-cfg.translation_delta_cost_weight * (tx * tx + ty * ty) - rot_cost).exp();
-                candidates += 1;
-                let sum: f64 = cells
-                    .iter()
-                    .map(|&(cx, cy)| grid.probability(cx + dx, cy + dy) as f64)
-                    .sum();
-                let score = sum * inv_n;
-                let value = score * prior;
-                if best.as_ref().is_none_or(|(v, _)| value > *v) {
-                    best = Some((
-                        value,
-                        CorrelativeMatch {
-                            pose: Pose2::new(prediction.x + tx, prediction.y + ty, theta),
-                            score,
-                            candidates: 0,
-                        },
-                    ));
+    // The rotations are independent: each is scored on its own thread and the best of
+    // each is reduced in rotation order, so the result is the serial search's (the first
+    // best in (rotation, dy, dx) order) whatever the thread count.
+    let best = (-n_ang..=n_ang)
+        .into_par_iter()
+        .map(|a| {
+            let dth = a as f64 * step;
+            let theta = normalize_angle(prediction.theta + dth);
+            let (s, c) = theta.sin_cos();
+            let cells: Vec<(i32, i32)> = points
+                .iter()
+                .map(|&(qx, qy)| {
+                    grid.cell_of(
+                        prediction.x + c * qx - s * qy,
+                        prediction.y + s * qx + c * qy,
+                    )
+                })
+                .collect();
+            let rot_cost = cfg.rotation_delta_cost_weight * dth * dth;
+            let mut best: Option<(f64, CorrelativeMatch)> = None;
+            for dy in -n_lin..=n_lin {
+                for dx in -n_lin..=n_lin {
+                    let (tx, ty) = (dx as f64 * res, dy as f64 * res);
+                    let prior =
+                        (-cfg.translation_delta_cost_weight * (tx * tx + ty * ty) - rot_cost).exp();
+                    let sum: f64 = cells
+                        .iter()
+                        .map(|&(cx, cy)| grid.probability(cx + dx, cy + dy) as f64)
+                        .sum();
+                    let score = sum * inv_n;
+                    let value = score * prior;
+                    if best.as_ref().is_none_or(|(v, _)| value > *v) {
+                        best = Some((
+                            value,
+                            CorrelativeMatch {
+                                pose: Pose2::new(prediction.x + tx, prediction.y + ty, theta),
+                                score,
+                                candidates: 0,
+                            },
+                        ));
+                    }
                 }
             }
-        }
-    }
+            best
+        })
+        .reduce(
+            || None,
+            // `a` holds earlier rotations than `b`: `b` wins only when strictly better.
+            |a, b| match (a, b) {
+                (Some(a), Some(b)) => Some(if b.0 > a.0 { b } else { a }),
+                (a, b) => a.or(b),
+            },
+        );
+    let side = (2 * n_lin + 1) as usize;
+    let candidates = (2 * n_ang + 1) as usize * side * side;
     best.map(|(_, mut m)| {
         m.candidates = candidates;
         m
