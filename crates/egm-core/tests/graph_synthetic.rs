@@ -83,10 +83,26 @@ fn both_presets_map_the_synthetic_drive_and_the_graph_is_at_least_as_good() {
 fn the_graph_is_deterministic() {
     let Drive { odom, scans, .. } = drive(2);
     let n = 500;
-    let cfg = GraphConfig::preset("graph").expect("preset");
+    let mut cfg = GraphConfig::preset("graph").expect("preset");
+    // Small submaps, so that these scans finish some and search closures against them.
+    cfg.submap.nodes_per_submap = 15;
     let a = run_graph(cfg.clone(), &odom[..n], &scans[..n]).trajectory();
-    let b = run_graph(cfg, &odom[..n], &scans[..n]).trajectory();
+    let b = run_graph(cfg.clone(), &odom[..n], &scans[..n]).trajectory();
     assert_eq!(a, b);
+    // The searches run on rayon's threads; one thread gives the same answer to the bit.
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("pool");
+    let (c, stats) = one.install(|| {
+        let g = run_graph(cfg, &odom[..n], &scans[..n]);
+        (g.trajectory(), g.stats())
+    });
+    assert_eq!(a, c);
+    assert!(
+        stats.closure_searches > 0,
+        "the drive searched closures: {stats:?}"
+    );
 }
 
 #[test]
