@@ -237,3 +237,14 @@ def test_amcl_update_takes_the_lasers_mount():
     assert amcl.config()["laser_pose"]["x"] == 0.3  # kept for the later updates
     assert abs(est[(0.3, 0.0, 0.0)][0] - truth[0]) < 0.1
     assert abs(est[None][0] - laser_at[0]) < 0.1  # without the mount: the laser's place
+
+
+def test_pose2_interpolates_along_the_shorter_turn():
+    a, b = Pose2(0.0, 2.0, 3.0), (4.0, -2.0, -3.0)  # 0.28 rad apart across ±π
+    assert a.interpolate(b, 0.0).to_tuple() == a.to_tuple()
+    x, y, th = a.interpolate(b, 0.5)
+    assert (x, y) == pytest.approx((2.0, 0.0)) and abs(th) == pytest.approx(math.pi)
+    x, y, th = a.interpolate(b, 0.25)
+    assert (x, y, th) == pytest.approx((1.0, 1.0, 3.0 + 0.25 * (2 * math.pi - 6.0)))
+    with pytest.raises(TypeError, match="Pose2"):
+        a.interpolate((1.0, 2.0), 0.5)

@@ -69,6 +69,14 @@ impl PyPose2 {
         }
     }
 
+    /// The pose a fraction `t` of the way to `other`: position linearly, heading along
+    /// the shorter turn (t = 0: this pose, t = 1: `other`).
+    fn interpolate(&self, other: PoseArg, t: f64) -> PyPose2 {
+        PyPose2 {
+            p: self.p.interpolate(&other.0, t),
+        }
+    }
+
     /// (x, y, θ) as a tuple.
     fn to_tuple(&self) -> (f64, f64, f64) {
         tuple(&self.p)

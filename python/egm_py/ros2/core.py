@@ -56,11 +56,7 @@ def wrap(a: float) -> float:
 
 def interpolate(a, b, f: float):
     """The pose a fraction `f` of the way from a to b (angles along the short way)."""
-    return (
-        a[0] + f * (b[0] - a[0]),
-        a[1] + f * (b[1] - a[1]),
-        wrap(a[2] + f * wrap(b[2] - a[2])),
-    )
+    return Pose2(*a).interpolate(b, f).to_tuple()
 
 
 # ----- SLAM -----
