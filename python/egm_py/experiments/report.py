@@ -163,7 +163,11 @@ egm experiment report --runs results/paper/runs.csv --doc docs/paper.md
 
 (`report` takes several runs.csv, e.g. the hexagon and the conditions sweep from one
 folder and Tables 1–4 from another; an experiment in a later file replaces the same
-experiment in an earlier one.)
+experiment in an earlier one.) The runs.csv files behind this page are kept in
+`docs/data/paper/`, so that `egm experiment report --runs docs/data/paper/*.csv --out
+results/paper-report --doc docs/paper.md` rewrites it from them alone; the figures that
+draw trajectories or particle clouds also need the runs' folders (`_artifacts`):
+without them, those figures are drawn empty or left out.
 
 Our setting is not the paper's: this project's simulator (`crates/egm-sim`, scenarios in
 `scenarios/`), not its Gazebo worlds or lab; our robot drives at up to 0.5 m/s and 1.0
