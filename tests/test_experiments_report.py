@@ -240,3 +240,18 @@ def test_the_report_says_which_experiments_it_lacks(tmp_path):
     text = doc.read_text()
     assert "**Not in these runs:** Tables 1–2" in text and "Table 5 and" not in text
     assert "Table 5: the hexagon" in text
+
+
+def test_one_runs_csv_of_every_experiment_reports_like_the_sweep_rows(tmp_path):
+    """`egm experiment paper` writes one runs.csv whose columns are the union of every
+    experiment's: an office row's tenth segment is an empty cell of a hexagon row, which
+    must read back as absent (as in the sweep's own rows), not as a value."""
+    rows = synthetic_rows()
+    office = next(r for r in rows if r["experiment"] == "environments")
+    office.update({f"map_seg{i}_overlap": 1.0 for i in range(10)})
+    write_runs(tmp_path / "runs.csv", rows)
+    by_exp = read_runs([tmp_path / "runs.csv"])
+    assert all("map_seg9_overlap" not in r for r in by_exp["hexagon"])
+    assert by_exp["environments"][0]["map_seg9_overlap"] == 1.0
+    text = write_doc(by_exp, tmp_path / "o", tmp_path / "p.md").read_text()
+    assert "Table 5: the hexagon" in text and "**Not in these runs:**" not in text

@@ -58,7 +58,10 @@ def read_runs(paths: list[str | Path]) -> dict[str, list[dict]]:
         if not path.exists():
             raise FileNotFoundError(f"{path}: no such runs.csv")
         with path.open(encoding="utf-8", newline="") as f:
-            rows = [{k: parse_value(v) for k, v in r.items()} for r in csv.DictReader(f)]
+            # An empty cell is a field that run did not have (one runs.csv holds the union
+            # of every experiment's columns: the hexagon's 6 segments beside the offices'
+            # 10), so it is left out, as in the rows the sweep returned.
+            rows = [{k: parse_value(v) for k, v in r.items() if v != ""} for r in csv.DictReader(f)]
         found: dict[str, list[dict]] = {}
         for r in rows:
             if "experiment" not in r or "seed" not in r:
@@ -111,13 +114,7 @@ def report_lines(by_exp: dict[str, list[dict]], out: Path) -> list[str]:
                 f"{what[n]} (`egm experiment {n} --seeds 10 --out R`, then the report)"
                 for n in missing
             )
-            + "."
-            + (
-                " The last full 10-seed run of Tables 1–4, from before issue 18's navigation"
-                " changes, is kept in [paper-previous.md](paper-previous.md)."
-                if {"setups", "environments"} & set(missing)
-                else ""
-            ),
+            + ".",
             "",
         ]
     failed = [e for rows in by_exp.values() for e in errors(rows)]

@@ -337,7 +337,9 @@ def table_environments(rows: list[dict], out: Path) -> list[str]:
         for what, k in (("loc_distance", 0), ("loc_time", 1)):
             for m in mappers:
                 ref = paper_data.TABLE3_L[(env, peer[m])][k]
-                lrow.append(_vs(e[m], what, ref, 2) if any(what in r for r in e[m]) else "–")
+                # The paper's value stands even where this mapper ran no L (gm, graph).
+                ran = any(what in r for r in e[m])
+                lrow.append(_vs(e[m] if ran else [], what, ref, 2))
         lines.append("| L (unknown start) | " + " | ".join(lrow) + " | |")
         for i, seg in enumerate([*names, "total"]):
             cells_ = []
