@@ -267,3 +267,39 @@ def test_bag_gives_the_same_scans_as_the_log(datasets):
     )
     assert np.isclose(fixed.scan(0).angle_increment, s.angle_increment)
     assert np.isclose(fixed.scan(0).angle_min, s.angle_min)
+
+
+def _unsigned_reversal_log(tmp_path):
+    """Forward 1 m, back 1 m, forward 1 m at 0.5 m/s, ODOM at 10 Hz and FLASER at 5 Hz,
+    the poses integrating the unsigned speed (as FR079's do): the reversal reads as
+    forward travel. Returns the log and the true x of each scan."""
+    tv = [0.5] * 20 + [-0.5] * 20 + [0.5] * 20
+    lines, x, truth, true_x = [], 0.0, [], 0.0
+    for k in range(60):
+        if k:
+            v = 0.5 * (tv[k - 1] + tv[k])
+            x += 0.1 * abs(v)
+            true_x += 0.1 * v
+        t = 0.1 * k
+        lines.append(f"ODOM {x:.6f} 0 0 {tv[k]} 0 0 {t:.6f} host {t:.6f}\n")
+        if k % 2 == 0:
+            lines.append(flaser(20, round(t, 6), [3.0] * 20, x=round(x, 6)))
+            truth.append(true_x)
+    return write(tmp_path, "reversing.clf", "".join(lines)), np.array(truth)
+
+
+def test_odometry_that_wrote_reversals_as_forward_travel_is_rebuilt(tmp_path, capsys):
+    path, truth = _unsigned_reversal_log(tmp_path)
+    log = LaserLog.read_carmen(str(path))
+    info = json.loads(log.odometry_info())
+    assert info["repaired"] and info["scans_rebuilt"] == 30
+    assert info["reversing_contradicting"] == info["reversing_intervals"] == 19
+    assert np.allclose(log.odom[:, 0], truth, atol=1e-5), log.odom[:, 0]
+    kept = LaserLog.read_carmen(str(path), repair_odometry=False)
+    assert not json.loads(kept.odometry_info())["repaired"]
+    assert kept.odom[:, 0].max() > 2.7  # the faulty chain: all of it "forward" travel
+    out = tmp_path / "run"
+    assert main(["slam", str(path), "--particles", "3", "--out", str(out)]) == 0
+    run = json.loads((out / "run.json").read_text())
+    assert run["odometry"]["repaired"]
+    assert "reversals were turned back" in capsys.readouterr().err

@@ -139,6 +139,7 @@ def _map_into(args, slam: Slam, tmp: Path, final: Path) -> int:
         "config": slam.config(),
         "scans": len(log),
         "range_max": _range_max_report(log, args),
+        "odometry": _odometry_report(log),
         "stamps": stamps,
         "inputs": inputs,
         "timing": {
@@ -193,6 +194,25 @@ def _range_max_report(log, args) -> dict:
         return info
     rmax = float(log.scan(0).range_max) if len(log) else None
     return {"value": rmax, "source": "declared by the log's messages"}
+
+
+def _odometry_report(log) -> dict | None:
+    """A CARMEN log's odometry checked against its velocities, with a warning when the
+    log's poses had integrated the unsigned speed and were rebuilt."""
+    import sys
+
+    get = getattr(log, "odometry_info", None)
+    text = get() if callable(get) else None
+    info = json.loads(text) if text else None
+    if info and info["repaired"]:
+        print(
+            f"egm slam: warning: the log's odometry wrote reversals as forward travel"
+            f" ({info['reversing_contradicting']} of {info['reversing_intervals']} intervals"
+            " with negative velocity moved forward); reversals were turned back for"
+            f" {info['scans_rebuilt']} scans (run.json: odometry)",
+            file=sys.stderr,
+        )
+    return info
 
 
 def _warn_inputs(stamps: dict, inputs: dict) -> None:

@@ -29,6 +29,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         cfg.validate()?;
     }
     let log = carmen::read_carmen(log_path, &Default::default())?;
+    if log.odometry_check.repaired {
+        eprintln!(
+            "odometry: the log's poses integrated the unsigned speed ({} of {} reversing \
+             intervals moved forward); reversals turned back, {} scans rebuilt",
+            log.odometry_check.reversing_contradicting,
+            log.odometry_check.reversing_intervals,
+            log.odometry_check.scans_rebuilt
+        );
+    }
     let t0 = std::time::Instant::now();
     let mut slam = GraphSlam::new(cfg)?;
     for rec in &log.lasers {

@@ -26,6 +26,8 @@ pub struct LaserLog {
     records: Vec<LaserRecord>,
     /// How a CARMEN log's range_max was chosen (JSON), for run.json.
     range_max_info: Option<String>,
+    /// A CARMEN log's odometry checked against its velocities (JSON), for run.json.
+    odometry_info: Option<String>,
 }
 
 #[pymethods]
@@ -33,19 +35,23 @@ impl LaserLog {
     /// Reads a CARMEN log (`FLASER`, `ROBOTLASER1`, `ODOM`; gzip is detected).
     /// `fov_deg`: the field of view of FLASER scans (which the lines do not record). The
     /// file is streamed; the parsed log may take at most `memory_limit_mib`.
+    /// `repair_odometry`: rebuild the odometry when its poses integrated the unsigned
+    /// speed (reversals written as forward travel; `odometry_info()` says what was found).
     #[staticmethod]
-    #[pyo3(signature = (path, range_max=None, fov_deg=180.0, memory_limit_mib=4096.0))]
+    #[pyo3(signature = (path, range_max=None, fov_deg=180.0, memory_limit_mib=4096.0, repair_odometry=true))]
     fn read_carmen(
         py: Python<'_>,
         path: PathBuf,
         range_max: Option<f32>,
         fov_deg: f64,
         memory_limit_mib: f64,
+        repair_odometry: bool,
     ) -> PyResult<Self> {
         let options = CarmenOptions {
             range_max,
             flaser_fov: fov_deg.to_radians(),
             memory_limit_mib,
+            repair_unsigned_odometry: repair_odometry,
         };
         let log = guard("LaserLog.read_carmen", || {
             py.detach(|| carmen::read_carmen(&path, &options))
@@ -56,6 +62,7 @@ impl LaserLog {
             range_max_info: log
                 .range_max_choice
                 .and_then(|c| serde_json::to_string(&c).ok()),
+            odometry_info: serde_json::to_string(&log.odometry_check).ok(),
         })
     }
 
@@ -124,6 +131,7 @@ impl LaserLog {
         Ok(LaserLog {
             records,
             range_max_info: None,
+            odometry_info: None,
         })
     }
 
@@ -136,6 +144,13 @@ impl LaserLog {
     /// whose scans declare it.
     fn range_max_info(&self) -> Option<String> {
         self.range_max_info.clone()
+    }
+
+    /// A CARMEN log's ODOM poses checked against their velocities, as JSON
+    /// (forward_intervals, forward_contradicting, reversing_intervals,
+    /// reversing_contradicting, repaired, scans_rebuilt); None for other logs.
+    fn odometry_info(&self) -> Option<String> {
+        self.odometry_info.clone()
     }
 
     /// Scan stamps (s), shape (n,).
@@ -629,6 +644,7 @@ fn synthetic_drive<'py>(
         LaserLog {
             records,
             range_max_info: None,
+            odometry_info: None,
         },
         PyArray1::from_vec(py, truth).reshape([n, 4])?,
     ))

@@ -14,6 +14,7 @@
 //! non-spike reading (every reading up to it is a hit). Spikes lie beyond `range_max`, so
 //! they are never hits. The choice is kept in [`CarmenLog::range_max_choice`].
 
+use super::unsigned_odometry::{self, OdometryCheck};
 use crate::error::{EgmError, Result};
 use crate::geometry::Pose2;
 use crate::scan::LaserScan;
@@ -46,6 +47,9 @@ pub struct CarmenLog {
     pub skipped: Vec<(String, usize)>,
     /// How the FLASER scans' `range_max` was chosen (`None`: no FLASER scans).
     pub range_max_choice: Option<RangeMaxChoice>,
+    /// The ODOM poses checked against their velocities (and repaired when they integrated
+    /// the unsigned speed): see [`super::unsigned_odometry`].
+    pub odometry_check: OdometryCheck,
 }
 
 /// The `range_max` given to scans whose lines do not declare one, and why.
@@ -72,6 +76,9 @@ pub struct CarmenOptions {
     /// The most memory (MiB) the parsed log may take; a longer log is refused at the line
     /// that crosses it, with the estimate, before it takes the machine.
     pub memory_limit_mib: f64,
+    /// Rebuild the odometry when its poses integrated the unsigned speed (reversals
+    /// written as forward travel; see [`super::unsigned_odometry`]). Off: only checked.
+    pub repair_unsigned_odometry: bool,
 }
 
 impl Default for CarmenOptions {
@@ -80,6 +87,7 @@ impl Default for CarmenOptions {
             range_max: None,
             flaser_fov: std::f64::consts::PI,
             memory_limit_mib: 4096.0,
+            repair_unsigned_odometry: true,
         }
     }
 }
@@ -427,6 +435,11 @@ impl<'p> Parser<'p> {
             }
         }
         log.skipped = skipped.into_iter().collect();
+        log.odometry_check = if options.repair_unsigned_odometry {
+            unsigned_odometry::check_and_repair(&mut log.odometry, &mut log.lasers)
+        } else {
+            unsigned_odometry::check(&log.odometry)
+        };
         Ok(log)
     }
 }

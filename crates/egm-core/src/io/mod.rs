@@ -6,6 +6,7 @@ pub mod kitti;
 pub mod map_files;
 pub mod relations;
 pub mod tum;
+pub mod unsigned_odometry;
 
 use crate::error::{EgmError, Result};
 use std::io::{BufRead, Read};
