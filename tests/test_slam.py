@@ -303,3 +303,38 @@ def test_odometry_that_wrote_reversals_as_forward_travel_is_rebuilt(tmp_path, ca
     run = json.loads((out / "run.json").read_text())
     assert run["odometry"]["repaired"]
     assert "reversals were turned back" in capsys.readouterr().err
+
+
+def test_fr079_odometry_is_rebuilt_and_agrees_better_with_the_relations(datasets):
+    """FR079's ODOM poses integrate the unsigned speed (its scans confirm the velocity:
+    the robot reverses); the rebuilt odometry is closer to the benchmark's relations."""
+    log_path, rel = datasets / "fr079" / "fr079.clf", datasets / "fr079" / "fr079.relations"
+    if not log_path.exists():
+        pytest.skip(f"{log_path} not found (it lives in ../shared/datasets)")
+    fixed = LaserLog.read_carmen(str(log_path))
+    raw = LaserLog.read_carmen(str(log_path), repair_odometry=False)
+    info = json.loads(fixed.odometry_info())
+    assert info["repaired"] and info["reversing_contradicting"] >= 0.9 * info["reversing_intervals"]
+    assert info["forward_contradicting"] <= 0.1 * info["forward_intervals"]
+
+    def error(log):
+        traj = np.c_[log.stamps, log.odom]
+        return json.loads(egm_py.evaluate_relations(traj, str(rel)))["trans"]["mean"]
+
+    assert error(fixed) < 0.9 * error(raw), (error(fixed), error(raw))  # 5.0 vs 6.5 m
+
+    # Where the benchmark says the robot backed up by more than 0.3 m within 3 s, turning
+    # less than 0.3 rad, the rebuilt odometry backs up too; the raw one drives forward.
+    r = np.loadtxt(rel)
+    backing = r[(r[:, 2] < -0.3) & (r[:, 1] - r[:, 0] < 3.0) & (np.abs(r[:, 7]) < 0.3)]
+
+    def backs_up(log):
+        stamps = log.stamps
+        i = np.searchsorted(stamps, backing[:, 0] - 1e-6)
+        j = np.searchsorted(stamps, backing[:, 1] - 1e-6)
+        a, b = log.odom[i], log.odom[j]
+        dx = np.cos(a[:, 2]) * (b[:, 0] - a[:, 0]) + np.sin(a[:, 2]) * (b[:, 1] - a[:, 1])
+        return float(np.mean(dx < 0))
+
+    assert len(backing) >= 10
+    assert backs_up(fixed) > 0.9 and backs_up(raw) < 0.1, (backs_up(fixed), backs_up(raw))

@@ -100,11 +100,13 @@ pub struct CorrelativeConfig {
     /// Half-width of the rotation window (rad).
     pub angular_window: f64,
     /// The motion prior `exp(−w_t·|Δt|² − w_r·Δθ²)` on the offset from the prediction
-    /// (per m², per rad²). The rotation weight 50 is a Gaussian of σ = 0.1 rad on the
-    /// odometry's heading error per scan: corrections of a few degrees (Intel's largest are
-    /// 7°) keep most of their score, a jump of 15–20° to the window's edge in a scan with
-    /// little structure does not (Cartographer's 0.1 lets those through; on FR079 they
-    /// summed to 69° within a minute).
+    /// (per m², per rad²): a tie-breaker towards odometry where the scan does not decide,
+    /// not a model of odometry's error (the score it multiplies is a mean probability, not
+    /// a likelihood). Measured on the three Freiburg logs (docs/slam-benchmarks.md):
+    /// Cartographer's 0.1 bends ACES (0.140 m), 50 (σ = 0.1 rad, the earlier default,
+    /// set against FR079's 13–20° jumps, which came from its odometry's reversals:
+    /// [`crate::io::unsigned_odometry`]) keeps FR079 from following its slipping
+    /// odometry (0.247 m); 1 serves all three (0.020 / 0.042 / 0.048 m).
     pub translation_delta_cost_weight: f64,
     pub rotation_delta_cost_weight: f64,
     /// The rotation step moves the points at this quantile of the scan's ranges by one
@@ -134,7 +136,7 @@ impl Default for CorrelativeConfig {
             linear_window: 0.1,
             angular_window: 20f64.to_radians(),
             translation_delta_cost_weight: 0.1,
-            rotation_delta_cost_weight: 50.0,
+            rotation_delta_cost_weight: 1.0,
             range_quantile: 0.9,
             prior: RefinementPrior::SearchRotation,
         }
