@@ -303,6 +303,9 @@ def test_odometry_that_wrote_reversals_as_forward_travel_is_rebuilt(tmp_path, ca
     run = json.loads((out / "run.json").read_text())
     assert run["odometry"]["repaired"]
     assert "reversals were turned back" in capsys.readouterr().err
+    assert main(["slam", str(path), "--particles", "3", "--raw-odometry", "--out", str(out)]) == 0
+    assert not json.loads((out / "run.json").read_text())["odometry"]["repaired"]
+    assert "turned back" not in capsys.readouterr().err
 
 
 def test_fr079_odometry_is_rebuilt_and_agrees_better_with_the_relations(datasets):

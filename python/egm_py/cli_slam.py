@@ -43,6 +43,12 @@ def register(sub) -> None:
         help="field of view of a CARMEN log's FLASER scans, which the log does not record"
         " (degrees, default 180)",
     )
+    p.add_argument(
+        "--raw-odometry",
+        action="store_true",
+        help="keep a CARMEN log's odometry as written even when its poses integrated the"
+        " unsigned speed (reversals written as forward travel; rebuilt by default)",
+    )
     p.add_argument("--progress", action="store_true", help="force the progress bar")
     p.set_defaults(func=run_slam)
 
@@ -115,7 +121,14 @@ def _map_into(args, slam: Slam, tmp: Path, final: Path) -> int:
     out = tmp
     t_read = time.perf_counter()
     layout = tuple(args.beam_layout) if args.beam_layout else None
-    log = open_log(args.log, args.scan_topic, args.odom_topic, layout, fov_deg=args.fov)
+    log = open_log(
+        args.log,
+        args.scan_topic,
+        args.odom_topic,
+        layout,
+        fov_deg=args.fov,
+        repair_odometry=not args.raw_odometry,
+    )
     t_read = time.perf_counter() - t_read
     progress = Progress(len(log), "egm slam", enabled=True if args.progress else None)
     wall = map_log(log, slam, progress)

@@ -54,6 +54,7 @@ def open_log(
     odom_topic: str = "/odom",
     beam_layout: tuple[float, float] | None = None,
     fov_deg: float = 180.0,
+    repair_odometry: bool = True,
 ) -> LaserLog:
     """A CARMEN log (.clf/.log, optionally gzipped) or a ROS bag (.bag file, a ROS 2 bag
     folder or a bare ROS 2 .mcap file; recognised by content, whatever the name).
@@ -61,7 +62,8 @@ def open_log(
     whose header is known to be wrong). `fov_deg` is the field of view of a CARMEN log's
     FLASER scans, which the log does not record (ROBOTLASER1 lines and bags carry their
     own layout). Every scan keeps its own layout: beam counts and angles may change
-    within a log."""
+    within a log. `repair_odometry`: a CARMEN log whose odometry wrote reversals as
+    forward travel (its poses against its own velocities) is rebuilt; False keeps it."""
     from egm_py.atomic import check_input
 
     p = check_input(path, "log", kind="any")
@@ -79,7 +81,12 @@ def open_log(
         if p.suffix == ".mcap" and kind != "mcap" and not (p.parent / "metadata.yaml").exists():
             raise ValueError(f"{p}: not an MCAP file (no MCAP magic)")
         return read_bag(p, scan_topic, odom_topic, beam_layout)
-    return LaserLog.read_carmen(str(p), fov_deg=fov_deg, memory_limit_mib=memory_limit_mib())
+    return LaserLog.read_carmen(
+        str(p),
+        fov_deg=fov_deg,
+        memory_limit_mib=memory_limit_mib(),
+        repair_odometry=repair_odometry,
+    )
 
 
 def stamp_report(stamps) -> dict:
