@@ -55,6 +55,15 @@ def test_negative_or_zero_particles_are_rejected():
         Slam("egm", config={"resolution": -1})
     with pytest.raises(ValueError, match="config.*dict"):
         Slam("egm", config='{"resolution": 0.1}')  # JSON text: configs are dicts
+    for bad in (-0.1, 4.0):
+        with pytest.raises(ValueError, match="rescue.rotation_search"):
+            Slam("egm", config={"rescue": {"rotation_search": bad}})
+    with pytest.raises(ValueError, match="rescue.score_ratio"):
+        Slam("egm", config={"rescue": {"score_ratio": 1.5}})
+    with pytest.raises(ValueError, match="matcher.angular_step"):
+        Slam("egm", config={"matcher": {"kind": "hill_climb", "angular_step": 0}})
+    assert Slam("egm").config()["rescue"]["rotation_search"] == 0.35
+    assert Slam("gm").config()["rescue"]["rotation_search"] == 0.0  # GMapping: no rescue
 
 
 def test_misspelt_config_key_is_an_error_not_ignored():

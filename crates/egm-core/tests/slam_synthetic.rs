@@ -210,3 +210,49 @@ fn matching_every_scan_gives_an_accurate_pose_for_every_scan() {
         "ATE {a:.4} m (odometry {odo_ate:.4} m)"
     );
 }
+
+/// The synthetic drive with the odometry's heading slipping by `deg` at scan `at` (the
+/// wheels spun while the robot turned): every later odometry pose is turned by it.
+fn slipped(odom: &[Pose2], at: usize, deg: f64) -> Vec<Pose2> {
+    let slip = Pose2::new(0.0, 0.0, deg.to_radians());
+    let pivot = odom[at];
+    odom.iter()
+        .enumerate()
+        .map(|(i, o)| {
+            if i < at {
+                *o
+            } else {
+                // Seen from the slip: the rest of the path turned about the pose at `at`.
+                pivot.compose(&slip).compose(&o.relative_to(&pivot))
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn the_rescue_recovers_a_heading_slip_the_whole_filter_shares() {
+    // 60° at scan 700 (after enough updates for the score history): every particle's
+    // match collapses (best score 25 against about 170), the filter is lost without the
+    // rescue. The window is widened to cover the slip (the preset's 20° covers FR079's).
+    let Drive { truth, odom, scans } = drive(1);
+    let gt = stamped(&truth);
+    let odom = slipped(&odom, 700, 60.0);
+    let ate = |rescue: f64| {
+        let mut cfg = SlamConfig::preset("egm").expect("preset");
+        cfg.particles = 10;
+        cfg.rescue.rotation_search = rescue;
+        let slam = run_rbpf(cfg, &odom, &scans);
+        let rescued = slam.stats().iter().filter(|s| s.rescued).count();
+        let e = absolute_trajectory_error(&slam.trajectory(), &gt, 1e-3).expect("ate");
+        (e.rmse, rescued)
+    };
+    let (without, none) = ate(0.0);
+    let (with, rescued) = ate(70f64.to_radians());
+    assert_eq!(none, 0);
+    assert!(rescued >= 1, "the slip was not noticed");
+    assert!(without > 0.3, "without the rescue: ATE {without:.3} m");
+    assert!(
+        with < 0.1 && with < without / 3.0,
+        "with: {with:.3} m, without: {without:.3} m"
+    );
+}

@@ -37,6 +37,32 @@ impl Default for ResamplingConfig {
 
 /// Degeneracy handling: Gaussian noise added to the poses of the lowest-weight particles
 /// after an update that did not resample.
+/// When the whole filter has lost the scan (every particle's match is poor, as after a
+/// heading slip of the odometry that all particles share), the update is matched again
+/// with a search over headings around each particle's guess
+/// ([`crate::matching::HillClimbMatcher::refine_turned`]). Only the hill-climbing matcher
+/// does this.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(default)]
+pub struct RescueConfig {
+    /// Half-width (rad) of the heading search; 0 switches the rescue off (GMapping).
+    pub rotation_search: f64,
+    /// The filter is lost when its best match scores below this fraction of the median
+    /// best score of the last `history` updates.
+    pub score_ratio: f64,
+    pub history: usize,
+}
+
+impl Default for RescueConfig {
+    fn default() -> Self {
+        RescueConfig {
+            rotation_search: 0.0,
+            score_ratio: 0.5,
+            history: 20,
+        }
+    }
+}
+
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(default)]
 pub struct JitterConfig {
@@ -104,6 +130,7 @@ pub struct SlamConfig {
     pub obs_gain_particles: Option<usize>,
     pub resampling: ResamplingConfig,
     pub jitter: JitterConfig,
+    pub rescue: RescueConfig,
     /// The particles' spread at the start (see [`InitialSpread`]).
     pub initial_spread: InitialSpread,
     /// Poses between two updates are blended from both neighbouring corrected poses
@@ -152,6 +179,7 @@ impl Default for SlamConfig {
             obs_gain_particles: None,
             resampling: ResamplingConfig::default(),
             jitter: JitterConfig::default(),
+            rescue: RescueConfig::default(),
             initial_spread: InitialSpread::default(),
             interpolate_trajectory: true,
             match_every_scan: false,
@@ -201,6 +229,22 @@ impl SlamConfig {
             ));
         }
         check::positive("resolution", self.resolution)?;
+        if let MatcherConfig::HillClimb(m) = &self.matcher {
+            check::positive("matcher.linear_step", m.linear_step)?;
+            check::positive("matcher.angular_step", m.angular_step)?;
+        }
+        let r = &self.rescue;
+        if !(r.rotation_search.is_finite()
+            && (0.0..=std::f64::consts::PI).contains(&r.rotation_search))
+        {
+            return Err(EgmError::invalid(
+                "rescue.rotation_search",
+                r.rotation_search,
+                "must be in [0, π] (rad)",
+            ));
+        }
+        crate::check::open_unit("rescue.score_ratio", r.score_ratio)?;
+        crate::check::count("rescue.history", r.history, 100_000)?;
         if self.resolution < MIN_RESOLUTION {
             return Err(EgmError::invalid(
                 "resolution",

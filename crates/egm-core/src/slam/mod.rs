@@ -11,8 +11,8 @@ mod resampling;
 mod trajectory;
 
 pub use config::{
-    InitialSpread, JitterConfig, ResamplingConfig, ResamplingPolicy, SlamConfig, MAX_USABLE_RANGE,
-    MIN_RESOLUTION,
+    InitialSpread, JitterConfig, ResamplingConfig, ResamplingPolicy, RescueConfig, SlamConfig,
+    MAX_USABLE_RANGE, MIN_RESOLUTION,
 };
 pub use motion::MotionModel;
 pub use plausibility::{

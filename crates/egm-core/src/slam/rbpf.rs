@@ -8,7 +8,7 @@ use crate::error::Result;
 use crate::geometry::{normalize_angle, Pose2};
 use crate::grid::{OccupancyMap, SlamGrid};
 use crate::io::tum::StampedPose;
-use crate::matching::PreparedScan;
+use crate::matching::{MatchResult, MatcherConfig, PreparedScan};
 use crate::scan::LaserScan;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -49,6 +49,9 @@ pub struct UpdateStats {
     pub matched_spread_theta: f64,
     /// Mean over particles of the fraction of matched beams that found a map point.
     pub matched_fraction: f64,
+    /// The filter had lost the scan and the update was matched again with the heading
+    /// search ([`crate::slam::RescueConfig`]); `best_score` is then the rescued one.
+    pub rescued: bool,
     pub seconds: f64,
 }
 
@@ -70,6 +73,13 @@ fn spread(poses: impl Iterator<Item = Pose2> + Clone) -> (f64, f64) {
         dt += normalize_angle(p.theta - mt).powi(2);
     }
     ((dxy / n).sqrt(), (dt / n).sqrt())
+}
+
+/// The median of `v` (reordered); `v` is not empty.
+fn median(v: &mut [f64]) -> f64 {
+    let k = v.len() / 2;
+    let (_, m, _) = v.select_nth_unstable_by(k, |a, b| a.total_cmp(b));
+    *m
 }
 
 #[derive(Clone)]
@@ -95,6 +105,8 @@ pub struct Slam {
     /// Scan index of each update (keyframe).
     keyframe_scans: Vec<usize>,
     stats: Vec<UpdateStats>,
+    /// The best match score of the last `rescue.history` updates (the rescue's baseline).
+    recent_best: std::collections::VecDeque<f64>,
     weights: Vec<f64>,
     /// Odometry plausibility; holds the last accepted reading.
     gate: OdometryGate,
@@ -144,6 +156,7 @@ impl Slam {
             scans: Vec::new(),
             keyframe_scans: Vec::new(),
             stats: Vec::new(),
+            recent_best: Default::default(),
         })
     }
 
@@ -250,24 +263,33 @@ impl Slam {
         let prior_spread = spread(self.particles.iter().map(|p| p.pose));
         let n_hits = prepared.hits.len().max(1) as f64;
         // Proposal + weights, one particle per task (no shared mutable state).
-        let results: Vec<(f64, bool, u32, f64)> = if first {
-            vec![(0.0, false, 0, 0.0); self.particles.len()]
+        let matches: Vec<Option<MatchResult>> = if first {
+            vec![None; self.particles.len()]
         } else {
             self.particles
-                .par_iter_mut()
-                .map(|p| {
-                    let m = matcher.refine(&p.map, &prepared, p.pose);
-                    let fallback = m.score < min_score;
-                    if !fallback {
-                        p.pose = m.pose;
-                    }
-                    let ev =
-                        crate::matching::evaluate(&p.map, &prepared, &p.pose, &score_config(cfg));
-                    p.log_weight += ev.log_likelihood;
-                    (m.score, fallback, m.evaluations, ev.matched as f64 / n_hits)
-                })
+                .par_iter()
+                .map(|p| Some(matcher.refine(&p.map, &prepared, p.pose)))
                 .collect()
         };
+        let (matches, rescued) = self.rescue(matches, &prepared);
+        let cfg = &self.cfg;
+        let results: Vec<(f64, bool, u32, f64)> = self
+            .particles
+            .par_iter_mut()
+            .zip(matches)
+            .map(|(p, m)| {
+                let Some(m) = m else {
+                    return (0.0, false, 0, 0.0);
+                };
+                let fallback = m.score < min_score;
+                if !fallback {
+                    p.pose = m.pose;
+                }
+                let ev = crate::matching::evaluate(&p.map, &prepared, &p.pose, &score_config(cfg));
+                p.log_weight += ev.log_likelihood;
+                (m.score, fallback, m.evaluations, ev.matched as f64 / n_hits)
+            })
+            .collect();
         let n = self.particles.len();
         let matched_spread = spread(self.particles.iter().map(|p| p.pose));
         let log_w: Vec<f64> = self.particles.iter().map(|p| p.log_weight).collect();
@@ -336,8 +358,51 @@ impl Slam {
             matched_spread_xy: matched_spread.0,
             matched_spread_theta: matched_spread.1,
             matched_fraction: results.iter().map(|r| r.3).sum::<f64>() / n as f64,
+            rescued,
             seconds: t0.elapsed().as_secs_f64(),
         });
+    }
+
+    /// When every particle's match is poor against the recent history (the best below
+    /// `rescue.score_ratio` of the median best of the last `rescue.history` updates), the
+    /// filter as a whole lost the scan (a heading slip all particles share): each particle
+    /// is matched again from its guess with a search over headings. Returns the matches and
+    /// whether the rescue ran; the update's best score joins the history either way.
+    fn rescue(
+        &mut self,
+        matches: Vec<Option<MatchResult>>,
+        prepared: &PreparedScan,
+    ) -> (Vec<Option<MatchResult>>, bool) {
+        let best = |ms: &[Option<MatchResult>]| {
+            ms.iter()
+                .flatten()
+                .map(|m| m.score)
+                .fold(f64::NEG_INFINITY, f64::max)
+        };
+        let r = &self.cfg.rescue;
+        let mut out = (matches, false);
+        if !best(&out.0).is_finite() {
+            return out;
+        }
+        if let MatcherConfig::HillClimb(hc) = &self.cfg.matcher {
+            let mut recent: Vec<f64> = self.recent_best.iter().copied().collect();
+            let lost = r.rotation_search > 0.0
+                && recent.len() >= r.history
+                && best(&out.0) < r.score_ratio * median(&mut recent);
+            if lost {
+                let again: Vec<Option<MatchResult>> = self
+                    .particles
+                    .par_iter()
+                    .map(|p| Some(hc.refine_turned(&p.map, prepared, p.pose, r.rotation_search)))
+                    .collect();
+                out = (again, true);
+            }
+        }
+        self.recent_best.push_back(best(&out.0));
+        while self.recent_best.len() > r.history.max(1) {
+            self.recent_best.pop_front();
+        }
+        out
     }
 
     pub fn particles(&self) -> &[Particle] {
