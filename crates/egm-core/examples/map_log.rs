@@ -66,13 +66,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let t0 = std::time::Instant::now();
     let log = carmen::read_carmen(log_path, &options)?;
     if log.odometry_check.repaired {
-        eprintln!(
-            "odometry: the log's poses integrated the unsigned speed ({} of {} reversing \
-             intervals moved forward); reversals turned back, {} scans rebuilt",
-            log.odometry_check.reversing_contradicting,
-            log.odometry_check.reversing_intervals,
-            log.odometry_check.scans_rebuilt
-        );
+        eprintln!("odometry: {}", log.odometry_check);
     }
     let t_read = t0.elapsed().as_secs_f64();
     let mut slam = Slam::new(cfg)?;

@@ -43,6 +43,15 @@ pub fn open_unit<V: Into<f64> + Copy + ToString>(field: &str, v: V) -> Result<()
     }
 }
 
+/// A half-width of an angular window (rad): in [0, π].
+pub fn half_angle(field: &str, v: f64) -> Result<()> {
+    if v.is_finite() && (0.0..=std::f64::consts::PI).contains(&v) {
+        Ok(())
+    } else {
+        Err(EgmError::invalid(field, v, "must be in [0, π] (rad)"))
+    }
+}
+
 /// A count between 1 and `max`.
 pub fn count(field: &str, v: usize, max: usize) -> Result<()> {
     if (1..=max).contains(&v) {

@@ -349,15 +349,7 @@ impl GraphConfig {
         check::non_negative("local_match.voxel_size", l.voxel_size)?;
         let r = &self.correlative;
         check::non_negative("correlative.linear_window", r.linear_window)?;
-        if !(r.angular_window.is_finite()
-            && (0.0..=std::f64::consts::PI).contains(&r.angular_window))
-        {
-            return Err(EgmError::invalid(
-                "correlative.angular_window",
-                r.angular_window,
-                "must be in [0, π]",
-            ));
-        }
+        check::half_angle("correlative.angular_window", r.angular_window)?;
         check::non_negative(
             "correlative.translation_delta_cost_weight",
             r.translation_delta_cost_weight,
@@ -376,15 +368,7 @@ impl GraphConfig {
         let c = &self.loop_closure;
         check::non_negative("loop_closure.max_distance", c.max_distance)?;
         check::non_negative("loop_closure.linear_window", c.linear_window)?;
-        if !(c.angular_window.is_finite()
-            && (0.0..=std::f64::consts::PI).contains(&c.angular_window))
-        {
-            return Err(EgmError::invalid(
-                "loop_closure.angular_window",
-                c.angular_window,
-                "must be in [0, π]",
-            ));
-        }
+        check::half_angle("loop_closure.angular_window", c.angular_window)?;
         check::count("loop_closure.depth", c.depth, 12)?;
         if !(c.min_score.is_finite() && c.min_score > 0.0 && c.min_score <= 1.0) {
             return Err(EgmError::invalid(

@@ -63,6 +63,26 @@ pub fn check(odometry: &[OdomRecord]) -> OdometryCheck {
     c
 }
 
+impl std::fmt::Display for OdometryCheck {
+    /// One line for a user: what was found and done.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.repaired {
+            write!(
+                f,
+                "the log's odometry wrote reversals as forward travel ({} of {} intervals with \
+                 negative velocity moved forward); reversals were turned back for {} scans",
+                self.reversing_contradicting, self.reversing_intervals, self.scans_rebuilt
+            )
+        } else {
+            write!(
+                f,
+                "odometry agrees with its velocities ({} forward, {} reversing intervals checked)",
+                self.forward_intervals, self.reversing_intervals
+            )
+        }
+    }
+}
+
 impl OdometryCheck {
     /// The log integrated the unsigned speed: reversing contradicts, forward agrees.
     pub fn is_unsigned(&self) -> bool {

@@ -234,17 +234,9 @@ impl SlamConfig {
             check::positive("matcher.angular_step", m.angular_step)?;
         }
         let r = &self.rescue;
-        if !(r.rotation_search.is_finite()
-            && (0.0..=std::f64::consts::PI).contains(&r.rotation_search))
-        {
-            return Err(EgmError::invalid(
-                "rescue.rotation_search",
-                r.rotation_search,
-                "must be in [0, π] (rad)",
-            ));
-        }
-        crate::check::open_unit("rescue.score_ratio", r.score_ratio)?;
-        crate::check::count("rescue.history", r.history, 100_000)?;
+        check::half_angle("rescue.rotation_search", r.rotation_search)?;
+        check::open_unit("rescue.score_ratio", r.score_ratio)?;
+        check::count("rescue.history", r.history, 100_000)?;
         if self.resolution < MIN_RESOLUTION {
             return Err(EgmError::invalid(
                 "resolution",
