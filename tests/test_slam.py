@@ -62,7 +62,7 @@ def test_negative_or_zero_particles_are_rejected():
         Slam("egm", config={"rescue": {"score_ratio": 1.5}})
     with pytest.raises(ValueError, match="matcher.angular_step"):
         Slam("egm", config={"matcher": {"kind": "hill_climb", "angular_step": 0}})
-    assert Slam("egm").config()["rescue"]["rotation_search"] == 0.35
+    assert Slam("egm").config()["rescue"]["rotation_search"] == 0.5
     assert Slam("gm").config()["rescue"]["rotation_search"] == 0.0  # GMapping: no rescue
 
 

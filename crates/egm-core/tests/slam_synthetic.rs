@@ -233,7 +233,7 @@ fn slipped(odom: &[Pose2], at: usize, deg: f64) -> Vec<Pose2> {
 fn the_rescue_recovers_a_heading_slip_the_whole_filter_shares() {
     // 60° at scan 700 (after enough updates for the score history): every particle's
     // match collapses (best score 25 against about 170), the filter is lost without the
-    // rescue. The window is widened to cover the slip (the preset's 20° covers FR079's).
+    // rescue. The window is widened to cover the slip (the preset's 0.5 rad covers FR079's).
     let Drive { truth, odom, scans } = drive(1);
     let gt = stamped(&truth);
     let odom = slipped(&odom, 700, 60.0);
