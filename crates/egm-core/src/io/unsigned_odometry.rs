@@ -115,25 +115,26 @@ pub fn check_and_repair(odometry: &mut [OdomRecord], lasers: &mut [LaserRecord])
         }
         odometry[k].pose = odometry[k - 1].pose.compose(&d);
     }
-    let stamps: Vec<f64> = odometry.iter().map(|r| r.stamp).collect();
-    let at = |poses: &dyn Fn(usize) -> Pose2, t: f64| -> Pose2 {
-        let k = stamps.partition_point(|&s| s <= t);
-        if k == 0 {
-            return poses(0);
-        }
-        if k == stamps.len() {
-            return poses(k - 1);
-        }
-        let f = (t - stamps[k - 1]) / (stamps[k] - stamps[k - 1]);
-        poses(k - 1).interpolate(&poses(k), f)
-    };
     // A record's own odometry is a sample of the faulty chain, often from an earlier
     // ODOM line (FR079's lag up to 0.2 s): its offset from the chain at its stamp is not
-    // a pose to keep. Each scan takes the corrected chain at its stamp instead.
+    // a pose to keep. Each scan takes the corrected chain at its stamp instead (clamped to
+    // the chain's ends).
+    let at = |t: f64| -> Pose2 {
+        let k = odometry.partition_point(|r| r.stamp <= t);
+        match k {
+            0 => odometry[0].pose,
+            k if k == odometry.len() => odometry[k - 1].pose,
+            k => {
+                let (a, b) = (&odometry[k - 1], &odometry[k]);
+                a.pose
+                    .interpolate(&b.pose, (t - a.stamp) / (b.stamp - a.stamp))
+            }
+        }
+    };
     for rec in lasers.iter_mut() {
-        rec.odom = at(&|k| odometry[k].pose, rec.scan.stamp);
-        c.scans_rebuilt += 1;
+        rec.odom = at(rec.scan.stamp);
     }
+    c.scans_rebuilt = lasers.len();
     c.repaired = true;
     c
 }
