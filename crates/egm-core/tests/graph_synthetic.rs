@@ -213,6 +213,18 @@ fn bad_config_values_are_named_errors() {
             r#"{"local_match": {"max_iterations": 0}}"#,
             "local_match.max_iterations",
         ),
+        (
+            r#"{"local_match": {"lateral_weight": -1}}"#,
+            "local_match.lateral_weight",
+        ),
+        (
+            r#"{"loop_closure": {"window_growth": -0.1}}"#,
+            "loop_closure.window_growth",
+        ),
+        (
+            r#"{"loop_closure": {"max_linear_window": 1}}"#,
+            "loop_closure.max_linear_window",
+        ),
         (r#"{"loop_closure": {"depth": 0}}"#, "loop_closure.depth"),
         (r#"{"loop_closure": {"depth": 40}}"#, "loop_closure.depth"),
         (

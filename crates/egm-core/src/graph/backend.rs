@@ -7,11 +7,12 @@
 //! closures) and once more at the end.
 
 use super::branch_bound::{search, MaxGridStack, SearchWindow};
-use super::config::{GraphConfig, RefinementPrior};
+use super::config::{GraphConfig, LoopClosureConfig, RefinementPrior};
 use super::correlative::correlative_match;
 use super::local_match::{match_scan, voxel_filter};
 use super::optimizer::{optimize_consistent, OptimizeReport};
 use super::pose_graph::{Edge, EdgeKind, PoseGraph};
+use super::robust::RobustKernel;
 use super::submap::Submap;
 use crate::error::Result;
 use crate::geometry::Pose2;
@@ -57,6 +58,8 @@ struct Node {
     scan_index: usize,
     local: Pose2,
     var: usize,
+    /// Distance along the nodes' local poses from the first node (m).
+    travel: f64,
     /// Thinned hits (base_link) for the loop-closure search and its refinement.
     closure_points: Vec<(f64, f64)>,
     refine_points: Vec<(f64, f64)>,
@@ -73,6 +76,14 @@ struct SubmapSlot {
     stack: Option<MaxGridStack>,
     /// Nodes near this submap so far (the sampler of the closure search).
     candidates: usize,
+}
+
+struct PendingSearch {
+    node: usize,
+    submap: usize,
+    /// The node's pose in the submap's frame, by the graph's estimate.
+    guess: Pose2,
+    linear_window: f64,
 }
 
 struct ScanRecord {
@@ -96,8 +107,12 @@ pub struct GraphSlam {
     nodes_since_optimisation: usize,
     closures_since_optimisation: usize,
     /// Closure searches chosen when their node was added, run (in parallel) just before
-    /// the next optimisation: (node, submap, the node's pose in the submap's frame).
-    pending_searches: Vec<(usize, usize, Pose2)>,
+    /// the next optimisation.
+    pending_searches: Vec<PendingSearch>,
+    /// (edge, node) of every closure added to the graph.
+    closure_edges: Vec<(usize, usize)>,
+    /// `travel` of the latest node with a closure the graph kept.
+    closed_travel: f64,
     score_sum: f64,
     stats: GraphStats,
     reports: Vec<OptimizeReport>,
@@ -119,6 +134,8 @@ impl GraphSlam {
             nodes_since_optimisation: 0,
             closures_since_optimisation: 0,
             pending_searches: Vec::new(),
+            closure_edges: Vec::new(),
+            closed_travel: 0.0,
             score_sum: 0.0,
             stats: GraphStats::default(),
             reports: Vec::new(),
@@ -280,10 +297,14 @@ impl GraphSlam {
                 .add_edge(Edge::new(prev.var, var, z, csx, cst, EdgeKind::Consecutive));
             self.stats.consecutive_edges += 1;
         }
+        let travel = self.nodes.last().map_or(0.0, |prev| {
+            prev.travel + local.relative_to(&prev.local).translation_norm()
+        });
         let node = Node {
             scan_index: self.scans.len(),
             local,
             var,
+            travel,
             closure_points: voxel_filter(&points, self.cfg.loop_closure.voxel_size)
                 .into_iter()
                 .filter(|p| {
@@ -320,6 +341,8 @@ impl GraphSlam {
     /// find does not depend on when they run.
     fn search_closures(&mut self, n: usize) {
         let lc = &self.cfg.loop_closure;
+        let since_closure = self.nodes[n].travel - self.closed_travel;
+        let growth = window_growth(lc, since_closure);
         let node_pose = self.graph.poses[self.nodes[n].var];
         let mut near: Vec<(f64, usize, Pose2)> = (0..self.submaps.len())
             .filter(|&s| self.submaps[s].submap.finished && !self.nodes[n].submaps.contains(&s))
@@ -327,14 +350,19 @@ impl GraphSlam {
                 let rel = node_pose.relative_to(&self.graph.poses[self.submaps[s].var]);
                 (rel.translation_norm(), s, rel)
             })
-            .filter(|c| c.0 <= lc.max_distance)
+            .filter(|c| c.0 <= lc.max_distance + growth)
             .collect();
         near.sort_by(|a, b| a.0.total_cmp(&b.0));
         for &(_, s, rel) in near.iter().take(lc.max_submaps_per_node) {
             let slot = &mut self.submaps[s];
             slot.candidates += 1;
             if (slot.candidates - 1).is_multiple_of(lc.every_nth) {
-                self.pending_searches.push((n, s, rel));
+                self.pending_searches.push(PendingSearch {
+                    node: n,
+                    submap: s,
+                    guess: rel,
+                    linear_window: lc.linear_window + growth,
+                });
             }
         }
     }
@@ -348,22 +376,22 @@ impl GraphSlam {
         let t0 = Instant::now();
         let lc = &self.cfg.loop_closure;
         let pending = std::mem::take(&mut self.pending_searches);
-        for &(_, s, _) in &pending {
-            let slot = &mut self.submaps[s];
+        for p in &pending {
+            let slot = &mut self.submaps[p.submap];
             slot.stack
                 .get_or_insert_with(|| MaxGridStack::new(&slot.submap.grid, lc.depth));
         }
-        let window = SearchWindow {
-            linear: lc.linear_window,
-            angular: lc.angular_window,
-        };
         let (nodes, submaps, local) = (&self.nodes, &self.submaps, &self.cfg.local_match);
         let found: Vec<Option<Edge>> = pending
             .par_iter()
-            .map(|&(n, s, rel)| {
-                let (node, slot) = (&nodes[n], &submaps[s]);
+            .map(|p| {
+                let (node, slot) = (&nodes[p.node], &submaps[p.submap]);
                 let stack = slot.stack.as_ref()?;
-                let found = search(stack, &node.closure_points, rel, window, lc.min_score)?;
+                let window = SearchWindow {
+                    linear: p.linear_window,
+                    angular: lc.angular_window,
+                };
+                let found = search(stack, &node.closure_points, p.guess, window, lc.min_score)?;
                 let refined = match_scan(
                     &slot.submap.grid,
                     &node.refine_points,
@@ -385,9 +413,12 @@ impl GraphSlam {
                 })
             })
             .collect();
+        let found = trust_agreeing_groups(found, &pending, &self.nodes, lc);
         self.stats.closure_searches += pending.len();
-        for e in found.into_iter().flatten() {
-            self.graph.add_edge(e);
+        for (p, e) in pending.iter().zip(found) {
+            let Some(e) = e else { continue };
+            let k = self.graph.add_edge(e);
+            self.closure_edges.push((k, p.node));
             self.stats.closures_found += 1;
             self.closures_since_optimisation += 1;
         }
@@ -407,6 +438,13 @@ impl GraphSlam {
         self.stats.optimisation_seconds += r.seconds;
         self.stats.optimisation_max_seconds = self.stats.optimisation_max_seconds.max(r.seconds);
         self.stats.closures_rejected += r.rejected.len();
+        let kept = self
+            .closure_edges
+            .iter()
+            .filter(|&&(e, _)| self.graph.edges[e].active);
+        if let Some(travel) = kept.map(|&(_, n)| self.nodes[n].travel).reduce(f64::max) {
+            self.closed_travel = travel;
+        }
         self.stats.factor_nonzeros = r.factor_nonzeros;
         self.reports.push(r);
         self.nodes_since_optimisation = 0;
@@ -520,5 +558,137 @@ impl GraphSlam {
             })
             .sum();
         (self.submaps.len(), bytes)
+    }
+}
+
+/// How much wider than `linear_window` (and `max_distance`) the closure search of a node
+/// is that `since_closure` metres of travel separate from the last node with a closure.
+fn window_growth(lc: &LoopClosureConfig, since_closure: f64) -> f64 {
+    (lc.window_growth * since_closure.max(0.0)).min(lc.max_linear_window - lc.linear_window)
+}
+
+/// Drops the kernel of the closures that at least `trusted_group − 1` others of the same
+/// round against the same submap agree with: two closures agree when the relative pose
+/// they imply between their nodes is local SLAM's within `reject_distance` (their
+/// covariances added). Closures that corroborate each other this way are very unlikely
+/// to be false, and a kernel would keep them from undoing a large drift.
+fn trust_agreeing_groups(
+    mut found: Vec<Option<Edge>>,
+    pending: &[PendingSearch],
+    nodes: &[Node],
+    lc: &LoopClosureConfig,
+) -> Vec<Option<Edge>> {
+    if lc.trusted_group == 0 {
+        return found;
+    }
+    let info = [
+        0.5 / (lc.sigma_xy * lc.sigma_xy),
+        0.5 / (lc.sigma_xy * lc.sigma_xy),
+        0.5 / (lc.sigma_theta * lc.sigma_theta),
+    ];
+    let agree = |i: usize, j: usize| -> bool {
+        let (Some(a), Some(b)) = (&found[i], &found[j]) else {
+            return false;
+        };
+        let (ni, nj) = (&nodes[pending[i].node], &nodes[pending[j].node]);
+        let implied = b.z.relative_to(&a.z);
+        let d = implied.relative_to(&nj.local.relative_to(&ni.local));
+        let m2 = d.x * d.x * info[0] + d.y * d.y * info[1] + d.theta * d.theta * info[2];
+        m2.sqrt() <= lc.reject_distance
+    };
+    let trusted: Vec<bool> = (0..found.len())
+        .map(|i| {
+            found[i].is_some()
+                && (0..found.len())
+                    .filter(|&j| j != i && pending[j].submap == pending[i].submap && agree(i, j))
+                    .count()
+                    + 1
+                    >= lc.trusted_group
+        })
+        .collect();
+    for (e, t) in found.iter_mut().zip(trusted) {
+        if let (Some(e), true) = (e, t) {
+            e.kernel = RobustKernel::None;
+        }
+    }
+    found
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn node(local: Pose2) -> Node {
+        Node {
+            scan_index: 0,
+            local,
+            var: 0,
+            travel: 0.0,
+            closure_points: Vec::new(),
+            refine_points: Vec::new(),
+            origin: (0.0, 0.0),
+            rays: Vec::new(),
+            ray_hit: Vec::new(),
+            submaps: Vec::new(),
+        }
+    }
+
+    fn closure(z: Pose2, lc: &LoopClosureConfig) -> Option<Edge> {
+        let mut e = Edge::new(0, 1, z, lc.sigma_xy, lc.sigma_theta, EdgeKind::LoopClosure);
+        e.kernel = lc.kernel;
+        Some(e)
+    }
+
+    #[test]
+    fn closures_that_agree_with_each_other_are_trusted_a_lone_one_is_not() {
+        let lc = LoopClosureConfig::default();
+        // Four nodes 0.5 m apart along x; local SLAM knows their relative poses.
+        let nodes: Vec<Node> = (0..4)
+            .map(|k| node(Pose2::new(0.5 * k as f64, 0.0, 0.0)))
+            .collect();
+        // Three closures against submap 0 put the nodes 3 m off the graph's estimate,
+        // all by the same offset: they agree with each other. The fourth is 0.5 m off
+        // the others; the fifth is the only one against submap 1.
+        let shifted = |k: usize, dy: f64| Pose2::new(3.0 + 0.5 * k as f64, 1.0 + dy, 0.05);
+        let found = vec![
+            closure(shifted(0, 0.0), &lc),
+            closure(shifted(1, 0.0), &lc),
+            closure(shifted(2, 0.0), &lc),
+            closure(shifted(3, 0.5), &lc),
+            closure(shifted(3, 0.0), &lc),
+            None,
+        ];
+        let pending: Vec<PendingSearch> = [(0, 0), (1, 0), (2, 0), (3, 0), (3, 1), (2, 1)]
+            .into_iter()
+            .map(|(node, submap)| PendingSearch {
+                node,
+                submap,
+                guess: Pose2::IDENTITY,
+                linear_window: lc.linear_window,
+            })
+            .collect();
+        let out = trust_agreeing_groups(found.clone(), &pending, &nodes, &lc);
+        let trusted: Vec<bool> = out
+            .iter()
+            .map(|e| e.as_ref().is_some_and(|e| e.kernel == RobustKernel::None))
+            .collect();
+        assert_eq!(trusted, [true, true, true, false, false, false]);
+        let none = LoopClosureConfig {
+            trusted_group: 0,
+            ..lc.clone()
+        };
+        let out = trust_agreeing_groups(found, &pending, &nodes, &none);
+        assert!(out.iter().flatten().all(|e| e.kernel == lc.kernel));
+    }
+
+    #[test]
+    fn the_closure_window_widens_with_travel_since_the_last_closure() {
+        let lc = LoopClosureConfig::default();
+        assert_eq!(window_growth(&lc, 0.0), 0.0);
+        assert!((window_growth(&lc, 100.0) - 100.0 * lc.window_growth).abs() < 1e-12);
+        assert_eq!(
+            window_growth(&lc, 1e6),
+            lc.max_linear_window - lc.linear_window
+        );
     }
 }

@@ -67,8 +67,15 @@ impl Default for MotionFilterConfig {
 pub struct LocalMatchConfig {
     /// Weight of the occupied-space residuals (1 − p at each point, scaled by 1/√n).
     pub occupied_weight: f64,
-    /// Weight of the translation away from the prediction (per m).
+    /// Weight of the translation away from the prediction along its heading (per m).
     pub translation_weight: f64,
+    /// Weight of the translation away from the prediction across its heading (per m).
+    /// A wheeled base's odometry errs along its heading (slip, wheel radius) far more
+    /// than across it, where it can only drift through its heading, which the scan fixes:
+    /// so the prior holds the sideways position harder. Measured on the three Freiburg
+    /// logs (docs/slam-benchmarks.md): 5 along and 10 across against 10 both ways,
+    /// 0.0203 / 0.0397 / 0.0433 m against 0.0204 / 0.0417 / 0.0469 m.
+    pub lateral_weight: f64,
     /// Weight of the rotation away from the prediction (per rad).
     pub rotation_weight: f64,
     /// Gauss-Newton iterations at most.
@@ -81,7 +88,8 @@ impl Default for LocalMatchConfig {
     fn default() -> Self {
         LocalMatchConfig {
             occupied_weight: 1.0,
-            translation_weight: 10.0,
+            translation_weight: 5.0,
+            lateral_weight: 10.0,
             rotation_weight: 40.0,
             max_iterations: 20,
             voxel_size: 0.025,
@@ -150,8 +158,14 @@ impl Default for CorrelativeConfig {
 pub struct LoopClosureConfig {
     /// A submap is searched only if its centre is this close to the node's estimate (m).
     pub max_distance: f64,
-    /// Half-width of the translation search window (m).
+    /// Half-width of the translation search window (m) right after a closure.
     pub linear_window: f64,
+    /// The window (and `max_distance`) widen by this much per metre the robot travelled
+    /// since the last node with a closure the graph kept: the drift a closure has to undo
+    /// grows with the distance since the last one.
+    pub window_growth: f64,
+    /// The translation window never exceeds this half-width (m).
+    pub max_linear_window: f64,
     /// Half-width of the rotation search window (rad).
     pub angular_window: f64,
     /// Levels of the multi-resolution max grids (the coarsest covers 2^(depth−1) cells).
@@ -174,6 +188,12 @@ pub struct LoopClosureConfig {
     pub sigma_theta: f64,
     /// Robust kernel on the closures' Mahalanobis distance.
     pub kernel: RobustKernel,
+    /// Closures found in one round against one submap that agree with each other (the
+    /// relative pose they imply between their nodes matches local SLAM's within
+    /// `reject_distance`) in groups of at least this many are trusted: added without the
+    /// kernel, so that together they can bend the graph as far as the drift they found.
+    /// A lone closure keeps the kernel. 0 trusts none.
+    pub trusted_group: usize,
     /// After optimising, a closure whose Mahalanobis distance still exceeds this is
     /// inconsistent with the rest of the graph and is switched off (then the graph is
     /// optimised again).
@@ -185,6 +205,8 @@ impl Default for LoopClosureConfig {
         LoopClosureConfig {
             max_distance: 15.0,
             linear_window: 3.0,
+            window_growth: 0.03,
+            max_linear_window: 10.0,
             angular_window: 20f64.to_radians(),
             depth: 7,
             min_score: 0.55,
@@ -195,6 +217,7 @@ impl Default for LoopClosureConfig {
             sigma_xy: 0.02,
             sigma_theta: 0.01,
             kernel: RobustKernel::Huber { delta: 2.0 },
+            trusted_group: 3,
             reject_distance: 6.0,
         }
     }
@@ -344,6 +367,7 @@ impl GraphConfig {
         let l = &self.local_match;
         check::positive("local_match.occupied_weight", l.occupied_weight)?;
         check::non_negative("local_match.translation_weight", l.translation_weight)?;
+        check::non_negative("local_match.lateral_weight", l.lateral_weight)?;
         check::non_negative("local_match.rotation_weight", l.rotation_weight)?;
         check::count("local_match.max_iterations", l.max_iterations, 1000)?;
         check::non_negative("local_match.voxel_size", l.voxel_size)?;
@@ -368,6 +392,14 @@ impl GraphConfig {
         let c = &self.loop_closure;
         check::non_negative("loop_closure.max_distance", c.max_distance)?;
         check::non_negative("loop_closure.linear_window", c.linear_window)?;
+        check::non_negative("loop_closure.window_growth", c.window_growth)?;
+        if !(c.max_linear_window >= c.linear_window) {
+            return Err(EgmError::invalid(
+                "loop_closure.max_linear_window",
+                c.max_linear_window,
+                format!("must be at least linear_window ({})", c.linear_window),
+            ));
+        }
         check::half_angle("loop_closure.angular_window", c.angular_window)?;
         check::count("loop_closure.depth", c.depth, 12)?;
         if !(c.min_score.is_finite() && c.min_score > 0.0 && c.min_score <= 1.0) {

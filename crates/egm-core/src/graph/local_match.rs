@@ -41,14 +41,29 @@ fn linearize(
         cost += r * r;
         psum += p;
     }
-    let (wt, wr) = (cfg.translation_weight, cfg.rotation_weight);
+    // The translation prior in the prior's own frame: along its heading and across it.
+    let (wa, wl, wr) = (
+        cfg.translation_weight,
+        cfg.lateral_weight,
+        cfg.rotation_weight,
+    );
+    let (ps, pc) = prior.theta.sin_cos();
     let (ex, ey) = (pose.x - prior.x, pose.y - prior.y);
+    let (ea, el) = (pc * ex + ps * ey, -ps * ex + pc * ey);
     let et = normalize_angle(pose.theta - prior.theta);
-    cost += wt * wt * (ex * ex + ey * ey) + wr * wr * et * et;
-    h[(0, 0)] += wt * wt;
-    h[(1, 1)] += wt * wt;
+    cost += wa * wa * ea * ea + wl * wl * el * el + wr * wr * et * et;
+    // Jacobians of (ea, el) by (x, y): the rows (c, s) and (−s, c).
+    let (a2, l2) = (wa * wa, wl * wl);
+    h[(0, 0)] += a2 * pc * pc + l2 * ps * ps;
+    h[(1, 1)] += a2 * ps * ps + l2 * pc * pc;
+    h[(0, 1)] += (a2 - l2) * pc * ps;
+    h[(1, 0)] += (a2 - l2) * pc * ps;
     h[(2, 2)] += wr * wr;
-    g += Vector3::new(wt * wt * ex, wt * wt * ey, wr * wr * et);
+    g += Vector3::new(
+        a2 * ea * pc - l2 * el * ps,
+        a2 * ea * ps + l2 * el * pc,
+        wr * wr * et,
+    );
     (cost, h, g, psum / points.len().max(1) as f64)
 }
 
@@ -67,7 +82,10 @@ pub fn match_scan(
     let mut iterations = 0;
     for _ in 0..cfg.max_iterations {
         iterations += 1;
-        let damped = h + Matrix3::from_diagonal(&h.diagonal()) * lambda;
+        // The absolute floor keeps a direction neither the scan nor the prior constrains
+        // (a zero weight in a featureless place) from taking an unbounded step.
+        let damped =
+            h + Matrix3::from_diagonal(&h.diagonal()) * lambda + Matrix3::identity() * 1e-9;
         let Some(step) = damped.cholesky().map(|ch| ch.solve(&(-g))) else {
             break;
         };
@@ -158,6 +176,7 @@ pub(crate) mod tests {
             guess,
             &LocalMatchConfig {
                 translation_weight: 0.0,
+                lateral_weight: 0.0,
                 rotation_weight: 0.0,
                 ..Default::default()
             },
@@ -170,6 +189,24 @@ pub(crate) mod tests {
             m.pose
         );
         assert!(m.score > score_at(&g, &pts, &guess));
+    }
+
+    #[test]
+    fn the_prior_holds_across_the_heading_harder_than_along_it() {
+        // An empty grid says nothing: the prior alone decides. Along the prior's heading
+        // (here 90°, so along y) a zero weight leaves the guess's offset; across it the
+        // weight pulls the guess back.
+        let g = ProbabilityGrid::new(0.05, 0.12, 0.97);
+        let prior = Pose2::new(1.0, 2.0, std::f64::consts::FRAC_PI_2);
+        let guess = Pose2::new(1.2, 2.3, std::f64::consts::FRAC_PI_2);
+        let cfg = LocalMatchConfig {
+            translation_weight: 0.0,
+            lateral_weight: 10.0,
+            ..Default::default()
+        };
+        let m = match_scan(&g, &room_points(), guess, prior, &cfg);
+        assert!((m.pose.x - 1.0).abs() < 1e-3, "across: {:?}", m.pose);
+        assert!((m.pose.y - 2.3).abs() < 1e-3, "along: {:?}", m.pose);
     }
 
     #[test]
