@@ -70,11 +70,12 @@ pub struct LocalMatchConfig {
     /// Weight of the translation away from the prediction along its heading (per m).
     pub translation_weight: f64,
     /// Weight of the translation away from the prediction across its heading (per m).
-    /// A wheeled base's odometry errs along its heading (slip, wheel radius) far more
-    /// than across it, where it can only drift through its heading, which the scan fixes:
-    /// so the prior holds the sideways position harder. Measured on the three Freiburg
-    /// logs (docs/slam-benchmarks.md): 5 along and 10 across against 10 both ways,
-    /// 0.0203 / 0.0397 / 0.0433 m against 0.0204 / 0.0417 / 0.0469 m.
+    /// A wheeled base's odometry errs along its heading (slip, wheel radius) more than
+    /// across it, so the two can differ; they are equal by default. Measured on the three
+    /// Freiburg logs (docs/slam-benchmarks.md): 5 along and 10 across gives 0.0203 /
+    /// 0.0397 / 0.0433 m against 0.0204 / 0.0417 / 0.0469 m, but on the synthetic drive,
+    /// which starts moving, its first scans stick to the one-scan first submap and the
+    /// map comes out 0.5 m off its first pose; 8 / 10 and 10 / 20 are worse on the logs.
     pub lateral_weight: f64,
     /// Weight of the rotation away from the prediction (per rad).
     pub rotation_weight: f64,
@@ -88,7 +89,7 @@ impl Default for LocalMatchConfig {
     fn default() -> Self {
         LocalMatchConfig {
             occupied_weight: 1.0,
-            translation_weight: 5.0,
+            translation_weight: 10.0,
             lateral_weight: 10.0,
             rotation_weight: 40.0,
             max_iterations: 20,
