@@ -90,7 +90,8 @@ def test_cli_slam_preset_graph_writes_the_same_outputs(tmp_path):
     for k in ("nodes", "submaps", "intra_edges", "consecutive_edges", "closures_found"):
         assert k in g, k
     assert g["nodes"] >= 10 and g["optimisation_seconds"] >= 0
-    assert "closures_rejected" in g and len(run["per_optimisation"]) == g["optimisations"]
+    assert "closures_rejected" in g and g["closures_trusted"] <= g["closures_found"]
+    assert len(run["per_optimisation"]) == g["optimisations"]
 
 
 def test_cli_slam_preset_graph_reads_a_ros2_mcap(tmp_path):

@@ -174,7 +174,8 @@ def _map_into(args, slam: Slam, tmp: Path, final: Path) -> int:
         run["per_optimisation"] = stats
         print(
             f"{len(log)} scans, {summary['nodes']} nodes, {summary['submaps']} submaps, "
-            f"{summary['closures_found']} closures ({summary['closures_rejected']} rejected) "
+            f"{summary['closures_found']} closures ({summary['closures_trusted']} trusted, "
+            f"{summary['closures_rejected']} rejected) "
             f"in {wall:.1f} s " + rt + f"-> {final}/"
         )
     else:

@@ -39,6 +39,8 @@ pub struct GraphStats {
     pub closure_searches: usize,
     pub closures_found: usize,
     pub closures_rejected: usize,
+    /// Closures added without the kernel because others of their round agreed with them.
+    pub closures_trusted: usize,
     pub optimisations: usize,
     pub optimisation_seconds: f64,
     pub optimisation_max_seconds: f64,
@@ -417,6 +419,9 @@ impl GraphSlam {
         self.stats.closure_searches += pending.len();
         for (p, e) in pending.iter().zip(found) {
             let Some(e) = e else { continue };
+            if e.kernel == RobustKernel::None && lc.kernel != RobustKernel::None {
+                self.stats.closures_trusted += 1;
+            }
             let k = self.graph.add_edge(e);
             self.closure_edges.push((k, p.node));
             self.stats.closures_found += 1;
