@@ -39,6 +39,13 @@ fn both_presets_map_the_synthetic_drive_and_the_graph_is_at_least_as_good() {
     let graph_ate = absolute_trajectory_error(&est, &gt, 1e-3)
         .expect("ate")
         .rmse;
+    // The drive starts moving at once: the first scans must not stick to where the
+    // first one was taken (local_match.min_submap_nodes).
+    let (moved, truly) = (est[20].pose.x - est[0].pose.x, truth[20].x - truth[0].x);
+    assert!(
+        (moved - truly).abs() < 0.05,
+        "after 20 scans: {moved:.3} m of {truly:.3} m"
+    );
     let stats = g.stats();
     assert!(stats.nodes > 50 && stats.submaps >= 2, "{stats:?}");
     assert!(
@@ -216,6 +223,10 @@ fn bad_config_values_are_named_errors() {
         (
             r#"{"local_match": {"lateral_weight": -1}}"#,
             "local_match.lateral_weight",
+        ),
+        (
+            r#"{"local_match": {"min_submap_nodes": 0}}"#,
+            "local_match.min_submap_nodes",
         ),
         (
             r#"{"loop_closure": {"window_growth": -0.1}}"#,

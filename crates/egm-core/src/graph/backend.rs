@@ -182,7 +182,7 @@ impl GraphSlam {
         let mut local = predicted;
         if let Some(&front) = self.active.first() {
             let sub = &self.submaps[front].submap;
-            if sub.insertions > 0 && !points.is_empty() {
+            if sub.insertions >= cfg.local_match.min_submap_nodes && !points.is_empty() {
                 let predicted_in_sub = predicted.relative_to(&sub.origin);
                 let (mut guess, mut prior) = (predicted_in_sub, predicted_in_sub);
                 if cfg.correlative.enabled {

@@ -71,12 +71,18 @@ pub struct LocalMatchConfig {
     pub translation_weight: f64,
     /// Weight of the translation away from the prediction across its heading (per m).
     /// A wheeled base's odometry errs along its heading (slip, wheel radius) more than
-    /// across it, so the two can differ; they are equal by default. Measured on the three
-    /// Freiburg logs (docs/slam-benchmarks.md): 5 along and 10 across gives 0.0203 /
-    /// 0.0397 / 0.0433 m against 0.0204 / 0.0417 / 0.0469 m, but on the synthetic drive,
-    /// which starts moving, its first scans stick to the one-scan first submap and the
-    /// map comes out 0.5 m off its first pose; 8 / 10 and 10 / 20 are worse on the logs.
+    /// across it, where it drifts only through its heading, which the scan fixes: so the
+    /// prior holds the sideways position harder. Measured on the three Freiburg logs
+    /// (docs/slam-benchmarks.md, median over three motion-filter distances): 5 along and
+    /// 10 across, 0.0212 / 0.0403 / 0.0429 m, against 10 both ways, 0.0204 / 0.0417 /
+    /// 0.0469 m.
     pub lateral_weight: f64,
+    /// Scans are matched against the first submap only once it holds this many nodes;
+    /// before, odometry carries the pose. A wall seen from one pose is a row of separate
+    /// hits among unknown (least occupied) cells, which pulls the next scan back to where
+    /// the first one was taken: with a weak prior a robot that starts moving is held back
+    /// (the synthetic drive: 0.49 m of 1.0 m after 20 scans).
+    pub min_submap_nodes: usize,
     /// Weight of the rotation away from the prediction (per rad).
     pub rotation_weight: f64,
     /// Gauss-Newton iterations at most.
@@ -89,11 +95,12 @@ impl Default for LocalMatchConfig {
     fn default() -> Self {
         LocalMatchConfig {
             occupied_weight: 1.0,
-            translation_weight: 10.0,
+            translation_weight: 5.0,
             lateral_weight: 10.0,
             rotation_weight: 40.0,
             max_iterations: 20,
             voxel_size: 0.025,
+            min_submap_nodes: 3,
         }
     }
 }
@@ -371,6 +378,7 @@ impl GraphConfig {
         check::non_negative("local_match.lateral_weight", l.lateral_weight)?;
         check::non_negative("local_match.rotation_weight", l.rotation_weight)?;
         check::count("local_match.max_iterations", l.max_iterations, 1000)?;
+        check::count("local_match.min_submap_nodes", l.min_submap_nodes, 1000)?;
         check::non_negative("local_match.voxel_size", l.voxel_size)?;
         let r = &self.correlative;
         check::non_negative("correlative.linear_window", r.linear_window)?;
