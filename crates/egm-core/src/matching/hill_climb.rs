@@ -31,19 +31,20 @@ impl Default for HillClimbMatcher {
 }
 
 impl HillClimbMatcher {
-    /// The climb, and also a search over headings: the guess turned by every multiple of
-    /// `angular_step` within ±`half_width` (rad) is scored, and when the best of them is
-    /// not the guess a second climb starts there; the better-scoring climb wins. A climb
-    /// only follows the score uphill from its start, so a heading slip of the odometry
-    /// beyond a few steps (a robot spinning on a slippery floor) is otherwise never undone.
+    /// A search over headings after the climb: `climbed` is [`ScanMatcher::refine`]'s
+    /// result from `guess`; the guess turned by every multiple of `angular_step` within
+    /// ±`half_width` (rad) is scored, and when the best of them is not the guess a second
+    /// climb starts there; the better-scoring climb wins. A climb only follows the score
+    /// uphill from its start, so a heading slip of the odometry beyond a few steps (a robot
+    /// spinning on a slippery floor) is otherwise never undone.
     pub fn refine_turned(
         &self,
         grid: &SlamGrid,
         scan: &PreparedScan,
         guess: Pose2,
         half_width: f64,
+        climbed: MatchResult,
     ) -> MatchResult {
-        let climbed = self.refine(grid, scan, guess);
         let k = (half_width / self.angular_step).floor() as i32;
         if k < 1 {
             return climbed;
@@ -161,7 +162,7 @@ mod tests {
         let guess = Pose2::new(truth.x, truth.y, truth.theta + 30f64.to_radians());
         let m = HillClimbMatcher::default();
         let plain = m.refine(&grid, &scan, guess);
-        let searched = m.refine_turned(&grid, &scan, guess, 35f64.to_radians());
+        let searched = m.refine_turned(&grid, &scan, guess, 35f64.to_radians(), plain);
         assert!(
             err(plain.pose) > 5.0,
             "the climb alone: {}°",
@@ -174,7 +175,7 @@ mod tests {
         );
         assert!(searched.score > plain.score && searched.evaluations > plain.evaluations);
         // A zero width is the climb.
-        let same = m.refine_turned(&grid, &scan, guess, 0.0);
+        let same = m.refine_turned(&grid, &scan, guess, 0.0, plain);
         assert_eq!(
             (same.pose, same.evaluations),
             (plain.pose, plain.evaluations)

@@ -35,8 +35,6 @@ impl Default for ResamplingConfig {
     }
 }
 
-/// Degeneracy handling: Gaussian noise added to the poses of the lowest-weight particles
-/// after an update that did not resample.
 /// When the whole filter has lost the scan (every particle's match is poor, as after a
 /// heading slip of the odometry that all particles share), the update is matched again
 /// with a search over headings around each particle's guess
@@ -63,6 +61,8 @@ impl Default for RescueConfig {
     }
 }
 
+/// Degeneracy handling: Gaussian noise added to the poses of the lowest-weight particles
+/// after an update that did not resample.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(default)]
 pub struct JitterConfig {

@@ -393,7 +393,10 @@ impl Slam {
                 let again: Vec<Option<MatchResult>> = self
                     .particles
                     .par_iter()
-                    .map(|p| Some(hc.refine_turned(&p.map, prepared, p.pose, r.rotation_search)))
+                    .zip(out.0)
+                    .map(|(p, m)| {
+                        m.map(|m| hc.refine_turned(&p.map, prepared, p.pose, r.rotation_search, m))
+                    })
                     .collect();
                 out = (again, true);
             }
