@@ -68,6 +68,18 @@ def test_navigation_trajectory_follows_the_truth(short_run):
     assert err.max() < 0.4
 
 
+def test_navigation_keeps_amcls_covariance_at_each_update(short_run):
+    _, mapping, nav = short_run
+    cov = nav.covariance
+    assert mapping.covariance.shape == (0, 4)
+    assert cov.shape[1] == 4 and len(cov) > 20  # AMCL updates on motion, not every tick
+    t = cov[:, 0]
+    assert np.all(np.diff(t) > 0) and nav.truth[0, 0] <= t[0] and t[-1] <= nav.truth[-1, 0]
+    assert np.all(cov[:, 1:3] > 0.0)
+    # A valid 2x2 covariance: |cov xy| <= sigma_x * sigma_y.
+    assert np.all(np.abs(cov[:, 3]) <= np.sqrt(cov[:, 1] * cov[:, 2]) + 1e-12)
+
+
 @pytest.mark.parametrize(
     "field, value",
     [

@@ -94,6 +94,52 @@ def test_cli_slam_preset_graph_writes_the_same_outputs(tmp_path):
     assert len(run["per_optimisation"]) == g["optimisations"]
 
 
+def test_cli_slam_graph_says_when_closure_searches_hit_the_window_cap(tmp_path, capsys):
+    log = _walk(tmp_path)
+    small = {"submap": {"nodes_per_submap": 4}}
+    out = tmp_path / "free"
+    assert (
+        main(
+            [
+                "slam",
+                str(log),
+                "--preset",
+                "graph",
+                "--config",
+                json.dumps(small),
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    g = json.loads((out / "run.json").read_text())["graph"]
+    assert g["closure_searches"] > 0 and g["searches_at_window_cap"] == 0, g
+    assert "window cap" not in capsys.readouterr().out
+    capped = {**small, "loop_closure": {"max_linear_window": 3.0}}  # = the starting window
+    out = tmp_path / "capped"
+    assert (
+        main(
+            [
+                "slam",
+                str(log),
+                "--preset",
+                "graph",
+                "--config",
+                json.dumps(capped),
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    g = json.loads((out / "run.json").read_text())["graph"]
+    assert 0 < g["searches_at_window_cap"] <= g["closure_searches"], g
+    assert g["widest_window"] == 3.0
+    printed = capsys.readouterr().out
+    assert "held at the window cap (3.0 m)" in printed and "max_linear_window" in printed
+
+
 def test_cli_slam_preset_graph_reads_a_ros2_mcap(tmp_path):
     pytest.importorskip("mcap", reason="MCAP needs the optional mcap package")
     pytest.importorskip("rosbags", reason="ROS 2 messages need the optional rosbags package")

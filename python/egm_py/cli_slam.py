@@ -178,6 +178,13 @@ def _map_into(args, slam: Slam, tmp: Path, final: Path) -> int:
             f"{summary['closures_rejected']} rejected) "
             f"in {wall:.1f} s " + rt + f"-> {final}/"
         )
+        if summary["searches_at_window_cap"]:
+            print(
+                f"note: {summary['searches_at_window_cap']} closure searches were held at the"
+                f" window cap ({summary['widest_window']:.1f} m): the travel since the last"
+                " kept closure implied more drift than that, so a loop that drifted further"
+                " stays open; raise loop_closure.max_linear_window (--set) to search wider"
+            )
     else:
         run["updates"] = summary["updates"]
         run["resamples"] = summary["resamples"]

@@ -113,6 +113,30 @@ fn the_graph_is_deterministic() {
 }
 
 #[test]
+fn searches_held_at_the_window_cap_are_counted() {
+    let Drive { odom, scans, .. } = drive(2);
+    let n = 500;
+    let mut cfg = GraphConfig::preset("graph").expect("preset");
+    cfg.submap.nodes_per_submap = 15;
+    let lc = cfg.loop_closure.clone();
+    // This short drive never travels far enough without a closure to reach the cap.
+    let free = run_graph(cfg.clone(), &odom[..n], &scans[..n]).stats();
+    assert!(free.closure_searches > 0, "{free:?}");
+    assert!(
+        free.widest_window >= lc.linear_window && free.widest_window < lc.max_linear_window,
+        "{free:?}"
+    );
+    assert_eq!(free.searches_at_window_cap, 0, "{free:?}");
+    // With the cap at the starting window, every search after some travel without a kept
+    // closure is held there, and none is wider.
+    cfg.loop_closure.max_linear_window = lc.linear_window;
+    let held = run_graph(cfg, &odom[..n], &scans[..n]).stats();
+    assert!(held.searches_at_window_cap > 0, "{held:?}");
+    assert!(held.searches_at_window_cap <= held.closure_searches);
+    assert_eq!(held.widest_window, lc.linear_window);
+}
+
+#[test]
 fn bad_input_is_an_error_not_a_panic() {
     let Drive { odom, scans, .. } = drive(4);
     let mut g = GraphSlam::new(GraphConfig::default()).expect("config");

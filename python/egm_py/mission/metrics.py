@@ -88,6 +88,9 @@ class PhaseResult:
     wall_time: float = 0.0
     #: (n, 5): t, commanded v, ω, measured v, ω (one row per control tick).
     commands: np.ndarray = field(default_factory=lambda: np.zeros((0, 5)))
+    #: (n, 4): t, var x, var y, cov xy of AMCL's estimate at each of its updates
+    #: (navigation only; empty for mapping).
+    covariance: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
 
     def totals(self) -> dict:
         s = self.segments

@@ -354,6 +354,7 @@ class Mission:
         home = Pose2(*world.home)
         amcl.set_initial_pose(home, np.diag([0.05**2, 0.05**2, 0.03**2]))
         cpu = dict.fromkeys(MODULES, 0.0)
+        covariance = []  # per AMCL update: t, var x, var y, cov xy (its estimate's)
         # map <- odom correction, refreshed at each AMCL update (as ROS amcl's tf).
         tf = {"map_odom": home * Pose2(*world.odom_pose).inverse()}
 
@@ -365,7 +366,8 @@ class Mission:
             t = time.process_time()
             odom = state.odom_pose
             if amcl.update(odom, scan):
-                est, _ = amcl.estimate()
+                est, cov = amcl.estimate()
+                covariance.append((state.time, cov[0, 0], cov[1, 1], cov[0, 1]))
                 tf["map_odom"] = Pose2(*est) * Pose2(*odom).inverse()
                 seg._ovl.append(amcl.overlap_ratio(state.true_pose, 0.5))
                 if self.rec is not None:
@@ -385,6 +387,7 @@ class Mission:
         res = PhaseResult("navigation", segments, cpu, truth, est)
         res.wall_time = time.perf_counter() - wall
         res.commands = np.asarray(self.cmd_log).reshape(-1, 5)
+        res.covariance = np.asarray(covariance, dtype=float).reshape(-1, 4)
         self.final_particles = amcl.particles()
         return res
 

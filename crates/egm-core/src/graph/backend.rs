@@ -41,6 +41,12 @@ pub struct GraphStats {
     pub closures_rejected: usize,
     /// Closures added without the kernel because others of their round agreed with them.
     pub closures_trusted: usize,
+    /// The widest half-width (m) a closure search's translation window reached.
+    pub widest_window: f64,
+    /// Searches whose window was held at `loop_closure.max_linear_window`: the travel since
+    /// the last kept closure implied more drift than the cap lets a search undo, so a loop
+    /// that drifted further stays open.
+    pub searches_at_window_cap: usize,
     pub optimisations: usize,
     pub optimisation_seconds: f64,
     pub optimisation_max_seconds: f64,
@@ -86,6 +92,8 @@ struct PendingSearch {
     /// The node's pose in the submap's frame, by the graph's estimate.
     guess: Pose2,
     linear_window: f64,
+    /// The travel since the last kept closure asked for a wider window than the cap.
+    capped: bool,
 }
 
 struct ScanRecord {
@@ -345,6 +353,7 @@ impl GraphSlam {
         let lc = &self.cfg.loop_closure;
         let since_closure = self.nodes[n].travel - self.closed_travel;
         let growth = window_growth(lc, since_closure);
+        let capped = lc.window_growth * since_closure > lc.max_linear_window - lc.linear_window;
         let node_pose = self.graph.poses[self.nodes[n].var];
         let mut near: Vec<(f64, usize, Pose2)> = (0..self.submaps.len())
             .filter(|&s| self.submaps[s].submap.finished && !self.nodes[n].submaps.contains(&s))
@@ -364,6 +373,7 @@ impl GraphSlam {
                     submap: s,
                     guess: rel,
                     linear_window: lc.linear_window + growth,
+                    capped,
                 });
             }
         }
@@ -417,6 +427,10 @@ impl GraphSlam {
             .collect();
         let found = trust_agreeing_groups(found, &pending, &self.nodes, lc);
         self.stats.closure_searches += pending.len();
+        for p in &pending {
+            self.stats.widest_window = self.stats.widest_window.max(p.linear_window);
+            self.stats.searches_at_window_cap += usize::from(p.capped);
+        }
         for (p, e) in pending.iter().zip(found) {
             let Some(e) = e else { continue };
             if e.kernel == RobustKernel::None && lc.kernel != RobustKernel::None {
@@ -670,6 +684,7 @@ mod tests {
                 submap,
                 guess: Pose2::IDENTITY,
                 linear_window: lc.linear_window,
+                capped: false,
             })
             .collect();
         let out = trust_agreeing_groups(found.clone(), &pending, &nodes, &lc);
