@@ -191,7 +191,13 @@ pub struct LoopClosureConfig {
     pub max_range: f64,
     /// A node is searched against at most this many finished submaps, the nearest first.
     pub max_submaps_per_node: usize,
-    /// Standard deviations of an accepted closure (m, rad).
+    /// Standard deviations of an accepted closure (m, rad): half the intra-submap edges'
+    /// (`optimizer.intra_sigma_*`), a weight four times theirs. A closure matches a scan
+    /// against a finished submap, which no later scan changes; the intra edges tie each
+    /// node to submaps still being built, and consecutive nodes share their errors (the
+    /// same submap matched them), so their information is counted more often than it is
+    /// independent. Stiffer closures hold the map's shape against that (as Cartographer
+    /// weights its loop closures above its local constraints).
     pub sigma_xy: f64,
     pub sigma_theta: f64,
     /// Robust kernel on the closures' Mahalanobis distance.
@@ -222,8 +228,8 @@ impl Default for LoopClosureConfig {
             voxel_size: 0.05,
             max_range: 15.0,
             max_submaps_per_node: 2,
-            sigma_xy: 0.02,
-            sigma_theta: 0.01,
+            sigma_xy: 0.01,
+            sigma_theta: 0.005,
             kernel: RobustKernel::Huber { delta: 2.0 },
             trusted_group: 3,
             reject_distance: 6.0,
