@@ -96,44 +96,19 @@ def test_cli_slam_preset_graph_writes_the_same_outputs(tmp_path):
 
 def test_cli_slam_graph_says_when_closure_searches_hit_the_window_cap(tmp_path, capsys):
     log = _walk(tmp_path)
+
+    def run(name: str, config: dict) -> dict:
+        out = tmp_path / name
+        args = ["slam", str(log), "--preset", "graph", "--config", json.dumps(config)]
+        assert main([*args, "--out", str(out)]) == 0
+        return json.loads((out / "run.json").read_text())["graph"]
+
     small = {"submap": {"nodes_per_submap": 4}}
-    out = tmp_path / "free"
-    assert (
-        main(
-            [
-                "slam",
-                str(log),
-                "--preset",
-                "graph",
-                "--config",
-                json.dumps(small),
-                "--out",
-                str(out),
-            ]
-        )
-        == 0
-    )
-    g = json.loads((out / "run.json").read_text())["graph"]
+    g = run("free", small)
     assert g["closure_searches"] > 0 and g["searches_at_window_cap"] == 0, g
     assert "window cap" not in capsys.readouterr().out
-    capped = {**small, "loop_closure": {"max_linear_window": 3.0}}  # = the starting window
-    out = tmp_path / "capped"
-    assert (
-        main(
-            [
-                "slam",
-                str(log),
-                "--preset",
-                "graph",
-                "--config",
-                json.dumps(capped),
-                "--out",
-                str(out),
-            ]
-        )
-        == 0
-    )
-    g = json.loads((out / "run.json").read_text())["graph"]
+    # The cap at the starting window: every search after some travel is held there.
+    g = run("capped", {**small, "loop_closure": {"max_linear_window": 3.0}})
     assert 0 < g["searches_at_window_cap"] <= g["closure_searches"], g
     assert g["widest_window"] == 3.0
     printed = capsys.readouterr().out
