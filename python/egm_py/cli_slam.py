@@ -183,7 +183,8 @@ def _map_into(args, slam: Slam, tmp: Path, final: Path) -> int:
                 f"note: {summary['searches_at_window_cap']} closure searches were held at the"
                 f" window cap ({summary['widest_window']:.1f} m): the travel since the last"
                 " kept closure implied more drift than that, so a loop that drifted further"
-                " stays open; raise loop_closure.max_linear_window (--set) to search wider"
+                " stays open; widen it with --config"
+                """ '{"loop_closure": {"max_linear_window": M}}' (M in m)"""
             )
     else:
         run["updates"] = summary["updates"]
