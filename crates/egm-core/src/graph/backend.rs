@@ -92,8 +92,6 @@ struct PendingSearch {
     /// The node's pose in the submap's frame, by the graph's estimate.
     guess: Pose2,
     linear_window: f64,
-    /// The travel since the last kept closure asked for a wider window than the cap.
-    capped: bool,
 }
 
 struct ScanRecord {
@@ -353,7 +351,6 @@ impl GraphSlam {
         let lc = &self.cfg.loop_closure;
         let since_closure = self.nodes[n].travel - self.closed_travel;
         let growth = window_growth(lc, since_closure);
-        let capped = lc.window_growth * since_closure > lc.max_linear_window - lc.linear_window;
         let node_pose = self.graph.poses[self.nodes[n].var];
         let mut near: Vec<(f64, usize, Pose2)> = (0..self.submaps.len())
             .filter(|&s| self.submaps[s].submap.finished && !self.nodes[n].submaps.contains(&s))
@@ -373,7 +370,6 @@ impl GraphSlam {
                     submap: s,
                     guess: rel,
                     linear_window: lc.linear_window + growth,
-                    capped,
                 });
             }
         }
@@ -429,7 +425,8 @@ impl GraphSlam {
         self.stats.closure_searches += pending.len();
         for p in &pending {
             self.stats.widest_window = self.stats.widest_window.max(p.linear_window);
-            self.stats.searches_at_window_cap += usize::from(p.capped);
+            self.stats.searches_at_window_cap +=
+                usize::from(p.linear_window >= lc.max_linear_window && lc.window_growth > 0.0);
         }
         for (p, e) in pending.iter().zip(found) {
             let Some(e) = e else { continue };
@@ -684,7 +681,6 @@ mod tests {
                 submap,
                 guess: Pose2::IDENTITY,
                 linear_window: lc.linear_window,
-                capped: false,
             })
             .collect();
         let out = trust_agreeing_groups(found.clone(), &pending, &nodes, &lc);
