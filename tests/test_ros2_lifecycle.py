@@ -20,14 +20,16 @@ PARAMS = {"fuse": {"laser_inputs": ["scan_front"], "cloud_inputs": ["camera/poin
 
 @pytest.mark.parametrize("node", sorted(RUNS))
 def test_node_exits_cleanly_on_sigint_under_sim_time(ros2, node):  # noqa: F811
-    from egm_py.ros2.harness import spawn, stop
+    from egm_py.ros2.harness import spawn, stop, wait_started
 
     env, _domain, tmp = ros2
     params = {"use_sim_time": node != "sim", **PARAMS.get(node, {})}
     for i in range(RUNS[node]):
         log = tmp / f"{node}-{i}.log"
         proc = spawn(node, params, env=env, log=log)
-        time.sleep(3.0)
+        # started (a slow host may take seconds to import rclpy), then its threads asleep
+        wait_started(proc, log, node)
+        time.sleep(1.0)
         code = stop(proc)
         assert code == 0, f"egm ros2 {node} run {i} exited {code}:\n{log.read_text()[-1500:]}"
 
@@ -53,3 +55,41 @@ def test_a_bad_parameter_stops_the_node_at_start_with_one_line(ros2, node, param
     assert r.returncode == 2, r.stderr
     assert len(errors) == 1 and needle in errors[0], r.stderr
     assert "Traceback" not in r.stderr and len(errors[0]) < 400, r.stderr
+
+
+def test_a_stop_asked_for_while_the_node_starts_waits_for_it_then_tears_it_down(ros2):  # noqa: F811
+    """Ctrl-C while the node is being made (a slow host, a large map) does not cut its
+    constructor short (its threads would outlive the teardown): the node is finished, then
+    closed as on any stop, exit 0. A second Ctrl-C (a start that hangs) stops at once."""
+    import subprocess
+    import sys
+
+    env, _domain, _tmp = ros2
+    script = """
+import os, signal, sys, time
+from rclpy.node import Node
+from egm_py.ros2 import base
+
+class Slow(Node):
+    def __init__(self):
+        super().__init__("egm_slow_start")
+        for _ in range(int(sys.argv[1])):
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.2)
+        print("made", flush=True)
+
+    def close(self):
+        print("closed", flush=True)
+
+sys.exit(base.run_node(Slow, []))
+"""
+    once = subprocess.run(
+        [sys.executable, "-c", script, "1"], env=env, capture_output=True, text=True, timeout=60
+    )
+    assert once.returncode == 0, once.stderr
+    assert once.stdout.split() == ["made", "closed"], once.stdout + once.stderr
+    twice = subprocess.run(
+        [sys.executable, "-c", script, "2"], env=env, capture_output=True, text=True, timeout=60
+    )
+    assert twice.stdout.split() == [], twice.stdout  # cut short: no node, nothing to close
+    assert twice.returncode == 0 and "Traceback" not in twice.stderr, twice.stderr

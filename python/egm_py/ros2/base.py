@@ -194,6 +194,20 @@ def _interrupt(signum, frame):
     raise KeyboardInterrupt
 
 
+class _DeferStop:
+    """Signal handler while a node is being made: the first Ctrl-C / SIGTERM waits for the
+    node to exist (its threads started, so its teardown can end them), a second one stops at
+    once (a start-up that hangs)."""
+
+    def __init__(self):
+        self.asked = False
+
+    def __call__(self, signum, frame):
+        if self.asked:
+            raise KeyboardInterrupt
+        self.asked = True
+
+
 def run_node(make: Callable[[], Node], argv: list[str] | None) -> int:
     """rclpy.init with `argv` (the --ros-args part), spins the node made by `make` until
     Ctrl-C / SIGTERM, then calls its `close()` (if any) and shuts down."""
@@ -202,20 +216,26 @@ def run_node(make: Callable[[], Node], argv: list[str] | None) -> int:
     # egm's Fast DDS profile unless the user has one (read when the participant is made)
     os.environ.setdefault("FASTDDS_DEFAULT_PROFILES_FILE", str(FASTDDS_PROFILE))
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    signal.signal(signal.SIGTERM, _interrupt)
-    signal.signal(signal.SIGINT, _interrupt)
+    starting = _DeferStop()
+    signal.signal(signal.SIGTERM, starting)
+    signal.signal(signal.SIGINT, starting)
     node = ex = None
     try:
+        # A stop asked for while the node is still starting (a slow host, a large map) is a
+        # stop like any other, once the node exists: the teardown below, exit 0.
         node = make()
+        signal.signal(signal.SIGTERM, _interrupt)
+        signal.signal(signal.SIGINT, _interrupt)
+        if starting.asked:
+            raise KeyboardInterrupt
         # rclpy's EventsExecutor (C++ event queue) files several hundred messages a second
         # that the SingleThreadedExecutor, rebuilding its wait set per callback, cannot.
         ex = EventsExecutor() if EventsExecutor is not None else SingleThreadedExecutor()
         ex.add_node(node)
-        try:
-            while rclpy.ok():
-                ex.spin_once(timeout_sec=0.1)  # back in Python often: signals are handled
-        except (KeyboardInterrupt, ExternalShutdownException):
-            pass
+        while rclpy.ok():
+            ex.spin_once(timeout_sec=0.1)  # back in Python often: signals are handled
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
     finally:
         # Teardown in order, every thread ended before the interpreter finalizes: a thread
         # still inside rclpy's C++ then is killed there and the process aborts.

@@ -63,6 +63,19 @@ def spawn(
     return subprocess.Popen(cmd, env=env, stdout=out, stderr=subprocess.STDOUT)
 
 
+def wait_started(proc: subprocess.Popen, log: str | Path, node: str, timeout: float = 60.0):
+    """Until the node's log has its start line (`egm NODE…`, logged once it is made: its
+    subscriptions, timers and threads up). Raises if the process ends or `timeout` passes."""
+    needle = f"]: egm {node}"
+    end = time.monotonic() + timeout
+    while needle not in Path(log).read_text(errors="replace"):
+        if proc.poll() is not None:
+            raise RuntimeError(f"egm ros2 {node} exited {proc.returncode} before it started")
+        if time.monotonic() > end:
+            raise TimeoutError(f"egm ros2 {node}: no start line in {log} after {timeout:.0f} s")
+        time.sleep(0.1)
+
+
 def stop(proc: subprocess.Popen, timeout: float = 20.0) -> int:
     """SIGINT (the node shuts down cleanly and writes its outputs), then SIGKILL."""
     if proc.poll() is None:

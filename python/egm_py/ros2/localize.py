@@ -69,6 +69,11 @@ class LocalizeNode(Node):
         )
         self.create_timer(0.1, self._republish_tf)
         self.create_timer(1.0, self._publish_status, clock=base.WALL)  # on after /clock stops
+        self.get_logger().info(
+            f"egm localize: {p['scan_topic']} on "
+            + (p["yaml_filename"] or p["map_topic"])
+            + f" → amcl_pose, {p['global_frame_id']} → {p['odom_frame_id']}"
+        )
 
     def _error(self, e: Exception) -> None:
         self.get_logger().error(f"scan skipped: {e}")
