@@ -317,6 +317,67 @@ def test_odometry_that_wrote_reversals_as_forward_travel_is_rebuilt(tmp_path, ca
     assert "turned back" not in capsys.readouterr().err
 
 
+def _held_odometry_log(tmp_path):
+    """A robot driving along x at 0.4 m/s: ODOM at 8 Hz, FLASER at 5 Hz between the ODOM
+    lines, each carrying the pose of the ODOM line before it (a held sample, as ACES's
+    logger wrote them). Returns the log and the true x of each scan."""
+    events = [(k / 8, "odom") for k in range(40)] + [(0.03 + k / 5, "scan") for k in range(24)]
+    lines, held, truth = [], None, []
+    for t, kind in sorted(events):
+        if kind == "odom":
+            held = round(0.4 * t, 6)
+            lines.append(f"ODOM {held:.6f} 0 0 0.4 0 0 {t:.6f} host {t:.6f}\n")
+        else:
+            lines.append(flaser(20, round(t, 6), [3.0] * 20, x=held))
+            truth.append(0.4 * round(t, 6))
+    return write(tmp_path, "held.clf", "".join(lines)), np.array(truth)
+
+
+def test_held_odometry_samples_take_the_odometry_at_the_scan_stamp(tmp_path, capsys):
+    path, truth = _held_odometry_log(tmp_path)
+    log = LaserLog.read_carmen(str(path))
+    held = json.loads(log.odometry_info())["held"]
+    assert held["moving_scans"] == held["held_scans"] == held["scans_interpolated"] == 24
+    assert np.allclose(log.odom[:, 0], truth, atol=1e-5), log.odom[:, 0] - truth
+    kept = LaserLog.read_carmen(str(path), repair_odometry=False)
+    assert json.loads(kept.odometry_info())["held"]["scans_interpolated"] == 0
+    lag = truth - kept.odom[:, 0]
+    assert lag.min() >= 0 and lag.mean() > 0.015  # up to one ODOM period (5 cm) behind
+    out = tmp_path / "run"
+    assert main(["slam", str(path), "--particles", "3", "--out", str(out)]) == 0
+    assert json.loads((out / "run.json").read_text())["odometry"]["held"]["scans_interpolated"]
+    assert "interpolated at their stamp" in capsys.readouterr().err
+    assert main(["slam", str(path), "--particles", "3", "--raw-odometry", "--out", str(out)]) == 0
+    assert not json.loads((out / "run.json").read_text())["odometry"]["held"]["scans_interpolated"]
+    assert "interpolated" not in capsys.readouterr().err
+
+
+def test_aces_held_odometry_interpolated_agrees_better_with_short_relations(datasets, tmp_path):
+    """ACES's scans carry the ODOM line before them; at their stamps the odometry is
+    closer to the benchmark's sub-second relations (0.034 against 0.038 m) - the motion a
+    scan matcher's odometry prior pulls towards. Intel's stamps run backwards (kept)."""
+    log_path, rel = datasets / "aces" / "aces.clf", datasets / "aces" / "aces.relations"
+    if not log_path.exists():
+        pytest.skip(f"{log_path} not found (it lives in ../shared/datasets)")
+    fixed = LaserLog.read_carmen(str(log_path))
+    raw = LaserLog.read_carmen(str(log_path), repair_odometry=False)
+    held = json.loads(fixed.odometry_info())["held"]
+    assert held["held_scans"] >= 0.9 * held["moving_scans"] > 1000, held
+    r = np.loadtxt(rel)
+    short = tmp_path / "short.relations"
+    np.savetxt(short, r[r[:, 1] - r[:, 0] < 1.0], fmt="%.6f")
+
+    def error(log):
+        traj = np.c_[log.stamps, log.odom]
+        return json.loads(egm_py.evaluate_relations(traj, str(short)))["trans"]["mean"]
+
+    assert error(fixed) < 0.95 * error(raw), (error(fixed), error(raw))
+    intel = datasets / "intel" / "intel.clf"
+    if intel.exists():
+        info = json.loads(LaserLog.read_carmen(str(intel)).odometry_info())["held"]
+        assert not info["stamps_ordered"] and info["scans_interpolated"] == 0, info
+
+
 def test_fr079_odometry_is_rebuilt_and_agrees_better_with_the_relations(datasets):
     """FR079's ODOM poses integrate the unsigned speed (its scans confirm the velocity:
     the robot reverses); the rebuilt odometry is closer to the benchmark's relations."""

@@ -47,7 +47,9 @@ def register(sub) -> None:
         "--raw-odometry",
         action="store_true",
         help="keep a CARMEN log's odometry as written even when its poses integrated the"
-        " unsigned speed (reversals written as forward travel; rebuilt by default)",
+        " unsigned speed (reversals written as forward travel; rebuilt by default) or its"
+        " scans carry held samples (the odometry line before each scan; interpolated at"
+        " the scan's stamp by default)",
     )
     p.add_argument("--progress", action="store_true", help="force the progress bar")
     p.set_defaults(func=run_slam)
@@ -232,6 +234,15 @@ def _odometry_report(log) -> dict | None:
             f" ({info['reversing_contradicting']} of {info['reversing_intervals']} intervals"
             " with negative velocity moved forward); reversals were turned back for"
             f" {info['scans_rebuilt']} scans (run.json: odometry)",
+            file=sys.stderr,
+        )
+    held = (info or {}).get("held") or {}
+    if held.get("scans_interpolated"):
+        print(
+            f"egm slam: note: {held['held_scans']} of the log's {held['moving_scans']} moving"
+            " scans carry the odometry line before them (a held sample, up to one odometry"
+            f" period old); {held['scans_interpolated']} scans took the odometry interpolated"
+            " at their stamp instead (--raw-odometry keeps it as written; run.json: odometry)",
             file=sys.stderr,
         )
     return info

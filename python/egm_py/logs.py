@@ -63,7 +63,9 @@ def open_log(
     FLASER scans, which the log does not record (ROBOTLASER1 lines and bags carry their
     own layout). Every scan keeps its own layout: beam counts and angles may change
     within a log. `repair_odometry`: a CARMEN log whose odometry wrote reversals as
-    forward travel (its poses against its own velocities) is rebuilt; False keeps it."""
+    forward travel (its poses against its own velocities) is rebuilt, and one whose scans
+    carry held odometry samples (the ODOM line before each scan) takes the odometry
+    interpolated at each scan's stamp; False keeps it as written."""
     from egm_py.atomic import check_input
 
     p = check_input(path, "log", kind="any")

@@ -67,6 +67,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let log = carmen::read_carmen(log_path, &options)?;
     if log.odometry_check.repaired {
         eprintln!("odometry: {}", log.odometry_check);
+    } else if log.held_odometry.moving_scans > 0 {
+        eprintln!("odometry: {}", log.held_odometry);
     }
     let t_read = t0.elapsed().as_secs_f64();
     let mut slam = Slam::new(cfg)?;

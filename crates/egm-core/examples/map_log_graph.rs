@@ -31,6 +31,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let log = carmen::read_carmen(log_path, &Default::default())?;
     if log.odometry_check.repaired {
         eprintln!("odometry: {}", log.odometry_check);
+    } else if log.held_odometry.moving_scans > 0 {
+        eprintln!("odometry: {}", log.held_odometry);
     }
     let t0 = std::time::Instant::now();
     let mut slam = GraphSlam::new(cfg)?;

@@ -36,7 +36,9 @@ impl LaserLog {
     /// `fov_deg`: the field of view of FLASER scans (which the lines do not record). The
     /// file is streamed; the parsed log may take at most `memory_limit_mib`.
     /// `repair_odometry`: rebuild the odometry when its poses integrated the unsigned
-    /// speed (reversals written as forward travel; `odometry_info()` says what was found).
+    /// speed (reversals written as forward travel), and give scans that carry held
+    /// odometry samples the odometry at their stamp (`odometry_info()` says what was
+    /// found and done).
     #[staticmethod]
     #[pyo3(signature = (path, range_max=None, fov_deg=180.0, memory_limit_mib=4096.0, repair_odometry=true))]
     fn read_carmen(
@@ -51,7 +53,7 @@ impl LaserLog {
             range_max,
             flaser_fov: fov_deg.to_radians(),
             memory_limit_mib,
-            repair_unsigned_odometry: repair_odometry,
+            repair_odometry,
         };
         let log = guard("LaserLog.read_carmen", || {
             py.detach(|| carmen::read_carmen(&path, &options))
@@ -62,7 +64,12 @@ impl LaserLog {
             range_max_info: log
                 .range_max_choice
                 .and_then(|c| serde_json::to_string(&c).ok()),
-            odometry_info: serde_json::to_string(&log.odometry_check).ok(),
+            odometry_info: serde_json::to_value(&log.odometry_check)
+                .ok()
+                .and_then(|mut v| {
+                    v["held"] = serde_json::to_value(&log.held_odometry).ok()?;
+                    serde_json::to_string(&v).ok()
+                }),
         })
     }
 
@@ -148,7 +155,9 @@ impl LaserLog {
 
     /// A CARMEN log's ODOM poses checked against their velocities, as JSON
     /// (forward_intervals, forward_contradicting, reversing_intervals,
-    /// reversing_contradicting, repaired, scans_rebuilt); None for other logs.
+    /// reversing_contradicting, repaired, scans_rebuilt), and `held`: whether its scans
+    /// carried held odometry samples (moving_scans, held_scans, stamps_ordered,
+    /// scans_interpolated); None for other logs.
     fn odometry_info(&self) -> Option<String> {
         self.odometry_info.clone()
     }

@@ -14,6 +14,7 @@
 //! non-spike reading (every reading up to it is a hit). Spikes lie beyond `range_max`, so
 //! they are never hits. The choice is kept in [`CarmenLog::range_max_choice`].
 
+use super::held_odometry::{self, HeldOdometry};
 use super::unsigned_odometry::{self, OdometryCheck};
 use crate::error::{EgmError, Result};
 use crate::geometry::Pose2;
@@ -50,6 +51,10 @@ pub struct CarmenLog {
     /// The ODOM poses checked against their velocities (and repaired when they integrated
     /// the unsigned speed): see [`super::unsigned_odometry`].
     pub odometry_check: OdometryCheck,
+    /// Whether the scans carried held odometry samples (and took the odometry at their
+    /// stamp instead): see [`super::held_odometry`]. Not checked when the odometry was
+    /// rebuilt above (that gives every scan the chain at its stamp already).
+    pub held_odometry: HeldOdometry,
 }
 
 /// The `range_max` given to scans whose lines do not declare one, and why.
@@ -77,8 +82,10 @@ pub struct CarmenOptions {
     /// that crosses it, with the estimate, before it takes the machine.
     pub memory_limit_mib: f64,
     /// Rebuild the odometry when its poses integrated the unsigned speed (reversals
-    /// written as forward travel; see [`super::unsigned_odometry`]). Off: only checked.
-    pub repair_unsigned_odometry: bool,
+    /// written as forward travel; see [`super::unsigned_odometry`]), and give scans that
+    /// carry held odometry samples the odometry at their stamp (see
+    /// [`super::held_odometry`]). Off: only checked.
+    pub repair_odometry: bool,
 }
 
 impl Default for CarmenOptions {
@@ -87,7 +94,7 @@ impl Default for CarmenOptions {
             range_max: None,
             flaser_fov: std::f64::consts::PI,
             memory_limit_mib: 4096.0,
-            repair_unsigned_odometry: true,
+            repair_odometry: true,
         }
     }
 }
@@ -435,11 +442,18 @@ impl<'p> Parser<'p> {
             }
         }
         log.skipped = skipped.into_iter().collect();
-        log.odometry_check = if options.repair_unsigned_odometry {
+        log.odometry_check = if options.repair_odometry {
             unsigned_odometry::check_and_repair(&mut log.odometry, &mut log.lasers)
         } else {
             unsigned_odometry::check(&log.odometry)
         };
+        if !log.odometry_check.repaired {
+            log.held_odometry = if options.repair_odometry {
+                held_odometry::check_and_interpolate(&log.odometry, &mut log.lasers)
+            } else {
+                held_odometry::check(&log.odometry, &log.lasers)
+            };
+        }
         Ok(log)
     }
 }

@@ -2,6 +2,7 @@
 //! TUM and KITTI trajectories, Freiburg relation files.
 
 pub mod carmen;
+pub mod held_odometry;
 pub mod kitti;
 pub mod map_files;
 pub mod relations;
