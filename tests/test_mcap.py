@@ -3,6 +3,7 @@ ROS 2 bags (folders with sqlite3 or mcap storage) and bare MCAP files."""
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -150,6 +151,29 @@ def test_each_scan_takes_the_latest_odometry_written_before_it(tmp_path):
     # Write order, not stamp order: the second scan was written after the odometry at x = 2.
     assert got.odom[:, 0].tolist() == [1.0, 2.0]
     assert np.allclose(got.stamps, [0.0, 0.15], atol=1e-9)
+
+
+def test_scans_take_the_odometry_at_their_stamp_where_the_stamps_run_forward(tmp_path):
+    """Odometry at 10 Hz of a robot driving at 0.5 m/s, scans at 7 Hz between its
+    messages: each scan gets the odometry interpolated at its stamp (as tf gives it), not
+    the latest message (up to 5 cm behind); `repair_odometry=False` keeps the latest."""
+    msgs = Ros2Messages()
+    r = np.full(5, 2.0, np.float32)
+    events = [(k / 10, "/odom") for k in range(40)] + [(0.02 + k / 7, "/scan") for k in range(25)]
+    path = tmp_path / "drive.mcap"
+    with Ros2McapWriter(path) as w:
+        for t, topic in sorted(events):
+            if topic == "/odom":
+                w.write(topic, t, msgs.odometry(t, (0.5 * t, 0.0, 0.0)))
+            else:
+                w.write(topic, t, msgs.laser_scan(t, -1.0, 0.5, 0.1, 10.0, r))
+    got = open_log(path)
+    assert np.allclose(got.odom[:, 0], 0.5 * got.stamps, atol=1e-6)
+    held = json.loads(got.odometry_info())["held"]
+    assert held["scans_interpolated"] == 25 and held["held_scans"] == held["moving_scans"]
+    kept = open_log(path, repair_odometry=False)
+    lag = 0.5 * kept.stamps - kept.odom[:, 0]
+    assert lag.min() >= 0 and lag.mean() > 0.01
 
 
 def test_mcap_input_errors_are_clear(tmp_path):

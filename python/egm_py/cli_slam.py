@@ -228,7 +228,7 @@ def _odometry_report(log) -> dict | None:
     get = getattr(log, "odometry_info", None)
     text = get() if callable(get) else None
     info = json.loads(text) if text else None
-    if info and info["repaired"]:
+    if info and info.get("repaired"):
         print(
             f"egm slam: warning: the log's odometry wrote reversals as forward travel"
             f" ({info['reversing_contradicting']} of {info['reversing_intervals']} intervals"

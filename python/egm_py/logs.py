@@ -75,14 +75,14 @@ def open_log(
                 f"{p}: is a directory but not a ROS 2 bag folder (no metadata.yaml); give a"
                 " log file, a ROS 1 .bag, a .mcap or a ROS 2 bag folder"
             )
-        return read_bag(p, scan_topic, odom_topic, beam_layout)
+        return read_bag(p, scan_topic, odom_topic, beam_layout, repair_odometry)
     kind = _sniff(p)
     if kind in ("ros1", "mcap") or p.suffix in (".bag", ".db3", ".mcap"):
         if p.suffix == ".bag" and kind not in ("ros1",):
             raise ValueError(f"{p}: not a ROS 1 bag (no '#ROSBAG V2.0' header)")
         if p.suffix == ".mcap" and kind != "mcap" and not (p.parent / "metadata.yaml").exists():
             raise ValueError(f"{p}: not an MCAP file (no MCAP magic)")
-        return read_bag(p, scan_topic, odom_topic, beam_layout)
+        return read_bag(p, scan_topic, odom_topic, beam_layout, repair_odometry)
     return LaserLog.read_carmen(
         str(p),
         fov_deg=fov_deg,
@@ -141,6 +141,7 @@ def read_bag(
     scan_topic: str = "/scan",
     odom_topic: str = "/odom",
     beam_layout: tuple[float, float] | None = None,
+    repair_odometry: bool = True,
 ) -> LaserLog:
     """sensor_msgs/LaserScan + nav_msgs/Odometry from a ROS 1 bag, a ROS 2 bag folder
     (metadata.yaml with sqlite3 or mcap storage, or a file inside it) or a bare ROS 2
@@ -150,8 +151,10 @@ def read_bag(
     in which they were written (a bag reader yields them by stamp, and some logs have
     stamps that run backwards), for a ROS 2 bag folder by stamp. Each scan gets the pose of
     the latest odometry message before it in that order, as CARMEN's FLASER lines carry
-    it. Each scan keeps its own header (beam count, angles, range limits) unless
-    `beam_layout` replaces the angles of all of them."""
+    it; when both streams' header stamps run forward, the odometry interpolated at the
+    scan's stamp instead, as tf gives it (`repair_odometry=False` keeps the latest
+    message; `odometry_info()` says which). Each scan keeps its own header (beam count,
+    angles, range limits) unless `beam_layout` replaces the angles of all of them."""
     path = Path(path)
     if path.is_file() and path.suffix in (".db3", ".mcap"):
         if (path.parent / "metadata.yaml").exists():
@@ -165,7 +168,7 @@ def read_bag(
             messages = _mcap_messages(path, (scan_topic, odom_topic))
         else:
             messages = _rosbags_messages(path, (scan_topic, odom_topic))
-        return _pair_scans(path, messages, scan_topic, odom_topic, beam_layout)
+        return _pair_scans(path, messages, scan_topic, odom_topic, beam_layout, repair_odometry)
     except (OSError, ImportError):
         raise
     except ValueError as e:
@@ -316,10 +319,14 @@ def _compact(msg):
     return _Scan(msg) if hasattr(msg, "ranges") else msg
 
 
-def _pair_scans(path: Path, messages, scan_topic, odom_topic, beam_layout) -> LaserLog:
+def _pair_scans(
+    path: Path, messages, scan_topic, odom_topic, beam_layout, repair_odometry=True
+) -> LaserLog:
     """Scans of `messages` ((topic, message) in acquisition order), each with the latest
-    odometry pose before it (scans before the first odometry take that first pose)."""
-    scans = []
+    odometry pose before it (scans before the first odometry take that first pose), then
+    with `repair_odometry` the odometry at its stamp where the stamps allow it
+    (`LaserLog.interpolate_held_odometry`)."""
+    scans, odometry = [], []
     last_odom = None
     waiting = []  # scans before the first odometry
     held, limit = 0, memory_limit_mib() * 2**20
@@ -339,6 +346,7 @@ def _pair_scans(path: Path, messages, scan_topic, odom_topic, beam_layout) -> La
         elif topic == odom_topic:
             p = msg.pose.pose
             last_odom = (p.position.x, p.position.y, _yaw(p.orientation))
+            odometry.append((_stamp(msg.header), *last_odom))
             for sc in waiting:
                 sc[1] = last_odom
             waiting = []
@@ -354,4 +362,8 @@ def _pair_scans(path: Path, messages, scan_topic, odom_topic, beam_layout) -> La
     if beam_layout is not None:
         amin = np.full(len(scans), beam_layout[0], dtype=np.float32)
         ainc = np.full(len(scans), beam_layout[1], dtype=np.float32)
-    return LaserLog.from_arrays(stamps, pose, ranges, amin, ainc, rmin, rmax)
+    log = LaserLog.from_arrays(stamps, pose, ranges, amin, ainc, rmin, rmax)
+    if repair_odometry:
+        odom = np.array(odometry, dtype=float)
+        log.interpolate_held_odometry(odom[:, 0], odom[:, 1:])
+    return log

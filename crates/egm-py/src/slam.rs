@@ -8,7 +8,8 @@ use crate::scan::PyLaserScan;
 use egm_core::eval::relations_error;
 use egm_core::graph::{GraphConfig, GraphSlam};
 use egm_core::grid::OccupancyMap;
-use egm_core::io::carmen::{self, CarmenOptions, LaserRecord};
+use egm_core::io::carmen::{self, CarmenOptions, LaserRecord, OdomRecord};
+use egm_core::io::held_odometry;
 use egm_core::io::tum::StampedPose;
 use egm_core::io::{kitti, map_files, relations, tum};
 use egm_core::slam::{Slam, SlamConfig};
@@ -140,6 +141,51 @@ impl LaserLog {
             range_max_info: None,
             odometry_info: None,
         })
+    }
+
+    /// A bag's odometry messages, `stamps` (m) and `poses` (m, 3), against the poses its
+    /// scans carry: when the scans carry held samples of it (each the latest message
+    /// before the scan) and both streams' stamps run forward, every scan within the
+    /// odometry's span takes it interpolated at the scan's stamp, as tf does. Returns what
+    /// was found as JSON (moving_scans, held_scans, stamps_ordered, scans_interpolated),
+    /// also kept as `odometry_info()`'s `held`.
+    fn interpolate_held_odometry(
+        &mut self,
+        stamps: &Bound<'_, PyAny>,
+        poses: &Bound<'_, PyAny>,
+    ) -> PyResult<String> {
+        let stamps: PyReadonlyArray1<'_, f64> = array_arg(stamps, "stamps")?;
+        let poses: PyReadonlyArray2<'_, f64> = array_arg(poses, "poses")?;
+        let m = stamps.len();
+        if poses.shape() != [m, 3] {
+            return Err(shape_err(
+                "odometry poses (shape must be (m, 3))",
+                m,
+                poses.shape()[0],
+            ));
+        }
+        let (st, po) = (stamps.as_array(), poses.as_array());
+        let mut odometry = Vec::with_capacity(m);
+        for i in 0..m {
+            if !st[i].is_finite() {
+                return Err(to_py(EgmError::invalid(
+                    format!("odometry stamp {i}"),
+                    st[i],
+                    "must be finite",
+                )));
+            }
+            odometry.push(OdomRecord {
+                stamp: st[i],
+                pose: pose_of((po[[i, 0]], po[[i, 1]], po[[i, 2]]), "odometry pose")?,
+                tv: 0.0,
+                rv: 0.0,
+            });
+        }
+        let found = held_odometry::check_and_interpolate(&odometry, &mut self.records);
+        let held = serde_json::to_value(&found)
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+        self.odometry_info = Some(serde_json::json!({ "held": held }).to_string());
+        Ok(held.to_string())
     }
 
     fn __len__(&self) -> usize {
