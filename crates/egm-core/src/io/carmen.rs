@@ -32,6 +32,25 @@ pub struct LaserRecord {
     pub laser_mount: Pose2,
 }
 
+#[cfg(test)]
+impl LaserRecord {
+    /// A one-beam scan at `t` with odometry `odom` (the odometry modules' tests).
+    pub(crate) fn one_beam(t: f64, odom: Pose2) -> LaserRecord {
+        LaserRecord {
+            scan: LaserScan {
+                stamp: t,
+                angle_min: 0.0,
+                angle_increment: 0.1,
+                range_min: 0.0,
+                range_max: 10.0,
+                ranges: vec![1.0],
+            },
+            odom,
+            laser_mount: Pose2::IDENTITY,
+        }
+    }
+}
+
 #[derive(Debug, Clone)]
 pub struct OdomRecord {
     pub stamp: f64,

@@ -130,7 +130,6 @@ pub fn check_and_interpolate(odometry: &[OdomRecord], lasers: &mut [LaserRecord]
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scan::LaserScan;
 
     /// ODOM at 8 Hz of a robot driving along x at 0.4 m/s (pose x = 0.4 t).
     fn odometry() -> Vec<OdomRecord> {
@@ -147,26 +146,11 @@ mod tests {
             .collect()
     }
 
-    fn scan(t: f64, odom: Pose2) -> LaserRecord {
-        LaserRecord {
-            scan: LaserScan {
-                stamp: t,
-                angle_min: 0.0,
-                angle_increment: 0.1,
-                range_min: 0.0,
-                range_max: 10.0,
-                ranges: vec![1.0],
-            },
-            odom,
-            laser_mount: Pose2::IDENTITY,
-        }
-    }
-
     /// Scans at 5 Hz, offset from the ODOM lines, each with the pose `attach` gives it.
     fn scans(attach: impl Fn(f64) -> Pose2) -> Vec<LaserRecord> {
         (0..45)
             .map(|k| 0.03 + k as f64 / 5.0)
-            .map(|t| scan(t, attach(t)))
+            .map(|t| LaserRecord::one_beam(t, attach(t)))
             .collect()
     }
 

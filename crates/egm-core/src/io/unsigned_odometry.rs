@@ -142,7 +142,6 @@ pub fn check_and_repair(odometry: &mut [OdomRecord], lasers: &mut [LaserRecord])
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scan::LaserScan;
 
     /// A robot driving along x at 0.5 m/s for 2 s, reversing for 2 s, forward again:
     /// ODOM at 10 Hz, each interval travelled at the mean of its two velocities;
@@ -167,28 +166,13 @@ mod tests {
         (out, truth)
     }
 
-    fn laser_at(t: f64, odom: Pose2) -> LaserRecord {
-        LaserRecord {
-            scan: LaserScan {
-                stamp: t,
-                angle_min: 0.0,
-                angle_increment: 0.1,
-                range_min: 0.0,
-                range_max: 10.0,
-                ranges: vec![1.0],
-            },
-            odom,
-            laser_mount: Pose2::IDENTITY,
-        }
-    }
-
     #[test]
     fn unsigned_reversals_are_turned_back_and_the_scans_follow() {
         let (mut odom, truth) = drive(true);
         // Scans between ODOM lines, each carrying the faulty chain's last pose before it
         // (a lagged sample, as FR079's FLASER lines do).
         let mut lasers: Vec<LaserRecord> = (0..58)
-            .map(|k| laser_at(0.1 * k as f64 + 0.05, odom[k].pose))
+            .map(|k| LaserRecord::one_beam(0.1 * k as f64 + 0.05, odom[k].pose))
             .collect();
         let c = check_and_repair(&mut odom, &mut lasers);
         assert!(c.repaired, "{c:?}");
@@ -212,7 +196,7 @@ mod tests {
     fn correct_odometry_and_logs_without_velocities_are_left_alone() {
         let (mut odom, _) = drive(false);
         let before: Vec<Pose2> = odom.iter().map(|r| r.pose).collect();
-        let mut lasers = vec![laser_at(0.55, Pose2::new(0.3, 0.0, 0.0))];
+        let mut lasers = vec![LaserRecord::one_beam(0.55, Pose2::new(0.3, 0.0, 0.0))];
         let c = check_and_repair(&mut odom, &mut lasers);
         assert!(!c.repaired);
         assert_eq!((c.reversing_intervals, c.reversing_contradicting), (19, 0));
