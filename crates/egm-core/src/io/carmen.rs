@@ -59,6 +59,21 @@ pub struct OdomRecord {
     pub rv: f64,
 }
 
+impl OdomRecord {
+    /// The pose of an ODOM chain (stamps in increasing order) at `t`, interpolated
+    /// between the last line at or before it and the first after it; `None` outside the
+    /// chain's span.
+    pub fn chain_at(chain: &[OdomRecord], t: f64) -> Option<Pose2> {
+        let k = chain.partition_point(|r| r.stamp <= t);
+        (k > 0 && k < chain.len()).then(|| {
+            let (a, b) = (&chain[k - 1], &chain[k]);
+            // b.stamp > t >= a.stamp: the interval is never empty
+            a.pose
+                .interpolate(&b.pose, (t - a.stamp) / (b.stamp - a.stamp))
+        })
+    }
+}
+
 #[derive(Debug, Clone, Default)]
 pub struct CarmenLog {
     pub lasers: Vec<LaserRecord>,

@@ -117,10 +117,8 @@ pub fn check_and_interpolate(odometry: &[OdomRecord], lasers: &mut [LaserRecord]
         return c;
     }
     for rec in lasers.iter_mut() {
-        if let Some((a, b)) = around(odometry, rec.scan.stamp) {
-            // b.stamp > t >= a.stamp: the interval is never empty
-            let f = (rec.scan.stamp - a.stamp) / (b.stamp - a.stamp);
-            rec.odom = a.pose.interpolate(&b.pose, f);
+        if let Some(pose) = OdomRecord::chain_at(odometry, rec.scan.stamp) {
+            rec.odom = pose;
             c.scans_interpolated += 1;
         }
     }

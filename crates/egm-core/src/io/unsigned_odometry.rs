@@ -119,17 +119,13 @@ pub fn check_and_repair(odometry: &mut [OdomRecord], lasers: &mut [LaserRecord])
     // ODOM line (FR079's lag up to 0.2 s): its offset from the chain at its stamp is not
     // a pose to keep. Each scan takes the corrected chain at its stamp instead (clamped to
     // the chain's ends).
+    let (first, last) = (odometry[0].pose, odometry[odometry.len() - 1].pose);
     let at = |t: f64| -> Pose2 {
-        let k = odometry.partition_point(|r| r.stamp <= t);
-        match k {
-            0 => odometry[0].pose,
-            k if k == odometry.len() => odometry[k - 1].pose,
-            k => {
-                let (a, b) = (&odometry[k - 1], &odometry[k]);
-                a.pose
-                    .interpolate(&b.pose, (t - a.stamp) / (b.stamp - a.stamp))
-            }
-        }
+        OdomRecord::chain_at(odometry, t).unwrap_or(if t < odometry[0].stamp {
+            first
+        } else {
+            last
+        })
     };
     for rec in lasers.iter_mut() {
         rec.odom = at(rec.scan.stamp);
