@@ -62,8 +62,13 @@ def test_negative_or_zero_particles_are_rejected():
         Slam("egm", config={"rescue": {"score_ratio": 1.5}})
     with pytest.raises(ValueError, match="matcher.angular_step"):
         Slam("egm", config={"matcher": {"kind": "hill_climb", "angular_step": 0}})
+    with pytest.raises(ValueError, match="heading_search_sigmas"):
+        Slam("egm", config={"heading_search_sigmas": -1})
     assert Slam("egm").config()["rescue"]["rotation_search"] == 0.5
     assert Slam("gm").config()["rescue"]["rotation_search"] == 0.0  # GMapping: no rescue
+    # GMapping climbs from each particle's guess; egm searches the prior's headings.
+    assert Slam("gm").config()["heading_search_sigmas"] == 0.0
+    assert Slam("egm").config()["heading_search_sigmas"] == 3.0
 
 
 def test_misspelt_config_key_is_an_error_not_ignored():

@@ -230,29 +230,132 @@ fn slipped(odom: &[Pose2], at: usize, deg: f64) -> Vec<Pose2> {
 }
 
 #[test]
+fn a_loss_that_no_heading_explains_is_not_rescued() {
+    // Scans 700..760 are seen from elsewhere in the room (2 m over, facing back): every
+    // match collapses as under a slip, but no heading brings the score back, so the
+    // rescue is declined and the climbs stand.
+    let Drive {
+        odom,
+        mut scans,
+        truth,
+    } = drive(1);
+    let w = world();
+    for i in 700..760 {
+        let p = truth[i];
+        let elsewhere = Pose2::new(10.0 - p.x, 6.0 - p.y, p.theta + 2.5);
+        let s = &mut scans[i];
+        let (a0, inc) = (s.angle_min as f64, s.angle_increment as f64);
+        for (k, r) in s.ranges.iter_mut().enumerate() {
+            *r = cast(&w, &elsewhere, a0 + k as f64 * inc, 20.0) as f32;
+        }
+    }
+    let mut cfg = SlamConfig::preset("egm").expect("preset");
+    cfg.particles = 10;
+    cfg.rescue.rotation_search = 70f64.to_radians();
+    let slam = run_rbpf(cfg, &odom, &scans);
+    let declined = slam.stats().iter().filter(|s| s.rescue_declined).count();
+    let taken = slam.stats().iter().filter(|s| s.rescued).count();
+    assert!(declined >= 1, "the loss was not noticed");
+    assert_eq!(
+        taken, 0,
+        "a heading was taken for a loss no heading explains"
+    );
+}
+
+#[test]
 fn the_rescue_recovers_a_heading_slip_the_whole_filter_shares() {
     // 60° at scan 700 (after enough updates for the score history): every particle's
     // match collapses (best score 25 against about 170), the filter is lost without the
     // rescue. The window is widened to cover the slip (the preset's 0.5 rad covers FR079's).
+    // The heading search is off: the slip is one odometry step, so the motion model's prior
+    // spans it and the search alone finds it (checked at the end).
     let Drive { truth, odom, scans } = drive(1);
     let gt = stamped(&truth);
     let odom = slipped(&odom, 700, 60.0);
-    let ate = |rescue: f64| {
+    let ate = |rescue: f64, sigmas: f64| {
         let mut cfg = SlamConfig::preset("egm").expect("preset");
         cfg.particles = 10;
         cfg.rescue.rotation_search = rescue;
+        cfg.heading_search_sigmas = sigmas;
         let slam = run_rbpf(cfg, &odom, &scans);
         let rescued = slam.stats().iter().filter(|s| s.rescued).count();
         let e = absolute_trajectory_error(&slam.trajectory(), &gt, 1e-3).expect("ate");
         (e.rmse, rescued)
     };
-    let (without, none) = ate(0.0);
-    let (with, rescued) = ate(70f64.to_radians());
+    let (without, none) = ate(0.0, 0.0);
+    let (with, rescued) = ate(70f64.to_radians(), 0.0);
     assert_eq!(none, 0);
-    assert!(rescued >= 1, "the slip was not noticed");
+    assert!(
+        rescued >= 1,
+        "the slip was not noticed (or the rescue was declined)"
+    );
     assert!(without > 0.3, "without the rescue: ATE {without:.3} m");
     assert!(
         with < 0.1 && with < without / 3.0,
         "with: {with:.3} m, without: {without:.3} m"
     );
+    let (searched, _) = ate(0.0, 3.0);
+    assert!(
+        searched < 0.1 && searched < without / 3.0,
+        "the heading search alone: {searched:.3} m, without: {without:.3} m"
+    );
+}
+
+/// The synthetic drive without the scans `from..to` (a logger stall): the odometry across
+/// the gap is right, but it is one step, so the motion model spreads the particles' headings
+/// by its whole turn at once.
+fn stalled(d: &Drive, from: usize, to: usize) -> (Vec<Pose2>, Vec<LaserScan>, Vec<Pose2>) {
+    let keep = |i: &usize| !(from..to).contains(i);
+    let pick = |v: &[Pose2]| (0..v.len()).filter(keep).map(|i| v[i]).collect::<Vec<_>>();
+    let scans = (0..d.scans.len())
+        .filter(keep)
+        .map(|i| d.scans[i].clone())
+        .collect();
+    (pick(&d.odom), scans, pick(&d.truth))
+}
+
+#[test]
+fn a_turn_across_a_stall_is_matched_over_the_headings_its_prior_spans() {
+    let d = drive(1);
+    // The first corner's turn in place (90°) and the steps around it, as one odometry step.
+    let corner = (1..d.truth.len())
+        .find(|&i| (d.truth[i].theta - d.truth[i - 1].theta).abs() > 0.05)
+        .expect("a turn");
+    let (odom, scans, truth) = stalled(&d, corner - 3, corner + 20);
+    let turn = (truth[corner - 3].theta - truth[corner - 4].theta).abs();
+    assert!(turn > 1.4, "the stall spans the corner: {turn:.2} rad");
+    let gt: Vec<StampedPose> = truth
+        .iter()
+        .zip(&scans)
+        .map(|(&pose, s)| StampedPose {
+            stamp: s.stamp,
+            pose,
+        })
+        .collect();
+    let run = |sigmas: f64| {
+        let mut cfg = SlamConfig::preset("egm").expect("preset");
+        cfg.particles = 10;
+        cfg.heading_search_sigmas = sigmas;
+        let slam = run_rbpf(cfg, &odom, &scans);
+        let gap = slam
+            .stats()
+            .iter()
+            .find(|s| s.scan_index == corner - 3)
+            .expect("the scan after the stall is an update")
+            .clone();
+        let e = absolute_trajectory_error(&slam.trajectory(), &gt, 1e-3).expect("ate");
+        (gap, e.rmse)
+    };
+    let (climbed, _) = run(0.0);
+    let (searched, ate) = run(3.0);
+    // The prior: the motion model's heading noise for a 90° turn (about 0.3 rad).
+    assert!(climbed.spread_theta > 0.15, "{:.3}", climbed.spread_theta);
+    assert!(
+        searched.matched_spread_theta < 0.05
+            && searched.matched_spread_theta < climbed.matched_spread_theta / 3.0,
+        "headings after the match: searched {:.3} rad, climbed only {:.3} rad",
+        searched.matched_spread_theta,
+        climbed.matched_spread_theta
+    );
+    assert!(ate < 0.08, "ATE {ate:.3} m");
 }

@@ -46,7 +46,11 @@ pub struct RescueConfig {
     /// Half-width (rad) of the heading search; 0 switches the rescue off (GMapping).
     pub rotation_search: f64,
     /// The filter is lost when its best match scores below this fraction of the median
-    /// best score of the last `history` updates.
+    /// best score of the last `history` updates, and the heading search's matches are
+    /// taken only when their best is back above it. Since a loss that no heading explains
+    /// is declined, the bound can sit close enough to the usual score to see a slip
+    /// early, before it outgrows `rotation_search` (FR079 seed 4: the slip's first update
+    /// scored 0.51 of the median, and four updates later no heading in the window fit).
     pub score_ratio: f64,
     pub history: usize,
 }
@@ -55,7 +59,7 @@ impl Default for RescueConfig {
     fn default() -> Self {
         RescueConfig {
             rotation_search: 0.0,
-            score_ratio: 0.5,
+            score_ratio: 0.6,
             history: 20,
         }
     }
@@ -131,6 +135,11 @@ pub struct SlamConfig {
     pub resampling: ResamplingConfig,
     pub jitter: JitterConfig,
     pub rescue: RescueConfig,
+    /// Each particle's match also searches headings within ± this many standard deviations
+    /// of the heading noise the motion model added since the last update
+    /// ([`crate::matching::HillClimbMatcher::refine_turned`]); 0 (GMapping) climbs from
+    /// the guess only.
+    pub heading_search_sigmas: f64,
     /// The particles' spread at the start (see [`InitialSpread`]).
     pub initial_spread: InitialSpread,
     /// Poses between two updates are blended from both neighbouring corrected poses
@@ -180,6 +189,7 @@ impl Default for SlamConfig {
             resampling: ResamplingConfig::default(),
             jitter: JitterConfig::default(),
             rescue: RescueConfig::default(),
+            heading_search_sigmas: 0.0,
             initial_spread: InitialSpread::default(),
             interpolate_trajectory: true,
             match_every_scan: false,
@@ -237,6 +247,7 @@ impl SlamConfig {
         check::half_angle("rescue.rotation_search", r.rotation_search)?;
         check::open_unit("rescue.score_ratio", r.score_ratio)?;
         check::count("rescue.history", r.history, 100_000)?;
+        check::non_negative("heading_search_sigmas", self.heading_search_sigmas)?;
         if self.resolution < MIN_RESOLUTION {
             return Err(EgmError::invalid(
                 "resolution",
@@ -394,6 +405,8 @@ mod tests {
         assert!(SlamConfig::from_json(r#"{"obs_gain_particles": 0}"#).is_err());
         assert!(SlamConfig::from_json(r#"{"map_visit_limit": 1}"#).is_err());
         assert!(SlamConfig::from_json(r#"{"map_visit_limit": 256}"#).is_err());
+        let e = SlamConfig::from_json(r#"{"heading_search_sigmas": -1}"#).expect_err("neg");
+        assert!(e.to_string().contains("heading_search_sigmas"), "{e}");
     }
 
     #[test]

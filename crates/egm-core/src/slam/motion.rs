@@ -48,15 +48,20 @@ impl MotionModel {
         Ok(())
     }
 
+    /// The standard deviation (rad) of the heading noise [`MotionModel::sample`] adds to a
+    /// motion by `delta`.
+    pub fn heading_sigma(&self, delta: &Pose2) -> f64 {
+        self.stt * delta.theta.abs() + self.str * delta.x.hypot(delta.y)
+    }
+
     /// Draws a pose after moving by `delta` (in the robot frame) from `pose`.
     pub fn sample(&self, pose: &Pose2, delta: &Pose2, rng: &mut impl Rng) -> Pose2 {
         let mut g = || rng.sample::<f64, _>(StandardNormal);
         let (ax, ay, at) = (delta.x.abs(), delta.y.abs(), delta.theta.abs());
-        let d = delta.x.hypot(delta.y);
         // Lateral slip is smaller than longitudinal: 0.3 · srr across the motion.
         let sx = self.srr * ax + self.srt * at + 0.3 * self.srr * ay;
         let sy = self.srr * ay + self.srt * at + 0.3 * self.srr * ax;
-        let st = self.stt * at + self.str * d;
+        let st = self.heading_sigma(delta);
         let noisy = Pose2::new(
             delta.x + sx * g(),
             delta.y + sy * g(),

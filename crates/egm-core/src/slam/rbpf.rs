@@ -15,6 +15,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use rayon::prelude::*;
 use serde::Serialize;
+use std::f64::consts::PI;
 use std::sync::Arc;
 
 #[derive(Clone)]
@@ -52,7 +53,19 @@ pub struct UpdateStats {
     /// The filter had lost the scan and the update was matched again with the heading
     /// search ([`crate::slam::RescueConfig`]); `best_score` is then the rescued one.
     pub rescued: bool,
+    /// The filter had lost the scan, but the heading search did not explain the loss (its
+    /// best stayed below the bound), so the climbs' matches were kept.
+    pub rescue_declined: bool,
     pub seconds: f64,
+}
+
+/// What [`Slam::rescue`] did in one update.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Rescue {
+    NotNeeded,
+    /// Lost, but the heading search did not bring the score back: the climbs stood.
+    Declined,
+    Taken,
 }
 
 /// RMS distance of the poses from their mean position, and RMS heading deviation from
@@ -99,7 +112,9 @@ pub struct Slam {
     cfg: SlamConfig,
     particles: Vec<Particle>,
     rng: ChaCha8Rng,
-    since_update: (f64, f64),
+    /// Travel (m), turn (rad) and the motion model's heading variance (rad²) since the
+    /// last update.
+    since_update: (f64, f64, f64),
     last_update_stamp: f64,
     scans: Vec<ScanRecord>,
     /// Scan index of each update (keyframe).
@@ -151,7 +166,7 @@ impl Slam {
             gate: OdometryGate::new(cfg.odometry_bounds),
             cfg,
             particles,
-            since_update: (0.0, 0.0),
+            since_update: (0.0, 0.0, 0.0),
             last_update_stamp: f64::NEG_INFINITY,
             scans: Vec::new(),
             keyframe_scans: Vec::new(),
@@ -180,6 +195,7 @@ impl Slam {
                 }
                 self.since_update.0 += delta.translation_norm();
                 self.since_update.1 += delta.theta.abs();
+                self.since_update.2 += motion.heading_sigma(&delta).powi(2);
                 false
             }
             Admission::Reanchored { prev } => {
@@ -210,7 +226,7 @@ impl Slam {
         let mut refined = None;
         if due {
             self.update(scan, mount, first);
-            self.since_update = (0.0, 0.0);
+            self.since_update = (0.0, 0.0, 0.0);
             self.last_update_stamp = scan.stamp;
             self.keyframe_scans.push(self.scans.len());
         } else if self.cfg.match_every_scan {
@@ -263,12 +279,21 @@ impl Slam {
         let prior_spread = spread(self.particles.iter().map(|p| p.pose));
         let n_hits = prepared.hits.len().max(1) as f64;
         // Proposal + weights, one particle per task (no shared mutable state).
+        let half_width = (cfg.heading_search_sigmas * self.since_update.2.sqrt()).min(PI);
         let matches: Vec<Option<MatchResult>> = if first {
             vec![None; self.particles.len()]
         } else {
             self.particles
                 .par_iter()
-                .map(|p| Some(matcher.refine(&p.map, &prepared, p.pose)))
+                .map(|p| {
+                    let m = matcher.refine(&p.map, &prepared, p.pose);
+                    Some(match &cfg.matcher {
+                        MatcherConfig::HillClimb(hc) if half_width > 0.0 => {
+                            hc.refine_turned(&p.map, &prepared, p.pose, half_width, m)
+                        }
+                        _ => m,
+                    })
+                })
                 .collect()
         };
         let (matches, rescued) = self.rescue(matches, &prepared);
@@ -358,21 +383,26 @@ impl Slam {
             matched_spread_xy: matched_spread.0,
             matched_spread_theta: matched_spread.1,
             matched_fraction: results.iter().map(|r| r.3).sum::<f64>() / n as f64,
-            rescued,
+            rescued: rescued == Rescue::Taken,
+            rescue_declined: rescued == Rescue::Declined,
             seconds: t0.elapsed().as_secs_f64(),
         });
     }
 
     /// When every particle's match is poor against the recent history (the best below
     /// `rescue.score_ratio` of the median best of the last `rescue.history` updates), the
-    /// filter as a whole lost the scan (a heading slip all particles share): each particle
-    /// is matched again from its guess with a search over headings. Returns the matches and
-    /// whether the rescue ran; the update's best score joins the history either way.
+    /// filter as a whole may have lost the scan to a heading slip all particles share: each
+    /// particle is matched again from its guess with a search over headings. The turned
+    /// matches are taken only when they explain the loss, i.e. their best is no longer below
+    /// that bound; otherwise the scan is poor for another reason (a loop not yet closed, a
+    /// changed room) and turning particles to whatever heading scores a little better
+    /// would scatter them, so the climbs stand. The update's best score joins the history
+    /// either way.
     fn rescue(
         &mut self,
         matches: Vec<Option<MatchResult>>,
         prepared: &PreparedScan,
-    ) -> (Vec<Option<MatchResult>>, bool) {
+    ) -> (Vec<Option<MatchResult>>, Rescue) {
         let best = |ms: &[Option<MatchResult>]| {
             ms.iter()
                 .flatten()
@@ -380,25 +410,32 @@ impl Slam {
                 .fold(f64::NEG_INFINITY, f64::max)
         };
         let r = &self.cfg.rescue;
-        let mut out = (matches, false);
+        let mut out = (matches, Rescue::NotNeeded);
         if !best(&out.0).is_finite() {
             return out;
         }
         if let MatcherConfig::HillClimb(hc) = &self.cfg.matcher {
             let mut recent: Vec<f64> = self.recent_best.iter().copied().collect();
-            let lost = r.rotation_search > 0.0
-                && recent.len() >= r.history
-                && best(&out.0) < r.score_ratio * median(&mut recent);
-            if lost {
+            let ready = r.rotation_search > 0.0 && !recent.is_empty() && recent.len() >= r.history;
+            let bound = if ready {
+                r.score_ratio * median(&mut recent)
+            } else {
+                f64::NEG_INFINITY
+            };
+            if best(&out.0) < bound {
                 let again: Vec<Option<MatchResult>> = self
                     .particles
                     .par_iter()
-                    .zip(out.0)
+                    .zip(&out.0)
                     .map(|(p, m)| {
                         m.map(|m| hc.refine_turned(&p.map, prepared, p.pose, r.rotation_search, m))
                     })
                     .collect();
-                out = (again, true);
+                out = if best(&again) >= bound {
+                    (again, Rescue::Taken)
+                } else {
+                    (out.0, Rescue::Declined)
+                };
             }
         }
         self.recent_best.push_back(best(&out.0));
