@@ -279,6 +279,9 @@ impl Slam {
         let prior_spread = spread(self.particles.iter().map(|p| p.pose));
         let n_hits = prepared.hits.len().max(1) as f64;
         // Proposal + weights, one particle per task (no shared mutable state).
+        // The climb only follows the score uphill from each guess; when the motion since the
+        // last update spread the headings beyond its reach (one odometry step holding a whole
+        // turn), the match also searches the headings that prior spans.
         let half_width = (cfg.heading_search_sigmas * self.since_update.2.sqrt()).min(PI);
         let matches: Vec<Option<MatchResult>> = if first {
             vec![None; self.particles.len()]
