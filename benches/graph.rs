@@ -3,18 +3,15 @@
 //! (branch and bound), one optimisation of a whole drive's pose graph. (Whole logs: `egm slam --preset graph`, see docs.)
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
-use egm_core::graph::{
-    correlative_match, match_scan, optimize_consistent, search, voxel_filter, GraphConfig,
-    GraphSlam, MaxGridStack, ProbabilityGrid, SearchWindow, SubmapConfig,
-};
-use egm_core::matching::PreparedScan;
+use egm_core::graph::{correlative_match, match_scan, optimize_consistent, GraphConfig, GraphSlam};
+use egm_core::grid::{CellModel, ProbabilityGrid};
+use egm_core::matching::{search, voxel_filter, MaxGridStack, PreparedScan, SearchWindow};
 use egm_core::synthetic::{drive, Drive};
 use egm_core::Pose2;
 
 /// A submap grid from the first `n` scans of the drive at their true poses.
 fn submap(d: &Drive, n: usize) -> ProbabilityGrid {
-    let cfg = SubmapConfig::default();
-    let mut g = ProbabilityGrid::new(0.05, cfg.min_probability, cfg.max_probability);
+    let mut g = ProbabilityGrid::new(0.05, CellModel::default());
     for (p, s) in d.truth.iter().zip(&d.scans).take(n) {
         let ps = PreparedScan::new(s, &Pose2::IDENTITY, 30.0, 0.05, 0, 5.0);
         let ends: Vec<(f64, f64)> = ps
@@ -26,7 +23,6 @@ fn submap(d: &Drive, n: usize) -> ProbabilityGrid {
             p.transform_point(ps.origin.0, ps.origin.1),
             &ends,
             &ps.ray_hit,
-            &cfg,
         );
     }
     g

@@ -69,6 +69,13 @@ def test_negative_or_zero_particles_are_rejected():
     # GMapping climbs from each particle's guess; egm searches the prior's headings.
     assert Slam("gm").config()["heading_search_sigmas"] == 0.0
     assert Slam("egm").config()["heading_search_sigmas"] == 3.0
+    with pytest.raises(ValueError, match="loop_search.min_score"):
+        Slam("egm", config={"loop_search": {"min_score": 0}})
+    with pytest.raises(ValueError, match="loop_search.linear_window"):
+        Slam("egm", config={"loop_search": {"linear_window": -1}})
+    # GMapping closes loops only through its particles; egm also searches its old keyframes.
+    assert Slam("gm").config()["loop_search"]["enabled"] is False
+    assert Slam("egm").config()["loop_search"]["enabled"] is True
 
 
 def test_misspelt_config_key_is_an_error_not_ignored():

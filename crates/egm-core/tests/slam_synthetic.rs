@@ -6,7 +6,7 @@ use common::{run_rbpf, stamped};
 use egm_core::eval::absolute_trajectory_error;
 use egm_core::io::carmen::{flaser_layout, parse_carmen, CarmenOptions};
 use egm_core::io::tum::StampedPose;
-use egm_core::slam::{Slam, SlamConfig};
+use egm_core::slam::{MotionModel, Slam, SlamConfig};
 use egm_core::synthetic::{cast, drive, world, Drive};
 use egm_core::{LaserScan, Pose2};
 use std::fmt::Write as _;
@@ -358,4 +358,101 @@ fn a_turn_across_a_stall_is_matched_over_the_headings_its_prior_spans() {
         climbed.matched_spread_theta
     );
     assert!(ate < 0.08, "ATE {ate:.3} m");
+}
+
+/// The synthetic drive with the laser blind (NaN ranges) over the second half of the first
+/// lap while the odometry overstates every step by `scale`: the robot comes back to the
+/// start further off than any climb reaches, with nothing seen on the way.
+fn blind_return(d: &Drive, scale: f64) -> (Vec<Pose2>, Vec<LaserScan>, usize, usize) {
+    let far = (1..d.truth.len())
+        .find(|&i| d.truth[i].x > 9.4 && d.truth[i].y > 5.9)
+        .expect("the far corner");
+    let back = (far..d.truth.len())
+        .find(|&i| d.truth[i].x < 0.6 && d.truth[i].y < 0.6)
+        .expect("back at the start");
+    let mut odom = vec![d.odom[0]];
+    for i in 1..d.odom.len() {
+        let mut step = d.odom[i].relative_to(&d.odom[i - 1]);
+        if (far..back).contains(&i) {
+            (step.x, step.y) = (step.x * scale, step.y * scale);
+        }
+        let last = odom[i - 1];
+        odom.push(last.compose(&step));
+    }
+    let mut scans = d.scans.clone();
+    for s in &mut scans[far..back] {
+        s.ranges.iter_mut().for_each(|r| *r = f32::NAN);
+    }
+    (odom, scans, far, back)
+}
+
+#[test]
+fn a_loop_whose_drift_no_climb_reaches_is_closed_by_the_loop_search() {
+    let d = drive(1);
+    let (odom, scans, far, back) = blind_return(&d, 1.15);
+    // Positions in the frame of the start (where the filter starts).
+    let start = d.truth[0].inverse();
+    let lap2 = |t: &[StampedPose]| -> f64 {
+        let e: Vec<f64> = t[back + 30..]
+            .iter()
+            .zip(&d.truth[back + 30..])
+            .map(|(a, b)| {
+                let b = start.compose(b);
+                (a.pose.x - b.x).hypot(a.pose.y - b.y).powi(2)
+            })
+            .collect();
+        (e.iter().sum::<f64>() / e.len() as f64).sqrt()
+    };
+    let run = |enabled: bool| {
+        let mut cfg = SlamConfig::preset("egm").expect("preset");
+        cfg.particles = 10;
+        // The particles trust the odometry and so share its drift, as after resamplings
+        // that left one lineage: none comes back within a climb's reach of the start.
+        cfg.motion = MotionModel {
+            srr: 0.01,
+            srt: 0.01,
+            str: 0.02,
+            stt: 0.02,
+        };
+        cfg.loop_search.enabled = enabled;
+        let slam = run_rbpf(cfg, &odom, &scans);
+        let closed: Vec<_> = slam.stats().iter().filter_map(|s| s.loop_closure).collect();
+        (lap2(&slam.trajectory()), closed)
+    };
+    let drift = (odom[back].x - d.truth[back].x).hypot(odom[back].y - d.truth[back].y);
+    assert!(
+        drift > 0.4,
+        "the blind stretch ({far}..{back}) drifts {drift:.2} m"
+    );
+    let (without, none) = run(false);
+    let (with, closed) = run(true);
+    eprintln!("drift {drift:.3} without {without:.3} with {with:.3} {closed:?}");
+    assert!(none.is_empty());
+    assert!(
+        without > 0.5,
+        "without the search the loop stays open: {without:.3} m"
+    );
+    assert!(
+        closed.len() == 1 && closed[0].shift_xy > 0.5,
+        "one closure, as far as the drift: {closed:?}"
+    );
+    assert!(
+        with < 0.1 && with < without / 5.0,
+        "lap 2 with the search {with:.3} m, without {without:.3} m"
+    );
+}
+
+#[test]
+fn a_drive_whose_loops_the_climbs_close_is_not_moved_by_the_loop_search() {
+    // The plain drive: every return to a place is within the climbs' reach, so the scan
+    // fits the old keyframes near where the particle already is.
+    let Drive { truth, odom, scans } = drive(1);
+    let mut cfg = SlamConfig::preset("egm").expect("preset");
+    cfg.particles = 10;
+    cfg.loop_search.enabled = true;
+    let slam = run_rbpf(cfg, &odom, &scans);
+    let closed: Vec<_> = slam.stats().iter().filter_map(|s| s.loop_closure).collect();
+    assert!(closed.is_empty(), "{closed:?}");
+    let e = absolute_trajectory_error(&slam.trajectory(), &stamped(&truth), 1e-3).expect("ate");
+    assert!(e.rmse < 0.08, "ATE {:.3} m", e.rmse);
 }

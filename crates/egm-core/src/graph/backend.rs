@@ -6,10 +6,9 @@
 //! graph is optimised every few nodes (robust kernels and a consistency check on the
 //! closures) and once more at the end.
 
-use super::branch_bound::{search, MaxGridStack, SearchWindow};
 use super::config::{GraphConfig, LoopClosureConfig, RefinementPrior};
 use super::correlative::correlative_match;
-use super::local_match::{match_scan, voxel_filter};
+use super::local_match::match_scan;
 use super::optimizer::{optimize_consistent, OptimizeReport};
 use super::pose_graph::{Edge, EdgeKind, PoseGraph};
 use super::robust::RobustKernel;
@@ -18,7 +17,7 @@ use crate::error::Result;
 use crate::geometry::Pose2;
 use crate::grid::{OccupancyMap, SlamGrid};
 use crate::io::tum::StampedPose;
-use crate::matching::PreparedScan;
+use crate::matching::{search, voxel_filter, MaxGridStack, PreparedScan, SearchWindow};
 use crate::scan::LaserScan;
 use crate::slam::{Admission, InputReport, OdometryGate};
 use rayon::prelude::*;
@@ -287,13 +286,8 @@ impl GraphSlam {
         let (csx, cst) = (o.consecutive_sigma_xy, o.consecutive_sigma_theta);
         for &s in &self.active {
             let slot = &mut self.submaps[s];
-            slot.submap.insert(
-                &local,
-                prepared.origin,
-                &prepared.rays,
-                &prepared.ray_hit,
-                &scfg,
-            );
+            slot.submap
+                .insert(&local, prepared.origin, &prepared.rays, &prepared.ray_hit);
             let z = local.relative_to(&slot.submap.origin);
             self.graph
                 .add_edge(Edge::new(slot.var, var, z, isx, ist, EdgeKind::Intra));

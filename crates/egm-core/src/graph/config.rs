@@ -4,6 +4,7 @@
 use super::robust::RobustKernel;
 use crate::check;
 use crate::error::{EgmError, Result};
+use crate::grid::CellModel;
 use crate::overlay;
 use crate::slam::OdometryBounds;
 use serde::{Deserialize, Serialize};
@@ -27,12 +28,25 @@ pub struct SubmapConfig {
 
 impl Default for SubmapConfig {
     fn default() -> Self {
+        let m = CellModel::default();
         SubmapConfig {
             nodes_per_submap: 90,
-            hit_probability: 0.65,
-            miss_probability: 0.45,
-            min_probability: 0.12,
-            max_probability: 0.97,
+            hit_probability: m.hit_probability,
+            miss_probability: m.miss_probability,
+            min_probability: m.min_probability,
+            max_probability: m.max_probability,
+        }
+    }
+}
+
+impl SubmapConfig {
+    /// The probability grid's hit/miss model these settings give.
+    pub fn cell_model(&self) -> CellModel {
+        CellModel {
+            hit_probability: self.hit_probability,
+            miss_probability: self.miss_probability,
+            min_probability: self.min_probability,
+            max_probability: self.max_probability,
         }
     }
 }

@@ -11,8 +11,8 @@
 //! fall in, times a motion prior `exp(−w_t·|Δt|² − w_r·Δθ²)`.
 
 use super::config::CorrelativeConfig;
-use super::submap::ProbabilityGrid;
 use crate::geometry::{normalize_angle, Pose2};
+use crate::grid::ProbabilityGrid;
 use rayon::prelude::*;
 
 #[derive(Debug, Clone, Copy)]
@@ -118,7 +118,7 @@ pub fn correlative_match(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::graph::config::SubmapConfig;
+    use crate::grid::CellModel;
 
     /// An L-shaped room with a pillar, as hits of a scan from the origin.
     fn room_points() -> Vec<(f64, f64)> {
@@ -130,11 +130,10 @@ mod tests {
     }
 
     fn grid_of(pts: &[(f64, f64)]) -> ProbabilityGrid {
-        let cfg = SubmapConfig::default();
-        let mut g = ProbabilityGrid::new(0.05, cfg.min_probability, cfg.max_probability);
+        let mut g = ProbabilityGrid::new(0.05, CellModel::default());
         let hit = vec![true; pts.len()];
         for _ in 0..10 {
-            g.insert((0.0, 0.0), pts, &hit, &cfg);
+            g.insert((0.0, 0.0), pts, &hit);
         }
         g
     }

@@ -4,8 +4,8 @@
 //! (t₀, θ₀) the prediction. Cartographer's Ceres scan matcher, solved in closed 3×3 form.
 
 use super::config::LocalMatchConfig;
-use super::submap::ProbabilityGrid;
 use crate::geometry::{normalize_angle, Pose2};
+use crate::grid::ProbabilityGrid;
 use nalgebra::{Matrix3, Vector3};
 
 #[derive(Debug, Clone, Copy)]
@@ -127,23 +127,10 @@ pub fn score_at(grid: &ProbabilityGrid, points: &[(f64, f64)], pose: &Pose2) -> 
     sum / points.len().max(1) as f64
 }
 
-/// One point per square of edge `voxel` (the first of each), in scan order. 0 keeps all.
-pub fn voxel_filter(points: &[(f64, f64)], voxel: f64) -> Vec<(f64, f64)> {
-    if voxel <= 0.0 {
-        return points.to_vec();
-    }
-    let mut seen = std::collections::HashSet::with_capacity(points.len());
-    points
-        .iter()
-        .filter(|p| seen.insert(((p.0 / voxel).floor() as i64, (p.1 / voxel).floor() as i64)))
-        .copied()
-        .collect()
-}
-
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::graph::config::SubmapConfig;
+    use crate::grid::CellModel;
 
     /// A room's walls as points of a scan from the origin.
     pub(crate) fn room_points() -> Vec<(f64, f64)> {
@@ -160,12 +147,11 @@ pub(crate) mod tests {
 
     #[test]
     fn recovers_a_small_offset() {
-        let cfg = SubmapConfig::default();
-        let mut g = ProbabilityGrid::new(0.05, cfg.min_probability, cfg.max_probability);
+        let mut g = ProbabilityGrid::new(0.05, CellModel::default());
         let pts = room_points();
         let hit = vec![true; pts.len()];
         for _ in 0..10 {
-            g.insert((0.0, 0.0), &pts, &hit, &cfg);
+            g.insert((0.0, 0.0), &pts, &hit);
         }
         let truth = Pose2::IDENTITY;
         let guess = Pose2::new(0.06, -0.04, 0.03);
@@ -196,7 +182,7 @@ pub(crate) mod tests {
         // An empty grid says nothing: the prior alone decides. Along the prior's heading
         // (here 90°, so along y) a zero weight leaves the guess's offset; across it the
         // weight pulls the guess back.
-        let g = ProbabilityGrid::new(0.05, 0.12, 0.97);
+        let g = ProbabilityGrid::new(0.05, CellModel::default());
         let prior = Pose2::new(1.0, 2.0, std::f64::consts::FRAC_PI_2);
         let guess = Pose2::new(1.2, 2.3, std::f64::consts::FRAC_PI_2);
         let cfg = LocalMatchConfig {
@@ -207,12 +193,5 @@ pub(crate) mod tests {
         let m = match_scan(&g, &room_points(), guess, prior, &cfg);
         assert!((m.pose.x - 1.0).abs() < 1e-3, "across: {:?}", m.pose);
         assert!((m.pose.y - 2.3).abs() < 1e-3, "along: {:?}", m.pose);
-    }
-
-    #[test]
-    fn voxel_filter_keeps_one_point_per_square() {
-        let pts = [(0.01, 0.01), (0.02, 0.02), (0.3, 0.0)];
-        assert_eq!(voxel_filter(&pts, 0.1).len(), 2);
-        assert_eq!(voxel_filter(&pts, 0.0).len(), 3);
     }
 }

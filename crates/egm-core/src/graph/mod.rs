@@ -4,7 +4,6 @@
 //! pose adjustment on `nalgebra-sparse`'s Cholesky. One file per algorithm.
 
 mod backend;
-mod branch_bound;
 mod config;
 mod correlative;
 mod local_match;
@@ -15,15 +14,14 @@ mod robust;
 mod submap;
 
 pub use backend::{GraphSlam, GraphStats};
-pub use branch_bound::{search, MaxGridStack, SearchResult, SearchWindow};
 pub use config::{
     CorrelativeConfig, GraphConfig, LocalMatchConfig, LoopClosureConfig, MotionFilterConfig,
     OptimizerConfig, RefinementPrior, SubmapConfig,
 };
 pub use correlative::{angular_step, correlative_match, CorrelativeMatch};
-pub use local_match::{match_scan, score_at, voxel_filter, LocalMatch};
+pub use local_match::{match_scan, score_at, LocalMatch};
 pub use optimizer::{optimize, optimize_consistent, OptimizeReport};
 pub use ordering::minimum_degree;
 pub use pose_graph::{Edge, EdgeKind, PoseGraph};
 pub use robust::RobustKernel;
-pub use submap::{ProbabilityGrid, Submap};
+pub use submap::Submap;

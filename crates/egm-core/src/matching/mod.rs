@@ -1,14 +1,16 @@
 //! Scan matching against a particle's [`SlamGrid`](crate::grid::SlamGrid): the proposal of
 //! the RBPF. One trait, one file per matcher.
 
+mod branch_bound;
 mod hill_climb;
 mod icp;
 mod prepared;
 mod score;
 
+pub use branch_bound::{search, MaxGridStack, SearchResult, SearchWindow};
 pub use hill_climb::HillClimbMatcher;
 pub use icp::IcpMatcher;
-pub use prepared::PreparedScan;
+pub use prepared::{voxel_filter, PreparedScan};
 pub use score::{evaluate, Evaluation, ScoreConfig};
 
 use crate::geometry::Pose2;

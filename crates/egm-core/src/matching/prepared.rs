@@ -62,3 +62,28 @@ impl PreparedScan {
         p
     }
 }
+
+/// One point per square of edge `voxel` (the first of each), in scan order. 0 keeps all.
+pub fn voxel_filter(points: &[(f64, f64)], voxel: f64) -> Vec<(f64, f64)> {
+    if voxel <= 0.0 {
+        return points.to_vec();
+    }
+    let mut seen = std::collections::HashSet::with_capacity(points.len());
+    points
+        .iter()
+        .filter(|p| seen.insert(((p.0 / voxel).floor() as i64, (p.1 / voxel).floor() as i64)))
+        .copied()
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn voxel_filter_keeps_one_point_per_square() {
+        let pts = [(0.01, 0.01), (0.02, 0.02), (0.3, 0.0)];
+        assert_eq!(voxel_filter(&pts, 0.1).len(), 2);
+        assert_eq!(voxel_filter(&pts, 0.0).len(), 3);
+    }
+}

@@ -65,6 +65,56 @@ impl Default for RescueConfig {
     }
 }
 
+/// The filter's loop search (see [`crate::slam::loop_search`]): when the best particle
+/// is back where its own path passed at least `min_travel` ago, its scan is searched over
+/// a window of `linear_window` × `angular_window` against a grid of those old keyframes
+/// alone; a place where it fits them (`min_score`) while it fits them at most
+/// `max_near_ratio` as well near the particle's pose moves every particle by the
+/// correction that takes the best one there.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(default)]
+pub struct LoopSearchConfig {
+    /// Off (GMapping) by default; the `egm` preset switches it on.
+    pub enabled: bool,
+    /// A keyframe is old once the particle's path has travelled this far since it (m):
+    /// over a shorter loop the drift stays within the climb's reach.
+    pub min_travel: f64,
+    /// Old keyframes this close to the particle (m), at most `max_keyframes` of them
+    /// (the nearest), make the grid the scan is searched on.
+    pub radius: f64,
+    pub max_keyframes: usize,
+    /// Half-widths of the search window (m, rad): the drift a loop may bring back.
+    pub linear_window: f64,
+    pub angular_window: f64,
+    /// Beams are cut at this range (m), in the old keyframes' grid and in the scan searched:
+    /// the rotation step moves the farthest point by one cell, and the grid's size is the
+    /// search's cost.
+    pub max_range: f64,
+    /// The place found must reach this mean cell probability on the old keyframes' grid.
+    pub min_score: f64,
+    /// ... and near the particle's pose the scan must fit them at most this fraction as
+    /// well. Measured on ACES: the loops the filter left open fit 0.09–0.19 near the
+    /// particle against 0.55–0.59 at the place found (0.16–0.33 of it); a corridor shifted
+    /// along itself fits 0.40–0.47 against 0.55–0.61 (0.7–0.8).
+    pub max_near_ratio: f64,
+}
+
+impl Default for LoopSearchConfig {
+    fn default() -> Self {
+        LoopSearchConfig {
+            enabled: false,
+            min_travel: 20.0,
+            radius: 4.0,
+            max_keyframes: 10,
+            linear_window: 2.0,
+            angular_window: 0.2,
+            max_range: 15.0,
+            min_score: 0.55,
+            max_near_ratio: 0.5,
+        }
+    }
+}
+
 /// Degeneracy handling: Gaussian noise added to the poses of the lowest-weight particles
 /// after an update that did not resample.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -140,6 +190,7 @@ pub struct SlamConfig {
     /// ([`crate::matching::HillClimbMatcher::refine_turned`]); 0 (GMapping) climbs from
     /// the guess only.
     pub heading_search_sigmas: f64,
+    pub loop_search: LoopSearchConfig,
     /// The particles' spread at the start (see [`InitialSpread`]).
     pub initial_spread: InitialSpread,
     /// Poses between two updates are blended from both neighbouring corrected poses
@@ -190,6 +241,7 @@ impl Default for SlamConfig {
             jitter: JitterConfig::default(),
             rescue: RescueConfig::default(),
             heading_search_sigmas: 0.0,
+            loop_search: LoopSearchConfig::default(),
             initial_spread: InitialSpread::default(),
             interpolate_trajectory: true,
             match_every_scan: false,
@@ -204,6 +256,8 @@ impl Default for SlamConfig {
 
 /// The smallest cell edge the filter accepts (m).
 pub const MIN_RESOLUTION: f64 = 1e-3;
+/// The widest loop search window (m): its max grids cover twice it at every level.
+pub const MAX_LOOP_WINDOW: f64 = 50.0;
 /// The longest usable range (m).
 pub const MAX_USABLE_RANGE: f64 = 1000.0;
 
@@ -248,6 +302,22 @@ impl SlamConfig {
         check::open_unit("rescue.score_ratio", r.score_ratio)?;
         check::count("rescue.history", r.history, 100_000)?;
         check::non_negative("heading_search_sigmas", self.heading_search_sigmas)?;
+        let ls = &self.loop_search;
+        check::non_negative("loop_search.min_travel", ls.min_travel)?;
+        check::positive("loop_search.radius", ls.radius)?;
+        check::count("loop_search.max_keyframes", ls.max_keyframes, 10_000)?;
+        check::positive("loop_search.linear_window", ls.linear_window)?;
+        if ls.linear_window > MAX_LOOP_WINDOW {
+            return Err(EgmError::invalid(
+                "loop_search.linear_window",
+                ls.linear_window,
+                format!("must be <= {MAX_LOOP_WINDOW} m"),
+            ));
+        }
+        check::half_angle("loop_search.angular_window", ls.angular_window)?;
+        check::positive("loop_search.max_range", ls.max_range)?;
+        check::open_unit("loop_search.min_score", ls.min_score)?;
+        check::open_unit("loop_search.max_near_ratio", ls.max_near_ratio)?;
         if self.resolution < MIN_RESOLUTION {
             return Err(EgmError::invalid(
                 "resolution",
@@ -407,6 +477,31 @@ mod tests {
         assert!(SlamConfig::from_json(r#"{"map_visit_limit": 256}"#).is_err());
         let e = SlamConfig::from_json(r#"{"heading_search_sigmas": -1}"#).expect_err("neg");
         assert!(e.to_string().contains("heading_search_sigmas"), "{e}");
+        for (bad, field) in [
+            (
+                r#"{"loop_search": {"linear_window": 0}}"#,
+                "loop_search.linear_window",
+            ),
+            (
+                r#"{"loop_search": {"linear_window": 1e6}}"#,
+                "loop_search.linear_window",
+            ),
+            (
+                r#"{"loop_search": {"max_near_ratio": 1.5}}"#,
+                "loop_search.max_near_ratio",
+            ),
+            (
+                r#"{"loop_search": {"max_keyframes": 0}}"#,
+                "loop_search.max_keyframes",
+            ),
+            (
+                r#"{"loop_search": {"angular_window": 4}}"#,
+                "loop_search.angular_window",
+            ),
+        ] {
+            let e = SlamConfig::from_json(bad).expect_err(bad);
+            assert!(e.to_string().contains(field), "{bad}: {e}");
+        }
     }
 
     #[test]

@@ -4,6 +4,7 @@
 //! particles → map update.
 
 mod config;
+pub mod loop_search;
 mod motion;
 mod plausibility;
 mod rbpf;
@@ -11,12 +12,12 @@ mod resampling;
 mod trajectory;
 
 pub use config::{
-    InitialSpread, JitterConfig, ResamplingConfig, ResamplingPolicy, RescueConfig, SlamConfig,
-    MAX_USABLE_RANGE, MIN_RESOLUTION,
+    InitialSpread, JitterConfig, LoopSearchConfig, ResamplingConfig, ResamplingPolicy,
+    RescueConfig, SlamConfig, MAX_USABLE_RANGE, MIN_RESOLUTION,
 };
 pub use motion::MotionModel;
 pub use plausibility::{
     Admission, InputReport, Jump, OdometryBounds, OdometryGate, OnImplausible, SkippedScan,
 };
-pub use rbpf::{Particle, Slam, UpdateStats};
+pub use rbpf::{LoopClosure, Particle, Slam, UpdateStats};
 pub use resampling::{effective_sample_size, normalize_log_weights, resample, ResamplingScheme};

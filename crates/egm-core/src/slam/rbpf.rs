@@ -1,6 +1,7 @@
 //! The particle filter (the paper's Algorithm 1 over GMapping's structure).
 
 use super::config::{ResamplingPolicy, SlamConfig};
+use super::loop_search::{search_loop, KeyframeScan};
 use super::plausibility::{Admission, InputReport, OdometryGate};
 use super::resampling::{effective_sample_size, normalize_log_weights, resample};
 use super::trajectory::TrajectoryNode;
@@ -56,7 +57,22 @@ pub struct UpdateStats {
     /// The filter had lost the scan, but the heading search did not explain the loss (its
     /// best stayed below the bound), so the climbs' matches were kept.
     pub rescue_declined: bool,
+    /// The best particle was back where its path passed long ago and its scan fitted the
+    /// old keyframes elsewhere ([`crate::slam::LoopSearchConfig`]): the filter moved there.
+    pub loop_closure: Option<LoopClosure>,
     pub seconds: f64,
+}
+
+/// A loop the filter's loop search closed in one update.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct LoopClosure {
+    /// The correction that moved the best particle, in its frame (m, rad).
+    pub shift_xy: f64,
+    pub shift_theta: f64,
+    /// Mean cell probability of the scan on the old keyframes' grid where it was found,
+    /// and the best of it near the best particle's pose before.
+    pub score: f64,
+    pub score_near: f64,
 }
 
 /// What [`Slam::rescue`] did in one update.
@@ -119,6 +135,8 @@ pub struct Slam {
     scans: Vec<ScanRecord>,
     /// Scan index of each update (keyframe).
     keyframe_scans: Vec<usize>,
+    /// Each update's scan, for the loop-closure proposals (empty when they are off).
+    keyframes: Vec<Arc<KeyframeScan>>,
     stats: Vec<UpdateStats>,
     /// The best match score of the last `rescue.history` updates (the rescue's baseline).
     recent_best: std::collections::VecDeque<f64>,
@@ -170,6 +188,7 @@ impl Slam {
             last_update_stamp: f64::NEG_INFINITY,
             scans: Vec::new(),
             keyframe_scans: Vec::new(),
+            keyframes: Vec::new(),
             stats: Vec::new(),
             recent_best: Default::default(),
         })
@@ -318,6 +337,12 @@ impl Slam {
                 (m.score, fallback, m.evaluations, ev.matched as f64 / n_hits)
             })
             .collect();
+        let loop_closure = if first {
+            None
+        } else {
+            self.close_loop(&prepared)
+        };
+        let cfg = &self.cfg;
         let n = self.particles.len();
         let matched_spread = spread(self.particles.iter().map(|p| p.pose));
         let log_w: Vec<f64> = self.particles.iter().map(|p| p.log_weight).collect();
@@ -370,6 +395,9 @@ impl Slam {
             .max()
             .unwrap_or(0);
         self.gate.report_mut().beams_outside_map_bound += dropped as u64;
+        if cfg.loop_search.enabled {
+            self.keyframes.push(KeyframeScan::new(&prepared));
+        }
         let scores: Vec<f64> = results.iter().map(|r| r.0).collect();
         self.stats.push(UpdateStats {
             scan_index: self.scans.len(),
@@ -388,8 +416,50 @@ impl Slam {
             matched_fraction: results.iter().map(|r| r.3).sum::<f64>() / n as f64,
             rescued: rescued == Rescue::Taken,
             rescue_declined: rescued == Rescue::Declined,
+            loop_closure,
             seconds: t0.elapsed().as_secs_f64(),
         });
+    }
+
+    /// The loop search ([`super::loop_search`]) for the particle of the highest weight:
+    /// when it finds a loop, every particle is moved by the correction that takes the best
+    /// one to the place found, climbs again from there on its own map, and its weight
+    /// takes the scan's likelihood at its new pose instead of its old one.
+    fn close_loop(&mut self, prepared: &PreparedScan) -> Option<LoopClosure> {
+        let cfg = &self.cfg;
+        if !cfg.loop_search.enabled {
+            return None;
+        }
+        let best = self
+            .particles
+            .iter()
+            .max_by(|a, b| a.log_weight.total_cmp(&b.log_weight))?;
+        let found = search_loop(
+            &cfg.loop_search,
+            cfg.resolution,
+            &best.node.path(),
+            &self.keyframes,
+            best.pose,
+            prepared,
+        )?;
+        let shift = found.pose.relative_to(&best.pose);
+        // In the map frame: correction ∘ best = found.
+        let correction = found.pose.compose(&best.pose.inverse());
+        let matcher = cfg.matcher.matcher();
+        let sc = score_config(cfg);
+        self.particles.par_iter_mut().for_each(|p| {
+            let m = matcher.refine(&p.map, prepared, correction.compose(&p.pose));
+            let ll =
+                |at: &Pose2| crate::matching::evaluate(&p.map, prepared, at, &sc).log_likelihood;
+            p.log_weight += ll(&m.pose) - ll(&p.pose);
+            p.pose = m.pose;
+        });
+        Some(LoopClosure {
+            shift_xy: shift.translation_norm(),
+            shift_theta: shift.theta,
+            score: found.score,
+            score_near: found.here,
+        })
     }
 
     /// When every particle's match is poor against the recent history (the best below

@@ -1,12 +1,12 @@
 //! Branch-and-bound correlative scan matching (Hess, Kohler, Rapp, Andor: "Real-Time Loop
-//! Closure in 2D LIDAR SLAM", ICRA 2016). A finished submap is turned into a stack of
+//! Closure in 2D LIDAR SLAM", ICRA 2016). A finished submap (or any probability grid) is turned into a stack of
 //! max grids: level h holds, at each cell, the largest probability of the 2^h × 2^h cells
 //! starting there, so a candidate offset at level h bounds the score of every finer offset
 //! it covers. The search scores coarse candidates for every rotation, then descends
 //! best-first, pruning any branch whose bound cannot beat the best leaf found so far.
 
-use super::submap::ProbabilityGrid;
 use crate::geometry::Pose2;
+use crate::grid::ProbabilityGrid;
 use std::collections::VecDeque;
 
 /// One level of max grid, probabilities scaled to 0..=255.
@@ -285,7 +285,7 @@ fn descend(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::graph::config::SubmapConfig;
+    use crate::grid::CellModel;
 
     fn room() -> Vec<(f64, f64)> {
         let mut pts = Vec::new();
@@ -302,11 +302,10 @@ mod tests {
     }
 
     fn grid_of(pts: &[(f64, f64)]) -> ProbabilityGrid {
-        let cfg = SubmapConfig::default();
-        let mut g = ProbabilityGrid::new(0.05, cfg.min_probability, cfg.max_probability);
+        let mut g = ProbabilityGrid::new(0.05, CellModel::default());
         let hit = vec![true; pts.len()];
         for _ in 0..20 {
-            g.insert((0.0, 0.0), pts, &hit, &cfg);
+            g.insert((0.0, 0.0), pts, &hit);
         }
         g
     }
