@@ -392,10 +392,14 @@ fn a_loop_whose_drift_no_climb_reaches_is_closed_by_the_loop_search() {
     let (odom, scans, far, back) = blind_return(&d, 1.15);
     // Positions in the frame of the start (where the filter starts).
     let start = d.truth[0].inverse();
+    // Lap 2 from the 80th scan after the return: the first update that sees the start
+    // finds the loop (and, when asked to, the next confirms it: about 60 scans after the
+    // return here).
+    let lap2_start = back + 80;
     let lap2 = |t: &[StampedPose]| -> f64 {
-        let e: Vec<f64> = t[back + 30..]
+        let e: Vec<f64> = t[lap2_start..]
             .iter()
-            .zip(&d.truth[back + 30..])
+            .zip(&d.truth[lap2_start..])
             .map(|(a, b)| {
                 let b = start.compose(b);
                 (a.pose.x - b.x).hypot(a.pose.y - b.y).powi(2)
@@ -403,7 +407,7 @@ fn a_loop_whose_drift_no_climb_reaches_is_closed_by_the_loop_search() {
             .collect();
         (e.iter().sum::<f64>() / e.len() as f64).sqrt()
     };
-    let run = |enabled: bool| {
+    let run = |enabled: bool, confirmations: usize| {
         let mut cfg = SlamConfig::preset("egm").expect("preset");
         cfg.particles = 10;
         // The particles trust the odometry and so share its drift, as after resamplings
@@ -415,30 +419,52 @@ fn a_loop_whose_drift_no_climb_reaches_is_closed_by_the_loop_search() {
             stt: 0.02,
         };
         cfg.loop_search.enabled = enabled;
+        cfg.loop_search.confirmations = confirmations;
         let slam = run_rbpf(cfg, &odom, &scans);
-        let closed: Vec<_> = slam.stats().iter().filter_map(|s| s.loop_closure).collect();
-        (lap2(&slam.trajectory()), closed)
+        let found: Vec<_> = slam.stats().iter().filter_map(|s| s.loop_closure).collect();
+        let moved_at = slam.stats().iter().find_map(|s| {
+            s.loop_closure
+                .is_some_and(|c| c.moved)
+                .then_some(s.scan_index)
+        });
+        (lap2(&slam.trajectory()), found, moved_at)
     };
     let drift = (odom[back].x - d.truth[back].x).hypot(odom[back].y - d.truth[back].y);
     assert!(
         drift > 0.4,
         "the blind stretch ({far}..{back}) drifts {drift:.2} m"
     );
-    let (without, none) = run(false);
-    let (with, closed) = run(true);
-    eprintln!("drift {drift:.3} without {without:.3} with {with:.3} {closed:?}");
+    let (without, none, _) = run(false, 1);
+    let (with, found, moved_at) = run(true, 1);
     assert!(none.is_empty());
+    let closed: Vec<_> = found.iter().filter(|c| c.moved).collect();
     assert!(
         without > 0.5,
         "without the search the loop stays open: {without:.3} m"
     );
     assert!(
         closed.len() == 1 && closed[0].shift_xy > 0.5,
-        "one closure, as far as the drift: {closed:?}"
+        "one closure, as far as the drift: {found:?}"
+    );
+    assert!(
+        moved_at.is_some_and(|i| i < lap2_start),
+        "moved at scan {moved_at:?}, lap 2 from {lap2_start}"
     );
     assert!(
         with < 0.1 && with < without / 5.0,
         "lap 2 with the search {with:.3} m, without {without:.3} m"
+    );
+    // Asked for two agreeing findings, the first waits for the next update's; that one
+    // moves the filter, and the loop closes as well.
+    let (with2, found2, moved_at2) = run(true, 2);
+    let at = found2.iter().position(|c| c.moved).expect("moved");
+    assert!(
+        at > 0 && found2[at].confirmations == 2 && found2[at - 1].confirmations == 1,
+        "the closure was confirmed by the finding before: {found2:?}"
+    );
+    assert!(
+        moved_at2.is_some_and(|i| i < lap2_start) && with2 < 0.1,
+        "confirmed at scan {moved_at2:?}, lap 2 {with2:.3} m"
     );
 }
 

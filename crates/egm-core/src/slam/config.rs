@@ -83,6 +83,10 @@ pub struct LoopSearchConfig {
     /// (the nearest), make the grid the scan is searched on.
     pub radius: f64,
     pub max_keyframes: usize,
+    /// ... and saw at least this fraction of what the particle's scan sees (its points
+    /// within the search window of what the keyframe's rays reached): a keyframe beyond a
+    /// wall saw another room, where the scan may fit a look-alike.
+    pub min_overlap: f64,
     /// Half-widths of the search window (m, rad): the drift a loop may bring back.
     pub linear_window: f64,
     pub angular_window: f64,
@@ -97,6 +101,20 @@ pub struct LoopSearchConfig {
     /// particle against 0.55–0.59 at the place found (0.16–0.33 of it); a corridor shifted
     /// along itself fits 0.40–0.47 against 0.55–0.61 (0.7–0.8).
     pub max_near_ratio: f64,
+    /// A direction is flat where the scan, moved 0.3 m along it from the place found,
+    /// still fits this fraction as well: the shift's part along it is not taken (a
+    /// corridor), and a place flat in two directions is no finding.
+    pub flat_ratio: f64,
+    /// A loop moves the filter only once this many consecutive updates have found it at
+    /// places that agree with the odometry between them (within `agree_xy` m and
+    /// `agree_theta` rad): the real place is found again from the next viewpoint, where
+    /// odometry says the robot went, while a scan that fits a look-alike place (an office
+    /// across the wall) rarely does so twice. 1 (the default) moves on the first finding;
+    /// 2 rejected Intel's two false closures but also half of ACES's good ones
+    /// (docs/slam-benchmarks.md).
+    pub confirmations: usize,
+    pub agree_xy: f64,
+    pub agree_theta: f64,
 }
 
 impl Default for LoopSearchConfig {
@@ -106,11 +124,16 @@ impl Default for LoopSearchConfig {
             min_travel: 20.0,
             radius: 4.0,
             max_keyframes: 10,
+            min_overlap: 0.5,
             linear_window: 2.0,
             angular_window: 0.2,
             max_range: 15.0,
             min_score: 0.55,
             max_near_ratio: 0.5,
+            flat_ratio: 0.9,
+            confirmations: 1,
+            agree_xy: 0.2,
+            agree_theta: 0.05,
         }
     }
 }
@@ -318,6 +341,11 @@ impl SlamConfig {
         check::positive("loop_search.max_range", ls.max_range)?;
         check::open_unit("loop_search.min_score", ls.min_score)?;
         check::open_unit("loop_search.max_near_ratio", ls.max_near_ratio)?;
+        check::open_unit("loop_search.flat_ratio", ls.flat_ratio)?;
+        check::unit("loop_search.min_overlap", ls.min_overlap)?;
+        check::count("loop_search.confirmations", ls.confirmations, 1_000)?;
+        check::positive("loop_search.agree_xy", ls.agree_xy)?;
+        check::half_angle("loop_search.agree_theta", ls.agree_theta)?;
         if self.resolution < MIN_RESOLUTION {
             return Err(EgmError::invalid(
                 "resolution",
@@ -497,6 +525,14 @@ mod tests {
             (
                 r#"{"loop_search": {"angular_window": 4}}"#,
                 "loop_search.angular_window",
+            ),
+            (
+                r#"{"loop_search": {"confirmations": 0}}"#,
+                "loop_search.confirmations",
+            ),
+            (
+                r#"{"loop_search": {"agree_xy": -0.1}}"#,
+                "loop_search.agree_xy",
             ),
         ] {
             let e = SlamConfig::from_json(bad).expect_err(bad);

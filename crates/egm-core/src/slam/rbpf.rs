@@ -1,7 +1,7 @@
 //! The particle filter (the paper's Algorithm 1 over GMapping's structure).
 
 use super::config::{ResamplingPolicy, SlamConfig};
-use super::loop_search::{search_loop, KeyframeScan};
+use super::loop_search::{search_loop, KeyframeScan, Pending};
 use super::plausibility::{Admission, InputReport, OdometryGate};
 use super::resampling::{effective_sample_size, normalize_log_weights, resample};
 use super::trajectory::TrajectoryNode;
@@ -58,7 +58,8 @@ pub struct UpdateStats {
     /// best stayed below the bound), so the climbs' matches were kept.
     pub rescue_declined: bool,
     /// The best particle was back where its path passed long ago and its scan fitted the
-    /// old keyframes elsewhere ([`crate::slam::LoopSearchConfig`]): the filter moved there.
+    /// old keyframes elsewhere ([`crate::slam::LoopSearchConfig`]); the filter moved there
+    /// when `moved` (the finding confirmed by the updates before).
     pub loop_closure: Option<LoopClosure>,
     pub seconds: f64,
 }
@@ -73,6 +74,12 @@ pub struct LoopClosure {
     /// and the best of it near the best particle's pose before.
     pub score: f64,
     pub score_near: f64,
+    /// The part of the shift (m) left out along a direction the fit runs on in.
+    pub left_along: f64,
+    /// How many consecutive updates have found this loop (with agreeing corrections),
+    /// this one included, and whether that was enough to move the filter.
+    pub confirmations: usize,
+    pub moved: bool,
 }
 
 /// What [`Slam::rescue`] did in one update.
@@ -137,6 +144,8 @@ pub struct Slam {
     keyframe_scans: Vec<usize>,
     /// Each update's scan, for the loop-closure proposals (empty when they are off).
     keyframes: Vec<Arc<KeyframeScan>>,
+    /// The loop the last updates found but have not yet confirmed.
+    pending_loop: Option<Pending>,
     stats: Vec<UpdateStats>,
     /// The best match score of the last `rescue.history` updates (the rescue's baseline).
     recent_best: std::collections::VecDeque<f64>,
@@ -189,6 +198,7 @@ impl Slam {
             scans: Vec::new(),
             keyframe_scans: Vec::new(),
             keyframes: Vec::new(),
+            pending_loop: None,
             stats: Vec::new(),
             recent_best: Default::default(),
         })
@@ -224,6 +234,7 @@ impl Slam {
                 for s in &mut self.scans {
                     s.odom = shift.compose(&s.odom);
                 }
+                self.pending_loop = None;
                 false
             }
             Admission::Skipped { kept } => {
@@ -244,7 +255,7 @@ impl Slam {
                 && scan.stamp - self.last_update_stamp >= self.cfg.temporal_update);
         let mut refined = None;
         if due {
-            self.update(scan, mount, first);
+            self.update(odom, scan, mount, first);
             self.since_update = (0.0, 0.0, 0.0);
             self.last_update_stamp = scan.stamp;
             self.keyframe_scans.push(self.scans.len());
@@ -282,7 +293,7 @@ impl Slam {
         (m.score >= cfg.minimum_score && m.score > 0.0).then(|| m.pose.relative_to(&kf_pose))
     }
 
-    fn update(&mut self, scan: &LaserScan, mount: &Pose2, first: bool) {
+    fn update(&mut self, odom: Pose2, scan: &LaserScan, mount: &Pose2, first: bool) {
         let t0 = std::time::Instant::now();
         let cfg = &self.cfg;
         let prepared = PreparedScan::new(
@@ -340,7 +351,7 @@ impl Slam {
         let loop_closure = if first {
             None
         } else {
-            self.close_loop(&prepared)
+            self.close_loop(odom, &prepared)
         };
         let cfg = &self.cfg;
         let n = self.particles.len();
@@ -421,11 +432,12 @@ impl Slam {
         });
     }
 
-    /// The loop search ([`super::loop_search`]) for the particle of the highest weight:
-    /// when it finds a loop, every particle is moved by the correction that takes the best
-    /// one to the place found, climbs again from there on its own map, and its weight
-    /// takes the scan's likelihood at its new pose instead of its old one.
-    fn close_loop(&mut self, prepared: &PreparedScan) -> Option<LoopClosure> {
+    /// The loop search ([`super::loop_search`]) for the particle of the highest weight.
+    /// A finding is confirmed when `confirmations` consecutive updates find places that
+    /// agree with the odometry between them ([`Pending`]); then every particle is moved by
+    /// the correction that takes the best one to the place found, climbs again from there on its own map, and its weight takes
+    /// the scan's likelihood at its new pose instead of its old one.
+    fn close_loop(&mut self, odom: Pose2, prepared: &PreparedScan) -> Option<LoopClosure> {
         let cfg = &self.cfg;
         if !cfg.loop_search.enabled {
             return None;
@@ -434,31 +446,46 @@ impl Slam {
             .particles
             .iter()
             .max_by(|a, b| a.log_weight.total_cmp(&b.log_weight))?;
+        let best_pose = best.pose;
         let found = search_loop(
             &cfg.loop_search,
             cfg.resolution,
             &best.node.path(),
             &self.keyframes,
-            best.pose,
+            best_pose,
             prepared,
-        )?;
-        let shift = found.pose.relative_to(&best.pose);
+        );
+        let Some(found) = found else {
+            self.pending_loop = None;
+            return None;
+        };
         // In the map frame: correction ∘ best = found.
-        let correction = found.pose.compose(&best.pose.inverse());
-        let matcher = cfg.matcher.matcher();
-        let sc = score_config(cfg);
-        self.particles.par_iter_mut().for_each(|p| {
-            let m = matcher.refine(&p.map, prepared, correction.compose(&p.pose));
-            let ll =
-                |at: &Pose2| crate::matching::evaluate(&p.map, prepared, at, &sc).log_likelihood;
-            p.log_weight += ll(&m.pose) - ll(&p.pose);
-            p.pose = m.pose;
-        });
+        let correction = found.pose.compose(&best_pose.inverse());
+        let ls = &cfg.loop_search;
+        let pending = Pending::next(self.pending_loop, found.pose, odom, ls);
+        let moved = pending.count >= ls.confirmations;
+        self.pending_loop = (!moved).then_some(pending);
+        if moved {
+            let matcher = cfg.matcher.matcher();
+            let sc = score_config(cfg);
+            self.particles.par_iter_mut().for_each(|p| {
+                let m = matcher.refine(&p.map, prepared, correction.compose(&p.pose));
+                let ll = |at: &Pose2| {
+                    crate::matching::evaluate(&p.map, prepared, at, &sc).log_likelihood
+                };
+                p.log_weight += ll(&m.pose) - ll(&p.pose);
+                p.pose = m.pose;
+            });
+        }
+        let shift = found.pose.relative_to(&best_pose);
         Some(LoopClosure {
             shift_xy: shift.translation_norm(),
             shift_theta: shift.theta,
             score: found.score,
             score_near: found.here,
+            left_along: found.along,
+            confirmations: pending.count,
+            moved,
         })
     }
 
