@@ -242,6 +242,9 @@ def test_cli_slam_writes_outputs(tmp_path):
     run = json.loads((out / "run.json").read_text())
     assert run["scans"] == 60 and run["config"]["particles"] == 5
     assert len(run["per_update"]) == run["updates"] >= 2
+    # A short walk comes back nowhere: no loop is found, none closed.
+    assert run["loop_closures"] == 0
+    assert all(u["loop_closure"] is None for u in run["per_update"])
     assert main(["slam", str(tmp_path / "missing.clf"), "--out", str(out)]) == 2
 
 

@@ -191,11 +191,13 @@ def _map_into(args, slam: Slam, tmp: Path, final: Path) -> int:
     else:
         run["updates"] = summary["updates"]
         run["resamples"] = summary["resamples"]
+        run["loop_closures"] = summary["loop_closures"]
         run["timing"]["map_tiles"] = tiles
         run["timing"]["map_tile_mib"] = tile_bytes / 2**20
         run["per_update"] = stats
         print(
-            f"{len(log)} scans, {run['updates']} updates, {run['resamples']} resamplings "
+            f"{len(log)} scans, {run['updates']} updates, {run['resamples']} resamplings, "
+            f"{run['loop_closures']} loops closed by the loop search "
             f"in {wall:.1f} s " + rt + f"-> {final}/"
         )
     _warn_inputs(stamps, inputs)

@@ -604,6 +604,10 @@ impl PySlam {
                     "backend": "rbpf",
                     "updates": st.len(),
                     "resamples": st.iter().filter(|u| u.resampled).count(),
+                    "loop_closures": st
+                        .iter()
+                        .filter(|u| u.loop_closure.is_some_and(|c| c.moved))
+                        .count(),
                 }))
             }
             Backend::Graph(g) => {
