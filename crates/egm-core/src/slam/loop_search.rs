@@ -174,7 +174,6 @@ pub fn search_loop(
     // The coarsest level covers the window.
     let depth = ((2.0 * cfg.linear_window / resolution).log2().ceil() as usize).clamp(1, 12);
     let stack = MaxGridStack::new(&grid, depth);
-    let found = search(&stack, &points, pose, window, cfg.min_score)?;
     // The best near the particle's pose, at the search's own resolution (a cell-aligned
     // score is a step function: the pose itself, half a cell off a wall, scores low).
     let near_window = SearchWindow {
@@ -182,9 +181,10 @@ pub fn search_loop(
         angular: NEAR_CELLS * angular_step(&points, resolution),
     };
     let here = search(&stack, &points, pose, near_window, 0.0).map_or(0.0, |r| r.score);
-    if here > cfg.max_near_ratio * found.score {
-        return None;
-    }
+    // A place must fit at least 1 / max_near_ratio times as well as here: asked for that,
+    // branch and bound prunes most of the window where the particle is already right.
+    let bound = cfg.min_score.max(here / cfg.max_near_ratio);
+    let found = search(&stack, &points, pose, window, bound)?;
     // Where the fit runs on along one direction (a corridor; a wall alone) the place
     // along it is a guess: only the part of the shift across it is taken. Where it runs
     // on in two, nothing tells the place.
