@@ -152,6 +152,18 @@ struct Candidate {
     score: u32,
 }
 
+/// The rotation step of [`search`]: the angle that moves the farthest of `points` (in the
+/// scan's frame) by about one cell.
+pub fn angular_step(points: &[(f64, f64)], resolution: f64) -> f64 {
+    let max_r = points
+        .iter()
+        .map(|p| p.0.hypot(p.1))
+        .fold(resolution, f64::max);
+    (1.0 - resolution * resolution / (2.0 * max_r * max_r))
+        .clamp(-1.0, 1.0)
+        .acos()
+}
+
 /// Finds the pose within `window` around `guess` (the scan's pose in the submap frame)
 /// that maximises the mean probability at `points` (base_link), if it reaches
 /// `min_score`. The answer is the same as an exhaustive search at the finest level.
@@ -166,15 +178,7 @@ pub fn search(
         return None;
     }
     let res = stack.resolution;
-    let max_r = points
-        .iter()
-        .map(|p| p.0.hypot(p.1))
-        .fold(0.0f64, f64::max)
-        .max(res);
-    // The rotation step moves the farthest point by about one cell.
-    let step = (1.0 - res * res / (2.0 * max_r * max_r))
-        .clamp(-1.0, 1.0)
-        .acos();
+    let step = angular_step(points, res);
     let n_ang = (window.angular / step).ceil() as i64;
     let lin = (window.linear / res).ceil() as i32;
     // Each rotation's points as cells (offset 0 = the guess's translation).

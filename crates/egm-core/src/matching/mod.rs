@@ -7,7 +7,7 @@ mod icp;
 mod prepared;
 mod score;
 
-pub use branch_bound::{search, MaxGridStack, SearchResult, SearchWindow};
+pub use branch_bound::{angular_step, search, MaxGridStack, SearchResult, SearchWindow};
 pub use hill_climb::HillClimbMatcher;
 pub use icp::IcpMatcher;
 pub use prepared::{voxel_filter, PreparedScan};

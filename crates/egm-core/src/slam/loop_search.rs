@@ -16,7 +16,9 @@
 use super::config::LoopSearchConfig;
 use crate::geometry::Pose2;
 use crate::grid::{CellModel, ProbabilityGrid};
-use crate::matching::{search, voxel_filter, MaxGridStack, PreparedScan, SearchWindow};
+use crate::matching::{
+    angular_step, search, voxel_filter, MaxGridStack, PreparedScan, SearchWindow,
+};
 use std::sync::Arc;
 
 /// "Near the particle": within this many cells and rotation steps of its pose.
@@ -267,17 +269,6 @@ impl Pending {
 
 fn dist(a: &Pose2, b: &Pose2) -> f64 {
     (a.x - b.x).hypot(a.y - b.y)
-}
-
-/// The rotation step of [`search`]: the angle that moves the farthest point by a cell.
-fn angular_step(points: &[(f64, f64)], resolution: f64) -> f64 {
-    let r = points
-        .iter()
-        .map(|p| p.0.hypot(p.1))
-        .fold(resolution, f64::max);
-    (1.0 - resolution * resolution / (2.0 * r * r))
-        .clamp(-1.0, 1.0)
-        .acos()
 }
 
 #[cfg(test)]
