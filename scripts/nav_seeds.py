@@ -6,7 +6,8 @@ collisions, reached), then prints the per-seed ratio to the shortest path and it
         --out /tmp/nav_as.csv
 
 `--set dwa.robot_radius=0.3` (repeatable) changes one field of the navigator's config
-(`Mission.navigator_config`), for measuring a margin before changing its default."""
+(`Mission.navigator_config`), for measuring a margin before changing its default;
+`--slam linear_update=0.5` one field of the mapping phase's SLAM config."""
 
 from __future__ import annotations
 
@@ -65,6 +66,9 @@ def main(argv=None) -> int:
     p.add_argument("--mapper", default="egm")
     p.add_argument("--seeds", default="0-4", help="e.g. 0-29 or 1,4,7")
     p.add_argument("--set", action="append", default=[], help="navigator field=JSON value")
+    p.add_argument(
+        "--slam", action="append", default=[], help="SLAM config field=JSON value (mapping)"
+    )
     p.add_argument("--out", required=True, help="CSV, one row per navigation leg")
     p.add_argument("--traj", default=None, help="also save each seed's true path (npz) here")
     p.add_argument(
@@ -78,6 +82,10 @@ def main(argv=None) -> int:
     for item in a.set:
         k, v = item.split("=", 1)
         overrides.append((k, json.loads(v)))
+    slam_config: dict = {}
+    for item in a.slam:
+        k, v = item.split("=", 1)
+        _set(slam_config, k, json.loads(v))
     fields = [
         "seed",
         "leg",
@@ -102,17 +110,25 @@ def main(argv=None) -> int:
         w.writeheader()
         for seed in _seeds(a.seeds):
             t = time.process_time()
-            cfg = MissionConfig(scenario=a.scenario, setup=a.setup, mapper=a.mapper, seed=seed)
+            cfg = MissionConfig(
+                scenario=a.scenario,
+                setup=a.setup,
+                mapper=a.mapper,
+                seed=seed,
+                slam_config=slam_config or None,
+            )
             if a.maps:
                 mdir = Path(a.maps) / f"seed{seed}"
                 m = _Tuned(cfg, overrides, out=mdir)
+                mapping = None
                 if (mdir / "map.yaml").exists():
                     m.map_yaml = mdir / "map.yaml"
                 else:
-                    m.run_mapping()
+                    mapping = m.run_mapping()
                 nav = m.run_navigation()
             else:
-                _, nav = _Tuned(cfg, overrides).run()
+                mapping, nav = _Tuned(cfg, overrides).run()
+            slam_err = mapping.totals()["loc_error_mean"] if mapping else math.nan
             if a.traj:
                 Path(a.traj).mkdir(parents=True, exist_ok=True)
                 ends = np.cumsum([s.time for s in nav.segments])
@@ -149,6 +165,7 @@ def main(argv=None) -> int:
                 f"seed {seed}: {tot['distance']:.2f} / {tot['shortest']:.2f} m = {ratio:+.3f}"
                 f" ({(ratio - 1) * 100:+.1f}%), goals {tot['reached']}/{tot['goals']},"
                 f" collisions {tot['collisions']}, loc {tot['loc_error_mean']:.3f} m"
+                f" (mapping {slam_err:.3f} m)"
                 f" [{time.process_time() - t:.0f} s CPU]",
                 flush=True,
             )
