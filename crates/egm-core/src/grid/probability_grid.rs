@@ -84,6 +84,11 @@ impl ProbabilityGrid {
         self.resolution
     }
 
+    /// How scans change its cells (no cell exceeds `model().max_probability`).
+    pub fn model(&self) -> &CellModel {
+        &self.model
+    }
+
     /// Cell coordinates of a point of the submap frame.
     #[inline]
     pub fn cell_of(&self, x: f64, y: f64) -> (i32, i32) {

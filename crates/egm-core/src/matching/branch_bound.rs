@@ -7,7 +7,6 @@
 
 use crate::geometry::Pose2;
 use crate::grid::ProbabilityGrid;
-use std::collections::VecDeque;
 
 /// One level of max grid, probabilities scaled to 0..=255.
 struct MaxGrid {
@@ -30,25 +29,32 @@ impl MaxGrid {
     }
 }
 
-/// Sliding maximum of `src` over windows `[i, i + w)`, for i in `-(w−1) .. n`: output
-/// index k holds the window starting at `k − (w − 1)`. Cells outside `src` count as 0.
-fn sliding_max(src: &[u8], w: usize, out: &mut Vec<u8>) {
-    out.clear();
-    let n = src.len();
-    let mut dq: VecDeque<usize> = VecDeque::with_capacity(w);
-    // Window ending at e (inclusive) covers [e − w + 1, e]; e runs 0 .. n + w − 1.
-    for e in 0..n + w - 1 {
-        if e < n {
-            while dq.back().is_some_and(|&b| src[b] <= src[e]) {
-                dq.pop_back();
-            }
-            dq.push_back(e);
+/// The next level of a max grid: `src` (`w` × `h`) holds at index i the largest value of
+/// the `half` cells ending there; the result (`w + half` × `h + half`) holds the largest of
+/// the `2·half` cells ending at each index, in both directions. A window of 2·half is two
+/// windows of half side by side, so each cell takes the larger of two values per axis.
+fn double_window(src: &[u8], w: usize, h: usize, half: usize) -> Vec<u8> {
+    let nw = w + half;
+    // Rows: out[i] = max(src[i], src[i − half]), cells outside the row counting as 0.
+    let mut rows = vec![0u8; nw * h];
+    for (out, row) in rows.chunks_exact_mut(nw).zip(src.chunks_exact(w)) {
+        out[..w].copy_from_slice(row);
+        for (o, &v) in out[half..].iter_mut().zip(row) {
+            *o = (*o).max(v);
         }
-        while dq.front().is_some_and(|&f| f + w <= e) {
-            dq.pop_front();
-        }
-        out.push(dq.front().map_or(0, |&f| src[f]));
     }
+    // Columns: row j takes the larger of rows j and j − half.
+    let mut data = vec![0u8; nw * (h + half)];
+    data[..nw * h].copy_from_slice(&rows);
+    for (out, row) in data[nw * half..]
+        .chunks_exact_mut(nw)
+        .zip(rows.chunks_exact(nw))
+    {
+        for (o, &v) in out.iter_mut().zip(row) {
+            *o = (*o).max(v);
+        }
+    }
+    data
 }
 
 /// The precomputed max grids of one submap.
@@ -68,45 +74,25 @@ impl MaxGridStack {
             })
             .collect();
         let mut levels = Vec::with_capacity(depth);
-        let (mut row_out, mut col_in, mut col_out) = (Vec::new(), Vec::new(), Vec::new());
-        for level in 0..depth {
-            let win = 1usize << level;
-            if win == 1 {
-                levels.push(MaxGrid {
-                    x0,
-                    y0,
-                    width: w,
-                    height: h,
-                    data: base.clone(),
-                });
-                continue;
-            }
-            let (nw, nh) = (w as usize + win - 1, h as usize + win - 1);
-            // Rows first: each row of width w becomes nw.
-            let mut rows = vec![0u8; nw * h as usize];
-            for j in 0..h as usize {
-                sliding_max(
-                    &base[j * w as usize..(j + 1) * w as usize],
-                    win,
-                    &mut row_out,
-                );
-                rows[j * nw..(j + 1) * nw].copy_from_slice(&row_out);
-            }
-            // Then columns: h becomes nh.
-            let mut data = vec![0u8; nw * nh];
-            for i in 0..nw {
-                col_in.clear();
-                col_in.extend((0..h as usize).map(|j| rows[j * nw + i]));
-                sliding_max(&col_in, win, &mut col_out);
-                for (j, &v) in col_out.iter().enumerate() {
-                    data[j * nw + i] = v;
-                }
-            }
+        levels.push(MaxGrid {
+            x0,
+            y0,
+            width: w,
+            height: h,
+            data: base,
+        });
+        // Level k from level k − 1 by doubling its window; index (0, 0) is the window
+        // that ends at the grid's first cell, so the origin moves out by the window less one.
+        for level in 1..depth {
+            let half = 1usize << (level - 1);
+            let prev = &levels[level - 1];
+            let data = double_window(&prev.data, prev.width as usize, prev.height as usize, half);
+            let win = (2 * half) as i32;
             levels.push(MaxGrid {
-                x0: x0 - (win as i32 - 1),
-                y0: y0 - (win as i32 - 1),
-                width: nw as i32,
-                height: nh as i32,
+                x0: x0 - (win - 1),
+                y0: y0 - (win - 1),
+                width: prev.width + half as i32,
+                height: prev.height + half as i32,
                 data,
             });
         }
@@ -355,9 +341,37 @@ mod tests {
     }
 
     #[test]
-    fn sliding_max_covers_windows_starting_before_the_row() {
-        let mut out = Vec::new();
-        sliding_max(&[1, 5, 2, 0, 3], 2, &mut out);
-        assert_eq!(out, vec![1, 5, 5, 2, 3, 3]);
+    fn each_level_holds_the_largest_value_of_its_window() {
+        // A grid of scattered values; every level against the brute-force window maximum.
+        let pts: Vec<(f64, f64)> = (0..40)
+            .map(|k| {
+                let t = k as f64 * 0.7;
+                (1.3 * t.sin() + 0.01 * k as f64, 0.9 * (1.7 * t).cos())
+            })
+            .collect();
+        let g = grid_of(&pts);
+        let stack = MaxGridStack::new(&g, 5);
+        let (x0, y0, w, h) = g.extent();
+        let cell = |x: i32, y: i32| -> u32 {
+            let inside = x >= x0 && y >= y0 && x < x0 + w && y < y0 + h;
+            if inside {
+                (g.raw(x, y) * 255.0).round() as u32
+            } else {
+                0
+            }
+        };
+        for (level, grid) in stack.levels.iter().enumerate() {
+            let win = 1i32 << level;
+            for cy in y0 - win - 1..y0 + h + 1 {
+                for cx in x0 - win - 1..x0 + w + 1 {
+                    let want = (cx..cx + win)
+                        .flat_map(|x| (cy..cy + win).map(move |y| (x, y)))
+                        .map(|(x, y)| cell(x, y))
+                        .max()
+                        .expect("a window holds at least one cell");
+                    assert_eq!(grid.get(cx, cy), want, "level {level} at ({cx}, {cy})");
+                }
+            }
+        }
     }
 }

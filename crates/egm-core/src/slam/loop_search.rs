@@ -173,19 +173,29 @@ pub fn search_loop(
         linear: cfg.linear_window,
         angular: cfg.angular_window,
     };
-    // The coarsest level covers the window.
-    let depth = ((2.0 * cfg.linear_window / resolution).log2().ceil() as usize).clamp(1, 12);
-    let stack = MaxGridStack::new(&grid, depth);
     // The best near the particle's pose, at the search's own resolution (a cell-aligned
     // score is a step function: the pose itself, half a cell off a wall, scores low).
     let near_window = SearchWindow {
         linear: NEAR_CELLS * resolution,
         angular: NEAR_CELLS * angular_step(&points, resolution),
     };
-    let here = search(&stack, &points, pose, near_window, 0.0).map_or(0.0, |r| r.score);
+    let here = search(
+        &MaxGridStack::new(&grid, stack_depth(near_window.linear, resolution)),
+        &points,
+        pose,
+        near_window,
+        0.0,
+    )
+    .map_or(0.0, |r| r.score);
     // A place must fit at least 1 / max_near_ratio times as well as here: asked for that,
     // branch and bound prunes most of the window where the particle is already right.
     let bound = cfg.min_score.max(here / cfg.max_near_ratio);
+    // No cell holds more than the model's maximum: where the particle already fits that
+    // well, no place can, and the deep stack (most of the search's time) is not built.
+    if bound > f64::from(grid.model().max_probability) {
+        return None;
+    }
+    let stack = MaxGridStack::new(&grid, stack_depth(window.linear, resolution));
     let found = search(&stack, &points, pose, window, bound)?;
     // Where the fit runs on along one direction (a corridor; a wall alone) the place
     // along it is a guess: only the part of the shift across it is taken. Where it runs
@@ -267,6 +277,11 @@ impl Pending {
     }
 }
 
+/// Levels of a [`MaxGridStack`] whose coarsest covers a window of ± `linear` m.
+fn stack_depth(linear: f64, resolution: f64) -> usize {
+    ((2.0 * linear / resolution).log2().ceil() as usize).clamp(1, 12)
+}
+
 fn dist(a: &Pose2, b: &Pose2) -> f64 {
     (a.x - b.x).hypot(a.y - b.y)
 }
@@ -328,6 +343,18 @@ mod tests {
             e.translation_norm() < 0.08 && e.theta.abs() < 0.02 && f.along == 0.0,
             "{f:?}"
         );
+    }
+
+    #[test]
+    fn a_particle_already_in_place_finds_no_loop() {
+        // The same room, believed exactly: the fit here is above what any other place
+        // could reach by `max_near_ratio`, so the search ends before the wide window.
+        let old: Vec<Pose2> = [(4.0, 0.5), (5.0, 0.5), (6.0, 0.6), (6.5, 1.5)]
+            .iter()
+            .map(|&(x, y)| Pose2::new(x, y, 0.1))
+            .collect();
+        let truth = Pose2::new(5.2, 1.0, 0.05);
+        assert!(find(&world(), &old, truth, truth).is_none());
     }
 
     #[test]
