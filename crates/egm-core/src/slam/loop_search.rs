@@ -329,13 +329,18 @@ mod tests {
         )
     }
 
-    #[test]
-    fn in_a_room_the_loop_search_finds_the_place_in_full() {
-        let old: Vec<Pose2> = [(4.0, 0.5), (5.0, 0.5), (6.0, 0.6), (6.5, 1.5)]
+    /// Old keyframes in the synthetic room, and where the robot is back.
+    fn room_visit() -> (Vec<Pose2>, Pose2) {
+        let old = [(4.0, 0.5), (5.0, 0.5), (6.0, 0.6), (6.5, 1.5)]
             .iter()
             .map(|&(x, y)| Pose2::new(x, y, 0.1))
             .collect();
-        let truth = Pose2::new(5.2, 1.0, 0.05);
+        (old, Pose2::new(5.2, 1.0, 0.05))
+    }
+
+    #[test]
+    fn in_a_room_the_loop_search_finds_the_place_in_full() {
+        let (old, truth) = room_visit();
         let belief = truth.compose(&Pose2::new(0.6, -0.4, 0.06));
         let f = find(&world(), &old, truth, belief).expect("found");
         let e = f.pose.relative_to(&truth);
@@ -349,11 +354,7 @@ mod tests {
     fn a_particle_already_in_place_finds_no_loop() {
         // The same room, believed exactly: the fit here is above what any other place
         // could reach by `max_near_ratio`, so the search ends before the wide window.
-        let old: Vec<Pose2> = [(4.0, 0.5), (5.0, 0.5), (6.0, 0.6), (6.5, 1.5)]
-            .iter()
-            .map(|&(x, y)| Pose2::new(x, y, 0.1))
-            .collect();
-        let truth = Pose2::new(5.2, 1.0, 0.05);
+        let (old, truth) = room_visit();
         assert!(find(&world(), &old, truth, truth).is_none());
     }
 
