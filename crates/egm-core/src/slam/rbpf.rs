@@ -435,8 +435,9 @@ impl Slam {
     /// The loop search ([`super::loop_search`]) for the particle of the highest weight.
     /// A finding is confirmed when `confirmations` consecutive updates find places that
     /// agree with the odometry between them ([`Pending`]); then every particle is moved by
-    /// the correction that takes the best one to the place found, climbs again from there on its own map, and its weight takes
-    /// the scan's likelihood at its new pose instead of its old one.
+    /// the correction that takes the best one to the place found, climbs again from there
+    /// on its own map, and its weight takes the scan's likelihood at its new pose instead
+    /// of its old one.
     fn close_loop(&mut self, odom: Pose2, prepared: &PreparedScan) -> Option<LoopClosure> {
         let cfg = &self.cfg;
         if !cfg.loop_search.enabled {
@@ -447,15 +448,14 @@ impl Slam {
             .iter()
             .max_by(|a, b| a.log_weight.total_cmp(&b.log_weight))?;
         let best_pose = best.pose;
-        let found = search_loop(
+        let Some(found) = search_loop(
             &cfg.loop_search,
             cfg.resolution,
             &best.node.path(),
             &self.keyframes,
             best_pose,
             prepared,
-        );
-        let Some(found) = found else {
+        ) else {
             self.pending_loop = None;
             return None;
         };
