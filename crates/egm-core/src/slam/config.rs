@@ -90,6 +90,13 @@ pub struct LoopSearchConfig {
     /// Half-widths of the search window (m, rad): the drift a loop may bring back.
     pub linear_window: f64,
     pub angular_window: f64,
+    /// The drift grows with the path: against keyframes the particle passed `d` m of
+    /// travel ago, the window's half-width (and `radius`) grow by `window_growth` · `d`
+    /// (m per m), the half-width up to `max_linear_window` (never below `linear_window`:
+    /// the growth stops there). A 950 m corridor ring brought
+    /// the filter back 3.6 m off, beyond a fixed 2 m window (docs/slam-benchmarks.md).
+    pub window_growth: f64,
+    pub max_linear_window: f64,
     /// Beams are cut at this range (m), in the old keyframes' grid and in the scan searched:
     /// the rotation step moves the farthest point by one cell, and the grid's size is the
     /// search's cost.
@@ -127,6 +134,8 @@ impl Default for LoopSearchConfig {
             min_overlap: 0.5,
             linear_window: 2.0,
             angular_window: 0.2,
+            window_growth: 0.005,
+            max_linear_window: 8.0,
             max_range: 15.0,
             min_score: 0.55,
             max_near_ratio: 0.5,
@@ -337,6 +346,15 @@ impl SlamConfig {
                 format!("must be <= {MAX_LOOP_WINDOW} m"),
             ));
         }
+        check::non_negative("loop_search.window_growth", ls.window_growth)?;
+        check::positive("loop_search.max_linear_window", ls.max_linear_window)?;
+        if ls.max_linear_window > MAX_LOOP_WINDOW {
+            return Err(EgmError::invalid(
+                "loop_search.max_linear_window",
+                ls.max_linear_window,
+                format!("must be <= {MAX_LOOP_WINDOW} m"),
+            ));
+        }
         check::half_angle("loop_search.angular_window", ls.angular_window)?;
         check::positive("loop_search.max_range", ls.max_range)?;
         check::open_unit("loop_search.min_score", ls.min_score)?;
@@ -513,6 +531,14 @@ mod tests {
             (
                 r#"{"loop_search": {"linear_window": 1e6}}"#,
                 "loop_search.linear_window",
+            ),
+            (
+                r#"{"loop_search": {"window_growth": -0.01}}"#,
+                "loop_search.window_growth",
+            ),
+            (
+                r#"{"loop_search": {"max_linear_window": 80}}"#,
+                "loop_search.max_linear_window",
             ),
             (
                 r#"{"loop_search": {"max_near_ratio": 1.5}}"#,

@@ -130,10 +130,15 @@ pub fn search_loop(
     // Old keyframes near the particle that saw what its scan sees (most of its points,
     // give or take the search window): one beyond a wall is near, but saw another room,
     // and a scan fits a look-alike room there as well as it fits its own.
+    // How much wider than `linear_window` (and `radius`) the search reaches for a keyframe:
+    // the drift since it grows with the path between.
+    let growth = |k: usize| {
+        (cfg.window_growth * since[k]).min((cfg.max_linear_window - cfg.linear_window).max(0.0))
+    };
     let mut old: Vec<(f64, usize)> = (0..n)
         .filter(|&k| since[k] >= cfg.min_travel)
         .map(|k| (dist(&path[k], &pose), k))
-        .filter(|&(d, _)| d <= cfg.radius)
+        .filter(|&(d, k)| d <= cfg.radius + growth(k))
         .collect();
     old.sort_by(|a, b| a.0.total_cmp(&b.0));
     let old: Vec<(f64, usize)> = old
@@ -144,7 +149,7 @@ pub fn search_loop(
                 .iter()
                 .map(|&(x, y)| to_kf.transform_point(x, y))
                 .collect();
-            keyframes[k].overlap(&pts, cfg.linear_window) >= cfg.min_overlap
+            keyframes[k].overlap(&pts, cfg.linear_window + growth(k)) >= cfg.min_overlap
         })
         .take(cfg.max_keyframes)
         .collect();
@@ -170,7 +175,7 @@ pub fn search_loop(
         grid.insert(at.transform_point(ox, oy), &ends, &hit);
     }
     let window = SearchWindow {
-        linear: cfg.linear_window,
+        linear: cfg.linear_window + old.iter().map(|&(_, k)| growth(k)).fold(0.0, f64::max),
         angular: cfg.angular_window,
     };
     // The best near the particle's pose, at the search's own resolution (a cell-aligned
@@ -313,20 +318,23 @@ mod tests {
     /// Keyframes at `old` (believed where they were), then a 60 m detour far away, then the
     /// search for the scan taken at `truth` from where the particle believes it is.
     fn find(walls: &[Segment], old: &[Pose2], truth: Pose2, belief: Pose2) -> Option<Found> {
+        find_with(&LoopSearchConfig::default(), walls, old, truth, belief)
+    }
+
+    fn find_with(
+        cfg: &LoopSearchConfig,
+        walls: &[Segment],
+        old: &[Pose2],
+        truth: Pose2,
+        belief: Pose2,
+    ) -> Option<Found> {
         let mut path: Vec<Pose2> = old.to_vec();
         path.extend((1..=3).map(|k| Pose2::new(0.0, 20.0 * k as f64 + 100.0, 0.0)));
         let keyframes: Vec<_> = path
             .iter()
             .map(|p| KeyframeScan::new(&scan(walls, p)))
             .collect();
-        search_loop(
-            &LoopSearchConfig::default(),
-            0.05,
-            &path,
-            &keyframes,
-            belief,
-            &scan(walls, &truth),
-        )
+        search_loop(cfg, 0.05, &path, &keyframes, belief, &scan(walls, &truth))
     }
 
     /// Old keyframes in the synthetic room, and where the robot is back.
@@ -348,6 +356,34 @@ mod tests {
             e.translation_norm() < 0.08 && e.theta.abs() < 0.02 && f.along == 0.0,
             "{f:?}"
         );
+    }
+
+    #[test]
+    fn the_window_grows_with_the_path_since_the_old_keyframes() {
+        // Back after a ~320 m detour, 2.5 m off along x: beyond the 2 m window, within the
+        // 3.6 m the detour grows it to. (Whole cells off, so that the search's candidates
+        // hold the truth: this is about the window's reach, not the cell alignment.)
+        let (old, truth) = room_visit();
+        let belief = Pose2::new(truth.x + 2.5, truth.y - 0.3, truth.theta);
+        let fixed = LoopSearchConfig {
+            window_growth: 0.0,
+            ..Default::default()
+        };
+        let near_truth = |f: &Found| {
+            let e = f.pose.relative_to(&truth);
+            e.translation_norm() < 0.08 && e.theta.abs() < 0.02 && f.along == 0.0
+        };
+        assert!(
+            !find_with(&fixed, &world(), &old, truth, belief).is_some_and(|f| near_truth(&f)),
+            "a fixed 2 m window should not reach 2.5 m"
+        );
+        for dx in [0.5, 1.0, 1.5, 2.0, 2.5] {
+            let b = truth.compose(&Pose2::new(dx, 0.3, 0.04));
+            eprintln!("dx {dx}: {:?}", find(&world(), &old, truth, b));
+            eprintln!("  fixed {:?}", find_with(&fixed, &world(), &old, truth, b));
+        }
+        let f = find(&world(), &old, truth, belief).expect("found");
+        assert!(near_truth(&f), "{f:?}");
     }
 
     #[test]
