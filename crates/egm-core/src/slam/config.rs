@@ -92,9 +92,9 @@ pub struct LoopSearchConfig {
     pub angular_window: f64,
     /// The drift grows with the path: against keyframes the particle passed `d` m of
     /// travel ago, the window's half-width (and `radius`) grow by `window_growth` · `d`
-    /// (m per m), the half-width up to `max_linear_window` (never below `linear_window`:
-    /// the growth stops there). A 950 m corridor ring brought
-    /// the filter back 3.6 m off, beyond a fixed 2 m window (docs/slam-benchmarks.md).
+    /// (m per m), the half-width up to `max_linear_window` (a window set wider than that
+    /// does not grow). A 950 m corridor ring brought the filter back 3.6 m off, beyond a
+    /// fixed 2 m window (docs/slam-benchmarks.md).
     pub window_growth: f64,
     pub max_linear_window: f64,
     /// Beams are cut at this range (m), in the old keyframes' grid and in the scan searched:

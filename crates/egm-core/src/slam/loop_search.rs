@@ -127,14 +127,14 @@ pub fn search_loop(
     if points.is_empty() {
         return None;
     }
-    // Old keyframes near the particle that saw what its scan sees (most of its points,
-    // give or take the search window): one beyond a wall is near, but saw another room,
-    // and a scan fits a look-alike room there as well as it fits its own.
     // How much wider than `linear_window` (and `radius`) the search reaches for a keyframe:
     // the drift since it grows with the path between.
     let growth = |k: usize| {
         (cfg.window_growth * since[k]).min((cfg.max_linear_window - cfg.linear_window).max(0.0))
     };
+    // Old keyframes near the particle that saw what its scan sees (most of its points,
+    // give or take the search window): one beyond a wall is near, but saw another room,
+    // and a scan fits a look-alike room there as well as it fits its own.
     let mut old: Vec<(f64, usize)> = (0..n)
         .filter(|&k| since[k] >= cfg.min_travel)
         .map(|k| (dist(&path[k], &pose), k))
@@ -315,8 +315,9 @@ mod tests {
         PreparedScan::new(&s, &Pose2::IDENTITY, 30.0, 0.05, 0, 0.0)
     }
 
-    /// Keyframes at `old` (believed where they were), then a 60 m detour far away, then the
-    /// search for the scan taken at `truth` from where the particle believes it is.
+    /// Keyframes at `old` (believed where they were), then a detour far away (about 320 m
+    /// of travel), then the search for the scan taken at `truth` from where the particle
+    /// believes it is.
     fn find(walls: &[Segment], old: &[Pose2], truth: Pose2, belief: Pose2) -> Option<Found> {
         find_with(&LoopSearchConfig::default(), walls, old, truth, belief)
     }
