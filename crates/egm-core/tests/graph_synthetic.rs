@@ -237,6 +237,11 @@ fn bad_config_values_are_named_errors() {
             "submap.min_probability",
         ),
         (
+            r#"{"submap": {"fill_tolerance": -0.01}}"#,
+            "submap.fill_tolerance",
+        ),
+        (r#"{"submap": {"fill_max_gap": -1}}"#, "submap.fill_max_gap"),
+        (
             r#"{"motion_filter": {"distance": -0.1}}"#,
             "motion_filter.distance",
         ),
@@ -298,4 +303,64 @@ fn bad_config_values_are_named_errors() {
     assert!(GraphConfig::from_json(r#"{"loop_closure": {"kernel": {"kind": "tukey"}}}"#).is_err());
     assert!(GraphConfig::preset("egm").is_err());
     assert!(GraphConfig::is_preset("graph") && !GraphConfig::is_preset("gm"));
+}
+
+/// 60 m along a straight corridor 2.4 m wide whose ends lie beyond the laser's 20 m: the
+/// scans say nothing about the motion along it, and the odometry (1 % long) is all there
+/// is. The distance the graph reports driven along the corridor.
+fn along_a_featureless_corridor(cfg: GraphConfig) -> (f64, f64) {
+    use egm_core::synthetic::cast;
+    use egm_core::LaserScan;
+    use rand::{Rng, SeedableRng};
+    let walls = [((-40.0, -1.2), (100.0, -1.2)), ((-40.0, 1.2), (100.0, 1.2))];
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let n = 180;
+    let inc = std::f64::consts::PI / n as f64;
+    let (mut odom, mut scans, mut truth) = (Vec::new(), Vec::new(), Vec::new());
+    for k in 0..=1200 {
+        let p = Pose2::new(0.05 * k as f64, 0.0, 0.0);
+        truth.push(p);
+        odom.push(Pose2::new(1.01 * p.x, 0.0, 0.0));
+        scans.push(LaserScan {
+            stamp: k as f64 * 0.1,
+            angle_min: (-std::f64::consts::FRAC_PI_2 + 0.5 * inc) as f32,
+            angle_increment: inc as f32,
+            range_min: 0.0,
+            range_max: 20.0,
+            ranges: (0..n)
+                .map(|i| {
+                    let a = -std::f64::consts::FRAC_PI_2 + (i as f64 + 0.5) * inc;
+                    (cast(&walls, &p, a, 20.0) + 0.01 * rng.gen_range(-1.0..1.0)) as f32
+                })
+                .collect(),
+        });
+    }
+    let g = run_graph(cfg, &odom, &scans);
+    let est = g.trajectory();
+    let driven = est.last().expect("poses").pose.x - est[0].pose.x;
+    (driven, truth.last().expect("poses").x)
+}
+
+#[test]
+fn a_featureless_corridor_is_not_shrunk_by_the_submaps_beam_pattern() {
+    let cfg = GraphConfig::preset("graph").expect("preset");
+    let odometry = |truly: f64| 1.01 * truly;
+    // With nothing along the corridor to match, the distance should be the odometry's
+    // (60.6 m), give or take what the prior lets the scans move (measured: 59.3 m).
+    let (driven, truly) = along_a_featureless_corridor(cfg.clone());
+    assert!(
+        driven > 0.97 * odometry(truly),
+        "{driven:.2} m driven, odometry {:.2} m",
+        odometry(truly)
+    );
+    // Drawn as separate hits, the glancing walls pull every scan back towards the last
+    // node, and the corridor comes out short (measured: 53.6 m).
+    let mut bare = cfg;
+    bare.submap.fill_tolerance = 0.0;
+    let (short, _) = along_a_featureless_corridor(bare);
+    assert!(
+        short < 0.93 * odometry(truly),
+        "{short:.2} m without the fill, odometry {:.2} m",
+        odometry(truly)
+    );
 }

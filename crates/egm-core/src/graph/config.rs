@@ -24,6 +24,18 @@ pub struct SubmapConfig {
     /// Cell probabilities are clamped to [min, max] so that a cell can still change.
     pub min_probability: f32,
     pub max_probability: f32,
+    /// A wall seen at a glancing angle is a row of separate hits among unknown cells, in
+    /// the pattern the beams make relative to the robot; the next scans, whose beams fall
+    /// on it in the same pattern, fit best where the last node was, and along a corridor
+    /// with nothing else to match the map shrinks (a synthetic ring with recesses every
+    /// 10–45 m: 3 % per scan-to-scan motion, 0.57 m on its relations). So between two
+    /// neighbouring hits under `fill_max_gap` m apart that lie on one line with the hits
+    /// beside them (within `fill_tolerance` m), the submap is also given the wall's cells:
+    /// that ring reads 0.024 m; Intel, ACES and FR079 move within their run-to-run spread
+    /// (docs/slam-benchmarks.md). 3 m covers a wall 1.2 m beside a 1° laser out to about
+    /// 13 m. Matching only: the map written is drawn from the scans. 0 turns it off.
+    pub fill_tolerance: f64,
+    pub fill_max_gap: f64,
 }
 
 impl Default for SubmapConfig {
@@ -35,6 +47,8 @@ impl Default for SubmapConfig {
             miss_probability: m.miss_probability,
             min_probability: m.min_probability,
             max_probability: m.max_probability,
+            fill_tolerance: 0.02,
+            fill_max_gap: 3.0,
         }
     }
 }
@@ -361,6 +375,8 @@ impl GraphConfig {
         check::open_unit("submap.miss_probability", s.miss_probability)?;
         check::open_unit("submap.min_probability", s.min_probability)?;
         check::open_unit("submap.max_probability", s.max_probability)?;
+        check::non_negative("submap.fill_tolerance", s.fill_tolerance)?;
+        check::non_negative("submap.fill_max_gap", s.fill_max_gap)?;
         if !(s.hit_probability > 0.5) {
             return Err(EgmError::invalid(
                 "submap.hit_probability",
