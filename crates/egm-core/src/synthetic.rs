@@ -105,24 +105,30 @@ pub fn drive(seed: u64) -> Drive {
         let last = *odom.last().expect("odom");
         odom.push(last.compose(&noisy));
     }
-    let n = 180;
-    let inc = std::f64::consts::PI / n as f64;
     let scans = truth
         .iter()
         .enumerate()
-        .map(|(i, p)| LaserScan {
-            stamp: i as f64 * 0.1,
-            angle_min: (-std::f64::consts::FRAC_PI_2 + 0.5 * inc) as f32,
-            angle_increment: inc as f32,
-            range_min: 0.0,
-            range_max: 20.0,
-            ranges: (0..n)
-                .map(|k| {
-                    let a = -std::f64::consts::FRAC_PI_2 + (k as f64 + 0.5) * inc;
-                    (cast(&w, p, a, 20.0) + 0.01 * rng.gen_range(-1.0..1.0)) as f32
-                })
-                .collect(),
-        })
+        .map(|(i, p)| laser_scan(&w, p, i as f64 * 0.1, &mut rng))
         .collect();
     Drive { truth, odom, scans }
+}
+
+/// The ideal laser of [`drive`] at `pose`: 180 beams over 180° (centred, 1° apart), 20 m,
+/// ±1 cm uniform noise drawn from `rng` beam by beam.
+pub fn laser_scan(world: &[Segment], pose: &Pose2, stamp: f64, rng: &mut impl Rng) -> LaserScan {
+    let n = 180;
+    let inc = std::f64::consts::PI / n as f64;
+    LaserScan {
+        stamp,
+        angle_min: (-std::f64::consts::FRAC_PI_2 + 0.5 * inc) as f32,
+        angle_increment: inc as f32,
+        range_min: 0.0,
+        range_max: 20.0,
+        ranges: (0..n)
+            .map(|k| {
+                let a = -std::f64::consts::FRAC_PI_2 + (k as f64 + 0.5) * inc;
+                (cast(world, pose, a, 20.0) + 0.01 * rng.gen_range(-1.0..1.0)) as f32
+            })
+            .collect(),
+    }
 }

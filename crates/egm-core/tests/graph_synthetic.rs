@@ -309,31 +309,16 @@ fn bad_config_values_are_named_errors() {
 /// scans say nothing about the motion along it, and the odometry (1 % long) is all there
 /// is. The distance the graph reports driven along the corridor.
 fn along_a_featureless_corridor(cfg: GraphConfig) -> (f64, f64) {
-    use egm_core::synthetic::cast;
-    use egm_core::LaserScan;
-    use rand::{Rng, SeedableRng};
+    use egm_core::synthetic::laser_scan;
+    use rand::SeedableRng;
     let walls = [((-40.0, -1.2), (100.0, -1.2)), ((-40.0, 1.2), (100.0, 1.2))];
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-    let n = 180;
-    let inc = std::f64::consts::PI / n as f64;
     let (mut odom, mut scans, mut truth) = (Vec::new(), Vec::new(), Vec::new());
     for k in 0..=1200 {
         let p = Pose2::new(0.05 * k as f64, 0.0, 0.0);
         truth.push(p);
         odom.push(Pose2::new(1.01 * p.x, 0.0, 0.0));
-        scans.push(LaserScan {
-            stamp: k as f64 * 0.1,
-            angle_min: (-std::f64::consts::FRAC_PI_2 + 0.5 * inc) as f32,
-            angle_increment: inc as f32,
-            range_min: 0.0,
-            range_max: 20.0,
-            ranges: (0..n)
-                .map(|i| {
-                    let a = -std::f64::consts::FRAC_PI_2 + (i as f64 + 0.5) * inc;
-                    (cast(&walls, &p, a, 20.0) + 0.01 * rng.gen_range(-1.0..1.0)) as f32
-                })
-                .collect(),
-        });
+        scans.push(laser_scan(&walls, &p, k as f64 * 0.1, &mut rng));
     }
     let g = run_graph(cfg, &odom, &scans);
     let est = g.trajectory();

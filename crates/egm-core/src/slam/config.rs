@@ -338,23 +338,20 @@ impl SlamConfig {
         check::non_negative("loop_search.min_travel", ls.min_travel)?;
         check::positive("loop_search.radius", ls.radius)?;
         check::count("loop_search.max_keyframes", ls.max_keyframes, 10_000)?;
-        check::positive("loop_search.linear_window", ls.linear_window)?;
-        if ls.linear_window > MAX_LOOP_WINDOW {
-            return Err(EgmError::invalid(
-                "loop_search.linear_window",
-                ls.linear_window,
-                format!("must be <= {MAX_LOOP_WINDOW} m"),
-            ));
+        for (field, window) in [
+            ("loop_search.linear_window", ls.linear_window),
+            ("loop_search.max_linear_window", ls.max_linear_window),
+        ] {
+            check::positive(field, window)?;
+            if window > MAX_LOOP_WINDOW {
+                return Err(EgmError::invalid(
+                    field,
+                    window,
+                    format!("must be <= {MAX_LOOP_WINDOW} m"),
+                ));
+            }
         }
         check::non_negative("loop_search.window_growth", ls.window_growth)?;
-        check::positive("loop_search.max_linear_window", ls.max_linear_window)?;
-        if ls.max_linear_window > MAX_LOOP_WINDOW {
-            return Err(EgmError::invalid(
-                "loop_search.max_linear_window",
-                ls.max_linear_window,
-                format!("must be <= {MAX_LOOP_WINDOW} m"),
-            ));
-        }
         check::half_angle("loop_search.angular_window", ls.angular_window)?;
         check::positive("loop_search.max_range", ls.max_range)?;
         check::open_unit("loop_search.min_score", ls.min_score)?;
