@@ -31,19 +31,23 @@ impl Submap {
 
     /// Inserts a scan taken at `pose` (local frame): `origin` and `ends` in base_link.
     pub fn insert(&mut self, pose: &Pose2, origin: (f64, f64), ends: &[(f64, f64)], hit: &[bool]) {
+        let (tolerance, max_gap) = self.fill;
+        if tolerance > 0.0 {
+            let (ends, hit) = fill_surfaces(ends, hit, self.grid.resolution(), tolerance, max_gap);
+            self.insert_rays(pose, origin, &ends, &hit);
+        } else {
+            self.insert_rays(pose, origin, ends, hit);
+        }
+    }
+
+    fn insert_rays(&mut self, pose: &Pose2, origin: (f64, f64), ends: &[(f64, f64)], hit: &[bool]) {
         let in_submap = pose.relative_to(&self.origin);
         let o = in_submap.transform_point(origin.0, origin.1);
-        let (tolerance, max_gap) = self.fill;
-        let (ends, hit) = if tolerance > 0.0 {
-            fill_surfaces(ends, hit, self.grid.resolution(), tolerance, max_gap)
-        } else {
-            (ends.to_vec(), hit.to_vec())
-        };
         let world: Vec<(f64, f64)> = ends
             .iter()
             .map(|p| in_submap.transform_point(p.0, p.1))
             .collect();
-        self.grid.insert(o, &world, &hit);
+        self.grid.insert(o, &world, hit);
         self.insertions += 1;
     }
 

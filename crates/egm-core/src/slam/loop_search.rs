@@ -378,11 +378,6 @@ mod tests {
             !find_with(&fixed, &world(), &old, truth, belief).is_some_and(|f| near_truth(&f)),
             "a fixed 2 m window should not reach 2.5 m"
         );
-        for dx in [0.5, 1.0, 1.5, 2.0, 2.5] {
-            let b = truth.compose(&Pose2::new(dx, 0.3, 0.04));
-            eprintln!("dx {dx}: {:?}", find(&world(), &old, truth, b));
-            eprintln!("  fixed {:?}", find_with(&fixed, &world(), &old, truth, b));
-        }
         let f = find(&world(), &old, truth, belief).expect("found");
         assert!(near_truth(&f), "{f:?}");
     }
