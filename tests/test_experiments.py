@@ -22,10 +22,11 @@ def test_cells_pair_methods_on_the_same_seeds(tmp_path):
     env = experiments.cells("environments", opt, tmp_path)
     seeds = {m: sorted(c.seed for c in env if c.params["mapper"] == m) for m in ("egm", "gm")}
     assert seeds["egm"] == seeds["gm"] == [5, 5, 5, 6, 6, 6, 7, 7, 7]
-    # Tables 3-4 carry the graph back end where the paper ran RTAB-Map; egm also
-    # measures the L row (localizing from an unknown start).
+    # Tables 3-4 carry the graph back end where the paper ran RTAB-Map; egm and graph
+    # also measure the L row (localizing from an unknown start on their own maps).
     assert {c.params["mapper"] for c in env} == {"egm", "gm", "graph"}
-    assert all(bool(c.params.get("localize")) == (c.params["mapper"] == "egm") for c in env)
+    localizes = {c.params["mapper"] for c in env if c.params.get("localize")}
+    assert localizes == {"egm", "graph"}
     # Table 5 as the paper ran it: one camera + one LiDAR, 1000 particles spread at start.
     hexagon = experiments.cells("hexagon", opt, tmp_path)
     assert {c.params["particles"] for c in hexagon} == {1000}

@@ -68,6 +68,8 @@ def synthetic_rows() -> list[dict]:
                     r["nav_distance"] = 1.1 * sum(x[0] for x in segs)
                 if m == "egm":
                     r |= {"loc_distance": 1.5, "loc_time": 6.0, "loc_found": 1}
+                if m == "graph":
+                    r |= {"loc_distance": 2.5, "loc_time": 9.0, "loc_found": 1}
                 rows.append(
                     {
                         **base,
@@ -169,6 +171,8 @@ def test_every_table_has_the_papers_numbers_and_the_difference(page):
     assert "graph D (m) / paper RTAB-Map" in text
     assert "/ 12.59 (" in text  # RTAB-Map's L distance in the simple office
     assert "1.50 ± 0.00 (3) / 0.00 (+1.50)" in text  # our L beside EGM's 0
+    assert "2.50 ± 0.00 (3) / 12.59 (-10.09)" in text  # the graph's L beside RTAB-Map's
+    assert "on egm's map in 3/3 runs" in text and "on graph's map in 3/3 runs" in text
     # Table 5 per segment, planned lengths and the paper's overlap.
     assert "| P0→P1 | 2.0 |" in text and "/ 48 (" in text
     # Table 2 / 4: the battery rule, CPU, and the velocity criterion with the paper's.

@@ -16,6 +16,9 @@ ENVIRONMENTS = ("simple", "moderate", "complex")
 #: paper ran RTAB-Map) in Tables 3-4.
 MAPPERS = ("egm", "gm")
 ENV_MAPPERS = ("egm", "gm", "graph")
+#: The mappers whose maps Table 3's L row localizes on: EGM's (the paper's 0 m, from a
+#: known pose) and the graph back end's, where the paper's RTAB-Map needed 3–13 m.
+LOCALIZE_MAPPERS = ("egm", "graph")
 NAMES = ("setups", "environments", "hexagon", "conditions")
 #: The real Tiago of Table 5: one RGB-D camera and one LiDAR (egm_sim setup F_CL).
 HEXAGON_SETUP = "F_CL"
@@ -98,7 +101,7 @@ def cells(name: str, opt: Options, artifacts: Path) -> list[Cell]:
     elif name == "environments":
         grid = [
             {"scenario": e, "setup": "AS", "mapper": m, "particles": 30}
-            | ({"localize": True} if opt.localize and m == "egm" else {})
+            | ({"localize": True} if opt.localize and m in LOCALIZE_MAPPERS else {})
             for e in ENVIRONMENTS
             for m in opt.env_mappers
         ]

@@ -195,10 +195,10 @@ does not, and why.
   stop is stable, the same with a ±0.1 m/s dither at 2.5 Hz is not.
 - **Overlap ratio** (eqs. 11–12): the fraction of particles within 0.5 m of the true
   position, SLAM particles in mapping (Table 5), AMCL's in navigation.
-- **L** (Table 3): from an unknown start (AMCL's `global_localization` on the built map,
-  up to 5000 particles), driving the tour, the time and true distance until the estimate
-  is within 0.5 m and 0.3 rad of the truth on 3 consecutive updates
-  (egm_py.experiments.localize).
+- **L** (Table 3): from an unknown start (AMCL's `global_localization` on the map egm or
+  the graph back end built, up to 5000 particles), driving the tour, the time and true
+  distance until the estimate is within 0.5 m and 0.3 rad of the truth on 3 consecutive
+  updates (egm_py.experiments.localize).
 """
 
 

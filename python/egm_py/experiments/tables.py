@@ -459,16 +459,22 @@ def _sentence_table3(env: str, e: dict[str, list[dict]], n: int) -> str:
             f"{m} {d:.1f} m / {t:.0f} s vs the paper's {who} {ref[0]} m / {ref[1]} s"
             f" ({_rel(d, ref[0])} distance, {_rel(t, ref[1])} time)"
         )
-    loc = e.get("egm", [])
-    ld = _mean(loc, "loc_distance")
-    lt = _mean(loc, "loc_time")
-    found = sum(1 for r in loc if r.get("loc_found") == 1)
+    lparts = []
+    for m in e:
+        loc = [r for r in e.get(m, []) if "loc_found" in r]
+        if not loc:
+            continue
+        found = sum(1 for r in loc if r.get("loc_found") == 1)
+        lparts.append(
+            f"on {m}'s map in {found}/{len(loc)} runs, after"
+            f" {_mean(loc, 'loc_distance'):.2f} m and {_mean(loc, 'loc_time'):.1f} s on average"
+        )
     lsent = (
-        f" L: from an unknown start, AMCL on egm's map localized in {found}/{len(loc)} runs,"
-        f" after {ld:.2f} m and {lt:.1f} s on average; the paper's EGM starts from a known"
-        " pose (0 m), RTAB-Map needed"
+        " L: from an unknown start, AMCL localized "
+        + "; ".join(lparts)
+        + "; the paper's EGM starts from a known pose (0 m), RTAB-Map needed"
         f" {paper_data.TABLE3_L[(env, 'rtabmap')][0]} m."
-        if any("loc_found" in r for r in loc)
+        if lparts
         else " L: not measured in this run."
     )
     return (
