@@ -59,8 +59,10 @@ def test_graph_config_errors_name_the_field():
         Slam("graph").update((0, 0, 0), egm_py.LaserScan(np.ones(10, np.float32), -1.0, 0.0))
 
 
-def _walk(tmp_path, n=80):
-    """A CARMEN log of a robot driving along a corridor with a bump in one wall."""
+def _walk(path, n=80, glitch_at=None, glitch=0.0):
+    """A CARMEN log of a robot driving along a corridor with a bump in one wall; from scan
+    `glitch_at` on, the odometry's heading is `glitch` rad off (turned about the pose
+    there: a gyro glitch, the robot drives straight on)."""
     lines = []
     for i in range(n):
         x = 0.05 * i
@@ -71,10 +73,35 @@ def _walk(tmp_path, n=80):
             r = min(wall_y / abs(np.sin(a)) if abs(np.sin(a)) > 1e-3 else 20.0, 20.0)
             ranges.append(round(r, 3))
         t = 0.1 * i
-        lines.append(f"FLASER 180 {' '.join(map(str, ranges))} {x} 0 0 {x} 0 0 {t} host {t}\n")
-    p = tmp_path / "walk.clf"
+        ox, oy, oth = x, 0.0, 0.0
+        if glitch_at is not None and i >= glitch_at:
+            px = 0.05 * glitch_at
+            ox, oy, oth = px + (x - px) * np.cos(glitch), (x - px) * np.sin(glitch), glitch
+        odo = f"{ox:.4f} {oy:.4f} {oth:.4f}"
+        lines.append(f"FLASER 180 {' '.join(map(str, ranges))} {odo} {odo} {t} host {t}\n")
+    p = path / "walk.clf" if path.is_dir() else path
     p.write_text("".join(lines))
     return p
+
+
+def test_cli_slam_graph_overrules_an_odometry_heading_glitch_and_says_so(tmp_path, capsys):
+    def run(name: str, log) -> tuple[dict, np.ndarray]:
+        out = tmp_path / name
+        assert main(["slam", str(log), "--preset", "graph", "--out", str(out)]) == 0
+        graph = json.loads((out / "run.json").read_text())["graph"]
+        return graph, np.loadtxt(out / "trajectory.tum")
+
+    clean, straight = run("clean", _walk(tmp_path / "clean.clf"))
+    assert clean["odometry_turns_overruled"] == 0
+    assert "odometry's glitch" not in capsys.readouterr().out
+    glitched, tum = run("glitch", _walk(tmp_path / "glitch.clf", glitch_at=40, glitch=1.0))
+    assert glitched["odometry_turns_overruled"] == 1
+    assert "taken as the odometry's glitch" in capsys.readouterr().out
+    # The robot drove straight on: every pose keeps the corridor's heading, and the walk
+    # ends where it ends without the glitch (one scan's step is lost at the glitch).
+    yaw = 2 * np.arctan2(tum[:, 6], tum[:, 7])
+    assert np.abs(yaw).max() < 0.05, np.abs(yaw).max()
+    assert np.hypot(*(tum[-1, 1:3] - straight[-1, 1:3])) < 0.1, (tum[-1], straight[-1])
 
 
 def test_cli_slam_preset_graph_writes_the_same_outputs(tmp_path):

@@ -188,6 +188,13 @@ def _map_into(args, slam: Slam, tmp: Path, final: Path) -> int:
                 " stays open; widen it with --config"
                 """ '{"loop_closure": {"max_linear_window": M}}' (M in m)"""
             )
+        if n := summary["odometry_turns_overruled"]:
+            print(
+                f"note: at {n} scan{'s' if n > 1 else ''} the odometry turned"
+                " further than the scan matcher's window between two scans, and the scan fit"
+                " better where the robot stood before: those turns were taken as the"
+                " odometry's glitch, not the robot's (correlative.turn_doubt_margin)"
+            )
     else:
         run["updates"] = summary["updates"]
         run["resamples"] = summary["resamples"]

@@ -237,6 +237,10 @@ fn bad_config_values_are_named_errors() {
             "submap.min_probability",
         ),
         (
+            r#"{"correlative": {"turn_doubt_margin": -0.1}}"#,
+            "correlative.turn_doubt_margin",
+        ),
+        (
             r#"{"submap": {"fill_tolerance": -0.01}}"#,
             "submap.fill_tolerance",
         ),
@@ -347,5 +351,91 @@ fn a_featureless_corridor_is_not_shrunk_by_the_submaps_beam_pattern() {
         short < 0.93 * odometry(truly),
         "{short:.2} m without the fill, odometry {:.2} m",
         odometry(truly)
+    );
+}
+
+/// The drive with its odometry's heading jumping by `jump` rad at scan `at` (a gyro glitch:
+/// every later odometry pose turned about the pose there; the robot did not turn).
+fn heading_glitch(odom: &[Pose2], at: usize, jump: f64) -> Vec<Pose2> {
+    let pivot = odom[at];
+    let turn = pivot
+        .compose(&Pose2::new(0.0, 0.0, jump))
+        .compose(&pivot.inverse());
+    odom.iter()
+        .enumerate()
+        .map(|(i, o)| if i < at { *o } else { turn.compose(o) })
+        .collect()
+}
+
+fn graph_ate(
+    cfg: GraphConfig,
+    truth: &[Pose2],
+    odom: &[Pose2],
+    scans: &[egm_core::LaserScan],
+) -> (f64, usize) {
+    let g = run_graph(cfg, odom, scans);
+    let est = g.trajectory();
+    let stamps: Vec<StampedPose> = est
+        .iter()
+        .zip(scans)
+        .map(|(e, s)| StampedPose {
+            stamp: s.stamp,
+            pose: e.pose,
+        })
+        .collect();
+    let gt: Vec<StampedPose> = truth
+        .iter()
+        .zip(scans)
+        .map(|(t, s)| StampedPose {
+            stamp: s.stamp,
+            pose: *t,
+        })
+        .collect();
+    let ate = absolute_trajectory_error(&stamps, &gt, 1e-3)
+        .expect("ate")
+        .rmse;
+    (ate, g.stats().odometry_turns_overruled)
+}
+
+#[test]
+fn an_odometry_heading_glitch_is_overruled_by_the_scan_and_a_real_turn_is_not() {
+    let Drive { truth, odom, scans } = drive(1);
+    let cfg = GraphConfig::preset("graph").expect("preset");
+    let (clean, none) = graph_ate(cfg.clone(), &truth, &odom, &scans);
+    assert_eq!(none, 0, "the clean drive turns 0.1 rad per scan at most");
+    // Halfway along the first long side the odometry turns 1.2 rad in one scan.
+    let glitched = heading_glitch(&odom, 120, 1.2);
+    let (ate, overruled) = graph_ate(cfg.clone(), &truth, &glitched, &scans);
+    assert!(
+        overruled == 1 && ate < clean + 0.02,
+        "glitch: ATE {ate:.3} m (clean {clean:.3} m), {overruled} overruled"
+    );
+    // Without the doubt the window misses the robot's heading, and the map turns.
+    let mut trusting = cfg.clone();
+    trusting.correlative.turn_doubt_margin = None;
+    let (bent, _) = graph_ate(trusting, &truth, &glitched, &scans);
+    assert!(
+        bent > 5.0 * ate.max(0.02),
+        "without the doubt: ATE {bent:.3} m"
+    );
+    // A real turn of the same size between two scans (the scans during a turn in place
+    // lost) is the odometry's to keep.
+    let k = (1..truth.len())
+        .find(|&k| (truth[k].theta - truth[k - 1].theta).abs() > 0.05)
+        .expect("the drive turns");
+    let keep: Vec<usize> = (0..truth.len())
+        .filter(|&i| i <= k || i >= k + 12)
+        .collect();
+    let pick = |v: &[Pose2]| keep.iter().map(|&i| v[i]).collect::<Vec<_>>();
+    let scans_kept: Vec<_> = keep.iter().map(|&i| scans[i].clone()).collect();
+    let step = egm_core::geometry::normalize_angle(truth[k + 12].theta - truth[k].theta);
+    assert!(
+        step.abs() > cfg.correlative.angular_window,
+        "a {step:.2} rad step"
+    );
+    let (ate, overruled) = graph_ate(cfg, &pick(&truth), &pick(&odom), &scans_kept);
+    assert!(
+        overruled == 0 && ate < clean + 0.02,
+        "real turn: ATE {ate:.3} m (clean {clean:.3} m), {overruled} overruled"
     );
 }

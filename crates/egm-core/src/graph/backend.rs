@@ -14,7 +14,7 @@ use super::pose_graph::{Edge, EdgeKind, PoseGraph};
 use super::robust::RobustKernel;
 use super::submap::Submap;
 use crate::error::Result;
-use crate::geometry::Pose2;
+use crate::geometry::{normalize_angle, Pose2};
 use crate::grid::{OccupancyMap, SlamGrid};
 use crate::io::tum::StampedPose;
 use crate::matching::{search, voxel_filter, MaxGridStack, PreparedScan, SearchWindow};
@@ -54,6 +54,9 @@ pub struct GraphStats {
     pub correlative_seconds: f64,
     /// Poses scored by the correlative search, all scans together.
     pub correlative_candidates: usize,
+    /// Scans whose odometry turn the search did not believe: they fitted the submap
+    /// better where the robot stood before (`correlative.turn_doubt_margin`).
+    pub odometry_turns_overruled: usize,
     pub closure_search_seconds: f64,
     /// Mean interpolated submap probability at the scan points after local matching.
     pub mean_local_score: f64,
@@ -182,6 +185,11 @@ impl GraphSlam {
             // a reset: no motion over the jump
             Admission::Reanchored { .. } | Admission::Skipped { .. } => self.local_pose,
         };
+        // A turn the search window cannot hold may be the odometry's, not the robot's.
+        let doubted = cfg.correlative.turn_doubt_margin.filter(|_| {
+            normalize_angle(predicted.theta - self.local_pose.theta).abs()
+                > cfg.correlative.angular_window
+        });
         let points = voxel_filter(&prepared.hits, cfg.local_match.voxel_size);
         let t0 = Instant::now();
         let mut local = predicted;
@@ -192,14 +200,27 @@ impl GraphSlam {
                 let (mut guess, mut prior) = (predicted_in_sub, predicted_in_sub);
                 if cfg.correlative.enabled {
                     let tc = Instant::now();
-                    if let Some(c) =
-                        correlative_match(&sub.grid, &points, predicted_in_sub, &cfg.correlative)
-                    {
+                    let search = |centre: Pose2| {
+                        correlative_match(&sub.grid, &points, centre, &cfg.correlative)
+                            .map(|c| (centre, c))
+                    };
+                    let mut found = search(predicted_in_sub);
+                    if let Some(margin) = doubted {
+                        let still = search(self.local_pose.relative_to(&sub.origin));
+                        if let (Some((_, a)), Some((_, b))) = (&found, &still) {
+                            self.stats.correlative_candidates += b.candidates;
+                            if b.value > a.value * (1.0 + margin) {
+                                found = still;
+                                self.stats.odometry_turns_overruled += 1;
+                            }
+                        }
+                    }
+                    if let Some((centre, c)) = found {
                         guess = c.pose;
                         prior = match cfg.correlative.prior {
-                            RefinementPrior::Prediction => predicted_in_sub,
+                            RefinementPrior::Prediction => centre,
                             RefinementPrior::SearchRotation => {
-                                Pose2::new(predicted_in_sub.x, predicted_in_sub.y, c.pose.theta)
+                                Pose2::new(centre.x, centre.y, c.pose.theta)
                             }
                             RefinementPrior::Search => c.pose,
                         };

@@ -158,6 +158,15 @@ pub struct CorrelativeConfig {
     pub range_quantile: f64,
     /// What the local refinement (which starts at the search's pose) is pulled towards.
     pub prior: RefinementPrior,
+    /// An odometry step that turns further than `angular_window` between two scans may be
+    /// the odometry's own (a heading glitch, a gyro reset the plausibility gate lets
+    /// through) rather than the robot's: the window then misses the robot's true heading,
+    /// and every later scan is matched and mapped turned by the glitch. So such a step is
+    /// searched twice, around the prediction and around the previous pose (no motion),
+    /// and no motion is taken when it scores at least this fraction better (score × prior,
+    /// each about its own centre); a tie keeps the odometry. `None` searches the
+    /// prediction only.
+    pub turn_doubt_margin: Option<f64>,
 }
 
 /// The pose the local refinement's motion prior pulls towards, once the correlative search
@@ -183,6 +192,7 @@ impl Default for CorrelativeConfig {
             rotation_delta_cost_weight: 1.0,
             range_quantile: 0.9,
             prior: RefinementPrior::SearchRotation,
+            turn_doubt_margin: Some(0.2),
         }
     }
 }
@@ -427,6 +437,9 @@ impl GraphConfig {
             "correlative.rotation_delta_cost_weight",
             r.rotation_delta_cost_weight,
         )?;
+        if let Some(m) = r.turn_doubt_margin {
+            check::non_negative("correlative.turn_doubt_margin", m)?;
+        }
         if !(r.range_quantile.is_finite() && (0.0..=1.0).contains(&r.range_quantile)) {
             return Err(EgmError::invalid(
                 "correlative.range_quantile",

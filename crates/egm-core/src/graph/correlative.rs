@@ -21,6 +21,8 @@ pub struct CorrelativeMatch {
     pub pose: Pose2,
     /// Its mean cell probability (0..1), without the motion prior.
     pub score: f64,
+    /// The score times the motion prior: what the search maximised.
+    pub value: f64,
     /// Poses scored.
     pub candidates: usize,
 }
@@ -91,6 +93,7 @@ pub fn correlative_match(
                             CorrelativeMatch {
                                 pose: Pose2::new(prediction.x + tx, prediction.y + ty, theta),
                                 score,
+                                value,
                                 candidates: 0,
                             },
                         ));
