@@ -374,24 +374,17 @@ fn graph_ate(
     scans: &[egm_core::LaserScan],
 ) -> (f64, usize) {
     let g = run_graph(cfg, odom, scans);
+    // The trajectory carries the scans' stamps (some scans may have been left out).
     let est = g.trajectory();
-    let stamps: Vec<StampedPose> = est
-        .iter()
-        .zip(scans)
-        .map(|(e, s)| StampedPose {
-            stamp: s.stamp,
-            pose: e.pose,
-        })
-        .collect();
     let gt: Vec<StampedPose> = truth
         .iter()
-        .zip(scans)
-        .map(|(t, s)| StampedPose {
-            stamp: s.stamp,
+        .zip(&est)
+        .map(|(t, e)| StampedPose {
+            stamp: e.stamp,
             pose: *t,
         })
         .collect();
-    let ate = absolute_trajectory_error(&stamps, &gt, 1e-3)
+    let ate = absolute_trajectory_error(&est, &gt, 1e-3)
         .expect("ate")
         .rmse;
     (ate, g.stats().odometry_turns_overruled)

@@ -460,8 +460,8 @@ def _sentence_table3(env: str, e: dict[str, list[dict]], n: int) -> str:
             f" ({_rel(d, ref[0])} distance, {_rel(t, ref[1])} time)"
         )
     lparts = []
-    for m in e:
-        loc = [r for r in e.get(m, []) if "loc_found" in r]
+    for m, rows in e.items():
+        loc = [r for r in rows if "loc_found" in r]
         if not loc:
             continue
         found = sum(1 for r in loc if r.get("loc_found") == 1)
