@@ -23,6 +23,7 @@ fn submap(d: &Drive, n: usize) -> ProbabilityGrid {
             p.transform_point(ps.origin.0, ps.origin.1),
             &ends,
             &ps.ray_hit,
+            0.0,
         );
     }
     g

@@ -70,7 +70,9 @@ def main(argv=None) -> int:
         "--slam", action="append", default=[], help="SLAM config field=JSON value (mapping)"
     )
     p.add_argument("--out", required=True, help="CSV, one row per navigation leg")
-    p.add_argument("--traj", default=None, help="also save each seed's true path (npz) here")
+    p.add_argument(
+        "--traj", default=None, help="also save each seed's true and estimated path (npz) here"
+    )
     p.add_argument(
         "--maps",
         default=None,
@@ -132,7 +134,12 @@ def main(argv=None) -> int:
             if a.traj:
                 Path(a.traj).mkdir(parents=True, exist_ok=True)
                 ends = np.cumsum([s.time for s in nav.segments])
-                np.savez(Path(a.traj) / f"seed{seed}.npz", truth=nav.truth, ends=ends)
+                np.savez(
+                    Path(a.traj) / f"seed{seed}.npz",
+                    truth=nav.truth,
+                    estimate=nav.estimate,
+                    ends=ends,
+                )
             t0 = 0.0
             for s in nav.segments:
                 t1 = t0 + s.time

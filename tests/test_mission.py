@@ -98,6 +98,8 @@ def test_navigation_keeps_amcls_covariance_at_each_update(short_run):
         ("map_visit_limit", 300),
         ("static_clear_from", -1.0),
         ("static_clear_margin", math.nan),
+        ("camera_clear_from", -0.1),
+        ("camera_clear_from", math.inf),
     ],
 )
 def test_bad_config_values_raise_value_error(field, value):

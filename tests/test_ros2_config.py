@@ -41,6 +41,9 @@ def test_gmapping_parameters_configure_the_filter():
     cfg = Slam("egm", over).config()
     assert cfg["particles"] == 7 and cfg["resolution"] == 0.1 and cfg["usable_range"] == 12.5
     assert cfg["motion"]["str"] == 0.3  # gmapping's srt is applied as egm's str
+    assert Slam("egm", config.slam_overlay({"clear_from": 1.3})).config()["clear_from"] == 1.3
+    with pytest.raises(ValueError, match="clear_from"):
+        Slam("egm", config.slam_overlay({"clear_from": -1.0}))
     # gmapping's defaults are egm's, but for maxUrange (80 m vs egm's 30 m)
     same = Slam("egm", config.slam_overlay({"maxUrange": 30.0})).config()
     assert same == Slam("egm").config()

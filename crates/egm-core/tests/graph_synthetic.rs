@@ -300,6 +300,7 @@ fn bad_config_values_are_named_errors() {
             "optimizer.intra_sigma_theta",
         ),
         (r#"{"map_occupied_threshold": 2}"#, "map_occupied_threshold"),
+        (r#"{"clear_from": -1}"#, "clear_from"),
     ] {
         let e = GraphConfig::from_json(json).expect_err(json);
         assert!(e.to_string().contains(field), "{json}: {e}");

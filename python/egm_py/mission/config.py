@@ -65,6 +65,12 @@ class MissionConfig:
     #: tilted 20° down, ±22.5° vertical view) see the floor from 1.3 m out, so nearer than
     #: that they cannot tell that a lamp base they saw is gone.
     low_clear_from: float = 1.3
+    #: The cameras' main band is seen whole only from this far out (m; their view meets
+    #: the band's floor there), so their rays clear only beyond it: in the costmap
+    #: (`camera_clear_from` of the navigator), and in the SLAM map when only cameras feed
+    #: the scan (LRFB_C; the SLAM config's `clear_from`). Nearer, a camera's first return
+    #: in a bin can be the far part of a table top whose near edge is below its view.
+    camera_clear_from: float = 1.3
     #: In phase 2 the cameras' main-band scan frees saved-map cells it sees empty (a person
     #: who stood still while the robot mapped) beyond this (m), where the cameras see
     #: the robot's whole height: their top row looks 2.3° up, so 1.1 m is in view from
@@ -124,6 +130,9 @@ class MissionConfig:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 bad(name, v, "must be finite and > 0")
+        c = self.camera_clear_from
+        if not (isinstance(c, (int, float)) and math.isfinite(c) and c >= 0):
+            bad("camera_clear_from", c, "must be finite and >= 0")
         if self.control_rate > 100:
             bad("control_rate", self.control_rate, "must be <= 100 Hz (physics runs at 100 Hz)")
         if self.waypoints is not None and self.waypoints < 1:

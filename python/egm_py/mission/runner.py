@@ -122,6 +122,7 @@ class Mission:
             "goal_tolerance": cfg.goal_tolerance,
             "dwa_scan_range": cfg.dwa_scan_range,
             "low_clear_from": cfg.low_clear_from,
+            "camera_clear_from": cfg.camera_clear_from,
             "static_clear_from": cfg.static_clear_from if clear_static else None,
             "static_clear_margin": cfg.static_clear_margin,
         }
@@ -266,8 +267,10 @@ class Mission:
         # The graph back end has no visit limit (its submaps keep probabilities).
         over = {} if cfg.mapper == "graph" else {"map_visit_limit": cfg.map_visit_limit}
         if cfg.setup == "LRFB_C":
-            # Camera-only: a no-return bin means "nothing within the camera's range".
+            # Camera-only: a no-return bin means "nothing within the camera's range", and
+            # no bin says anything about the band nearer than where the view meets it.
             over["no_return_range"] = cfg.camera_range
+            over["clear_from"] = cfg.camera_clear_from
         over.update(cfg.slam_config or {})
         slam = Slam(cfg.mapper, over, particles=cfg.particles, seed=cfg.seed)
         cpu = dict.fromkeys(MODULES, 0.0)

@@ -26,6 +26,7 @@ import numpy as np
 from egm_py.ros2 import core
 
 CAMERA_RANGE = 4.5  # the mission's camera_range (m)
+CAMERA_CLEAR_FROM = 1.3  # the mission's camera_clear_from (m)
 MERGED_RANGE = 25.0  # the mission's merged-scan range (m)
 
 
@@ -262,6 +263,7 @@ def run(args, log=print) -> dict:
     }
     if args.setup == "LRFB_C":
         slam_p["no_return_range"] = CAMERA_RANGE
+        slam_p["clear_from"] = CAMERA_CLEAR_FROM
     n_in = len(fuse_p["laser_inputs"]), len(fuse_p["cloud_inputs"])
     log(f"bringup, mapping: sim + fuse ({n_in[0]} LiDARs, {n_in[1]} cameras) + slam")
     got, wall = _tour(

@@ -50,6 +50,9 @@ SLAM = {
     "map_out": "",
     "scan_queue": 5,  # scans that may wait while the filter is busy (gmapping's filter: 5)
     "no_return_range": 8.0,
+    # beams clear free space only from this far out (m): 0 for LiDARs; for a scan
+    # projected from a tilted depth camera, where its view meets the floor band
+    "clear_from": 0.0,
     "tf_wait": 0.2,
     # a scan's odometry (odom → base_frame): "latest" = the transform received last when
     # the scan arrives, as `egm slam` pairs a log's messages in acquisition order; "before"
@@ -83,6 +86,7 @@ def slam_overlay(p: dict, preset_policy: str = "ess") -> dict:
         "resolution": float(q["delta"]),
         "usable_range": float(q["maxUrange"]),
         "no_return_range": float(q["no_return_range"]),
+        "clear_from": float(q["clear_from"]),
         "beam_skip": int(q["lskip"]),
         "linear_update": float(q["linearUpdate"]),
         "angular_update": float(q["angularUpdate"]),

@@ -290,7 +290,7 @@ impl GraphSlam {
             Some(&b) => self.submaps[b].submap.insertions >= scfg.nodes_per_submap,
         };
         if need_new {
-            let submap = Submap::new(local, self.cfg.resolution, &scfg);
+            let submap = Submap::new(local, self.cfg.resolution, &scfg, self.cfg.clear_from);
             let var = self.graph.add_pose(corr.compose(&submap.origin));
             self.submaps.push(SubmapSlot {
                 submap,
@@ -562,7 +562,12 @@ impl GraphSlam {
             let p = self.graph.poses[n.var];
             ends.clear();
             ends.extend(n.rays.iter().map(|q| p.transform_point(q.0, q.1)));
-            grid.integrate(p.transform_point(n.origin.0, n.origin.1), &ends, &n.ray_hit);
+            grid.integrate(
+                p.transform_point(n.origin.0, n.origin.1),
+                &ends,
+                &n.ray_hit,
+                self.cfg.clear_from,
+            );
         }
         grid
     }

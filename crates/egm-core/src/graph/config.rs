@@ -317,6 +317,13 @@ pub struct GraphConfig {
     pub usable_range: f64,
     /// No-return beams clear free space up to this range (m); 0 leaves them out.
     pub no_return_range: f64,
+    /// Beams clear free space only from this far (m) from the sensor out; nearer cells are
+    /// left as they are (0: from the sensor, as a LiDAR). For a scan projected from a tilted
+    /// depth camera, which sees the floor band only from some distance out: nearer, its
+    /// first return in a bin can be the far part of a table top whose near edge lies below
+    /// its view, and clearing up to it would erase the edge that an earlier, farther view
+    /// mapped.
+    pub clear_from: f64,
     pub submap: SubmapConfig,
     pub motion_filter: MotionFilterConfig,
     pub correlative: CorrelativeConfig,
@@ -337,6 +344,7 @@ impl Default for GraphConfig {
             resolution: 0.05,
             usable_range: 30.0,
             no_return_range: 5.0,
+            clear_from: 0.0,
             submap: SubmapConfig::default(),
             motion_filter: MotionFilterConfig::default(),
             correlative: CorrelativeConfig::default(),
@@ -379,6 +387,7 @@ impl GraphConfig {
         check::positive("resolution", self.resolution)?;
         check::positive("usable_range", self.usable_range)?;
         check::non_negative("no_return_range", self.no_return_range)?;
+        check::non_negative("clear_from", self.clear_from)?;
         let s = &self.submap;
         check::count("submap.nodes_per_submap", s.nodes_per_submap, 100_000)?;
         check::open_unit("submap.hit_probability", s.hit_probability)?;

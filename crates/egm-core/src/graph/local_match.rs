@@ -151,7 +151,7 @@ pub(crate) mod tests {
         let pts = room_points();
         let hit = vec![true; pts.len()];
         for _ in 0..10 {
-            g.insert((0.0, 0.0), &pts, &hit);
+            g.insert((0.0, 0.0), &pts, &hit, 0.0);
         }
         let truth = Pose2::IDENTITY;
         let guess = Pose2::new(0.06, -0.04, 0.03);

@@ -16,16 +16,19 @@ pub struct Submap {
     pub finished: bool,
     /// `SubmapConfig::fill_tolerance` and `fill_max_gap`.
     fill: (f64, f64),
+    /// `GraphConfig::clear_from`.
+    clear_from: f64,
 }
 
 impl Submap {
-    pub fn new(origin: Pose2, resolution: f64, cfg: &SubmapConfig) -> Self {
+    pub fn new(origin: Pose2, resolution: f64, cfg: &SubmapConfig, clear_from: f64) -> Self {
         Submap {
             origin: Pose2::new(origin.x, origin.y, 0.0),
             grid: ProbabilityGrid::new(resolution, cfg.cell_model()),
             insertions: 0,
             finished: false,
             fill: (cfg.fill_tolerance, cfg.fill_max_gap),
+            clear_from,
         }
     }
 
@@ -47,7 +50,7 @@ impl Submap {
             .iter()
             .map(|p| in_submap.transform_point(p.0, p.1))
             .collect();
-        self.grid.insert(o, &world, hit);
+        self.grid.insert(o, &world, hit, self.clear_from);
         self.insertions += 1;
     }
 
@@ -149,7 +152,7 @@ mod tests {
         };
         let ends = wall(&[1.0, 1.3, 1.8, 2.5, 3.4]);
         let at = |c: &SubmapConfig| {
-            let mut s = Submap::new(Pose2::IDENTITY, 0.05, c);
+            let mut s = Submap::new(Pose2::IDENTITY, 0.05, c, 0.0);
             s.insert(&Pose2::IDENTITY, (0.0, 0.0), &ends, &[true; 5]);
             s.grid.interpolate(2.15, 2.0).0
         };

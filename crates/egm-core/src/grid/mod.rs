@@ -13,5 +13,5 @@ pub use distance_transform::DistanceTransform;
 pub use geometry::GridGeometry;
 pub use map::OccupancyMap;
 pub use probability_grid::{CellModel, ProbabilityGrid};
-pub use raycast::{for_each_cell_on_ray, Ray};
+pub use raycast::{clear_start, for_each_cell_on_ray, Ray};
 pub use slam_grid::{Cell, SlamGrid, TILE_CELLS, TILE_MARGIN};

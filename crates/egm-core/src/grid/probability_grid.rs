@@ -175,9 +175,16 @@ impl ProbabilityGrid {
     }
 
     /// Inserts one scan: `origin` and the ray ends in the submap frame; `hit[i]` says
-    /// whether ray i ended on an obstacle. Hits are applied first, so a cell both hit and
-    /// passed through in one scan counts as hit.
-    pub fn insert(&mut self, origin: (f64, f64), ends: &[(f64, f64)], hit: &[bool]) {
+    /// whether ray i ended on an obstacle. Rays miss cells from `clear_from` (m) out (0: from
+    /// the sensor; see [`super::clear_start`]). Hits are applied first, so a cell both hit
+    /// and passed through in one scan counts as hit.
+    pub fn insert(
+        &mut self,
+        origin: (f64, f64),
+        ends: &[(f64, f64)],
+        hit: &[bool],
+        clear_from: f64,
+    ) {
         let m = self.model;
         let o = self.cell_of(origin.0, origin.1);
         let (mut a, mut c, mut b, mut d) = (o.0, o.1, o.0, o.1);
@@ -198,8 +205,16 @@ impl ProbabilityGrid {
             }
         }
         for (&(x, y), &h) in ends.iter().zip(hit) {
+            let Some(start) = super::clear_start(origin, (x, y), clear_from) else {
+                continue;
+            };
+            let s = if clear_from > 0.0 {
+                self.cell_of(start.0, start.1)
+            } else {
+                o
+            };
             let (cx, cy) = self.cell_of(x, y);
-            for_each_cell_on_ray(o.0, o.1, cx, cy, |fx, fy| {
+            for_each_cell_on_ray(s.0, s.1, cx, cy, |fx, fy| {
                 self.apply(fx, fy, m.miss_probability)
             });
             if !h {
@@ -266,17 +281,32 @@ mod tests {
     use super::*;
 
     #[test]
+    fn rays_miss_cells_only_from_clear_from_out() {
+        let cfg = CellModel::default();
+        let mut g = ProbabilityGrid::new(0.05, cfg);
+        g.insert((0.0, 0.01), &[(3.0, 0.01)], &[true], 1.3);
+        let p = |g: &ProbabilityGrid, x: f64| {
+            let (cx, cy) = g.cell_of(x, 0.01);
+            g.raw(cx, cy)
+        };
+        assert!((p(&g, 2.0) - cfg.miss_probability).abs() < 1e-6);
+        assert!((p(&g, 1.4) - cfg.miss_probability).abs() < 1e-6);
+        assert_eq!(p(&g, 1.0), UNKNOWN, "nearer than 1.3 m: untouched");
+        assert!((p(&g, 3.0) - cfg.hit_probability).abs() < 1e-6);
+    }
+
+    #[test]
     fn hits_raise_and_misses_lower_probability_once_per_scan() {
         let cfg = CellModel::default();
         let mut g = ProbabilityGrid::new(0.05, cfg);
         // Two rays to the same end: the end cell is updated once.
-        g.insert((0.0, 0.0), &[(1.0, 0.01), (1.0, 0.02)], &[true, true]);
+        g.insert((0.0, 0.0), &[(1.0, 0.01), (1.0, 0.02)], &[true, true], 0.0);
         let (cx, cy) = g.cell_of(1.0, 0.01);
         assert!((g.raw(cx, cy) - cfg.hit_probability).abs() < 1e-6);
         let (fx, fy) = g.cell_of(0.5, 0.01);
         assert!((g.raw(fx, fy) - cfg.miss_probability).abs() < 1e-6);
         for _ in 0..50 {
-            g.insert((0.0, 0.0), &[(1.0, 0.01)], &[true]);
+            g.insert((0.0, 0.0), &[(1.0, 0.01)], &[true], 0.0);
         }
         assert_eq!(g.raw(cx, cy), cfg.max_probability);
         assert_eq!(g.probability(1000, 1000), cfg.min_probability);
@@ -287,7 +317,7 @@ mod tests {
         let cfg = CellModel::default();
         let mut g = ProbabilityGrid::new(0.1, cfg);
         for k in 0..10 {
-            g.insert((0.0, 0.0), &[(2.0, 0.05 * k as f64)], &[true]);
+            g.insert((0.0, 0.0), &[(2.0, 0.05 * k as f64)], &[true], 0.0);
         }
         let (cx, cy) = g.cell_of(2.0, 0.0);
         let centre = ((cx as f64 + 0.5) * 0.1, (cy as f64 + 0.5) * 0.1);

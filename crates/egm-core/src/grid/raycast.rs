@@ -64,6 +64,24 @@ impl Iterator for Ray {
     }
 }
 
+/// Where a beam from `origin` to `end` starts clearing free space when the sensor vouches
+/// only for what lies at least `clear_from` (m) from it (a tilted depth camera sees the
+/// floor band only from some distance out): the point that far along the beam, `origin`
+/// itself for `clear_from` ≤ 0, and `None` when the beam is no longer than that.
+#[inline]
+pub fn clear_start(origin: (f64, f64), end: (f64, f64), clear_from: f64) -> Option<(f64, f64)> {
+    if clear_from <= 0.0 {
+        return Some(origin);
+    }
+    let (dx, dy) = (end.0 - origin.0, end.1 - origin.1);
+    let len = dx.hypot(dy);
+    if len <= clear_from {
+        return None;
+    }
+    let f = clear_from / len;
+    Some((origin.0 + f * dx, origin.1 + f * dy))
+}
+
 /// Calls `f` for every cell from `(x0, y0)` up to, but not including, `(x1, y1)`.
 #[inline]
 pub fn for_each_cell_on_ray(x0: i32, y0: i32, x1: i32, y1: i32, mut f: impl FnMut(i32, i32)) {
@@ -75,6 +93,15 @@ pub fn for_each_cell_on_ray(x0: i32, y0: i32, x1: i32, y1: i32, mut f: impl FnMu
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn clearing_starts_that_far_along_the_beam() {
+        assert_eq!(clear_start((1.0, 2.0), (4.0, 6.0), 0.0), Some((1.0, 2.0)));
+        let (x, y) = clear_start((1.0, 2.0), (4.0, 6.0), 2.5).expect("longer than 2.5 m");
+        assert!((x - 2.5).abs() < 1e-12 && (y - 4.0).abs() < 1e-12);
+        assert_eq!(clear_start((1.0, 2.0), (4.0, 6.0), 5.0), None);
+        assert_eq!(clear_start((1.0, 2.0), (4.0, 6.0), 7.0), None);
+    }
 
     #[test]
     fn ray_visits_connected_cells_and_stops_before_end() {

@@ -309,16 +309,18 @@ impl SlamGrid {
         });
     }
 
-    /// Integrates one scan: cells along each beam are free, the end cell of a hit is
-    /// occupied. `endpoints` are world points; `hit[i]` says whether beam i ended on an
-    /// obstacle (else it only clears free space up to its end). When the scan's area does
-    /// not fit the table's memory bound, only the beams inside the table as it is are
-    /// mapped; returns the number of beams left out.
+    /// Integrates one scan: cells along each beam are free from `clear_from` (m) out (0:
+    /// from the sensor; see [`super::clear_start`]), the end cell of a hit is occupied.
+    /// `endpoints` are world points; `hit[i]` says whether beam i ended on an obstacle
+    /// (else it only clears free space up to its end). When the scan's area does not fit
+    /// the table's memory bound, only the beams inside the table as it is are mapped;
+    /// returns the number of beams left out.
     pub fn integrate(
         &mut self,
         origin: (f64, f64),
         endpoints: &[(f64, f64)],
         hit: &[bool],
+        clear_from: f64,
     ) -> usize {
         let (ox, oy) = self.world_to_cell(origin.0, origin.1);
         let (mut x0, mut y0, mut x1, mut y1) = (ox, oy, ox, oy);
@@ -337,10 +339,18 @@ impl SlamGrid {
                 dropped += 1;
                 continue;
             }
-            super::for_each_cell_on_ray(ox, oy, cx, cy, |fx, fy| self.mark_free(fx, fy));
+            let start = super::clear_start(origin, (x, y), clear_from);
+            if let Some(start) = start {
+                let (sx, sy) = if clear_from > 0.0 {
+                    self.world_to_cell(start.0, start.1)
+                } else {
+                    (ox, oy)
+                };
+                super::for_each_cell_on_ray(sx, sy, cx, cy, |fx, fy| self.mark_free(fx, fy));
+            }
             if is_hit {
                 self.mark_hit(cx, cy, x, y);
-            } else {
+            } else if start.is_some() {
                 self.mark_free(cx, cy);
             }
         }
@@ -442,13 +452,49 @@ impl SlamGrid {
 mod tests {
     use super::*;
 
+    /// A table's near edge at x = 1, mapped from 3 m away; then the robot stands 0.5 m from
+    /// it, where a camera sees only the top's far part (x = 1.6) over the edge.
+    fn edge_after_near_views(clear_from: f64) -> Option<f32> {
+        let mut g = SlamGrid::new(0.05, 0.25);
+        for _ in 0..3 {
+            g.integrate((-2.0, 0.01), &[(1.01, 0.01)], &[true], clear_from);
+        }
+        for _ in 0..10 {
+            g.integrate((0.5, 0.01), &[(1.6, 0.01)], &[true], clear_from);
+        }
+        let (cx, cy) = g.world_to_cell(1.01, 0.01);
+        g.cell(cx, cy).and_then(Cell::occupancy)
+    }
+
+    #[test]
+    fn a_beam_clears_only_from_clear_from_out() {
+        // Clearing from the sensor erases the edge; from 1.3 m out it stays occupied.
+        assert!(edge_after_near_views(0.0).expect("observed") < 0.25);
+        assert_eq!(edge_after_near_views(1.3), Some(1.0));
+        // The far part is a hit either way; a beam shorter than clear_from clears nothing.
+        let mut g = SlamGrid::new(0.05, 0.25);
+        g.integrate(
+            (0.0, 0.01),
+            &[(1.0, 0.01), (0.0, 1.01)],
+            &[true, false],
+            1.3,
+        );
+        let at = |x: f64, y: f64| {
+            let (cx, cy) = g.world_to_cell(x, y);
+            g.cell(cx, cy).and_then(Cell::occupancy)
+        };
+        assert_eq!(at(1.0, 0.01), Some(1.0));
+        assert_eq!(at(0.5, 0.01), None);
+        assert_eq!(at(0.01, 1.0), None);
+    }
+
     #[test]
     fn clone_shares_tiles_until_written() {
         let mut a = SlamGrid::new(0.05, 0.2);
-        a.integrate((0.0, 0.0), &[(1.0, 0.0)], &[true]);
+        a.integrate((0.0, 0.0), &[(1.0, 0.0)], &[true], 0.0);
         let mut b = a.clone();
         assert_eq!(b.tile_counts().1, 0, "all tiles shared after clone");
-        b.integrate((0.0, 0.0), &[(0.0, 1.0)], &[true]);
+        b.integrate((0.0, 0.0), &[(0.0, 1.0)], &[true], 0.0);
         let (ca, cb) = (a.world_to_cell(0.0, 1.0), b.world_to_cell(0.0, 1.0));
         assert!(a
             .cell(ca.0, ca.1)
@@ -460,7 +506,7 @@ mod tests {
     #[test]
     fn hit_mean_is_sub_cell_accurate() {
         let mut g = SlamGrid::new(0.05, 0.2);
-        g.integrate((0.0, 0.0), &[(1.0123, 0.0311)], &[true]);
+        g.integrate((0.0, 0.0), &[(1.0123, 0.0311)], &[true], 0.0);
         let (cx, cy) = g.world_to_cell(1.0123, 0.0311);
         let c = *g.cell(cx, cy).expect("cell");
         let (mx, my) = g.hit_mean(cx, cy, &c);
@@ -470,8 +516,8 @@ mod tests {
     #[test]
     fn grows_in_every_direction_and_keeps_cells() {
         let mut g = SlamGrid::new(0.1, 0.2);
-        g.integrate((0.0, 0.0), &[(5.0, 5.0)], &[true]);
-        g.integrate((0.0, 0.0), &[(-40.0, -30.0)], &[true]);
+        g.integrate((0.0, 0.0), &[(5.0, 5.0)], &[true], 0.0);
+        g.integrate((0.0, 0.0), &[(-40.0, -30.0)], &[true], 0.0);
         let (cx, cy) = g.world_to_cell(5.0, 5.0);
         assert_eq!(g.cell(cx, cy).and_then(Cell::occupancy), Some(1.0));
         let m = g.to_occupancy_map(0.25);
@@ -482,7 +528,7 @@ mod tests {
     fn counts_saturate_without_overflow() {
         let mut g = SlamGrid::new(0.1, 0.2);
         for _ in 0..1000 {
-            g.integrate((0.0, 0.0), &[(1.0, 0.0)], &[true]);
+            g.integrate((0.0, 0.0), &[(1.0, 0.0)], &[true], 0.0);
         }
         let (cx, cy) = g.world_to_cell(1.0, 0.0);
         assert_eq!(g.cell(cx, cy).and_then(Cell::occupancy), Some(1.0));
@@ -496,10 +542,10 @@ mod tests {
         let ratio = |limit: u8| {
             let mut g = SlamGrid::new(0.1, 0.25).with_visit_limit(limit);
             for _ in 0..20 {
-                g.integrate((0.0, 0.0), &[(1.0, 0.0)], &[true]);
+                g.integrate((0.0, 0.0), &[(1.0, 0.0)], &[true], 0.0);
             }
             for _ in 0..57 {
-                g.integrate((0.0, 0.0), &[(2.0, 0.0)], &[true]);
+                g.integrate((0.0, 0.0), &[(2.0, 0.0)], &[true], 0.0);
             }
             let (cx, cy) = g.world_to_cell(1.0, 0.0);
             g.cell(cx, cy).and_then(Cell::occupancy).expect("observed")
@@ -509,7 +555,7 @@ mod tests {
         // A wall seen every time stays a wall.
         let mut g = SlamGrid::new(0.1, 0.25).with_visit_limit(4);
         for _ in 0..100 {
-            g.integrate((0.0, 0.0), &[(1.0, 0.0)], &[true]);
+            g.integrate((0.0, 0.0), &[(1.0, 0.0)], &[true], 0.0);
         }
         let (cx, cy) = g.world_to_cell(1.0, 0.0);
         assert_eq!(g.cell(cx, cy).and_then(Cell::occupancy), Some(1.0));
@@ -521,13 +567,13 @@ mod tests {
     #[test]
     fn far_or_absurd_endpoints_do_not_grow_the_table_beyond_its_bound() {
         let mut g = SlamGrid::new(0.05, 0.2).with_max_slots(10_000);
-        assert_eq!(g.integrate((0.0, 0.0), &[(1.0, 0.0)], &[true]), 0);
+        assert_eq!(g.integrate((0.0, 0.0), &[(1.0, 0.0)], &[true], 0.0), 0);
         for far in [1e5, 1e9, 1e300, f64::MAX, -1e12] {
-            let dropped = g.integrate((0.0, 0.0), &[(1.0, 0.5), (far, far)], &[true, true]);
+            let dropped = g.integrate((0.0, 0.0), &[(1.0, 0.5), (far, far)], &[true, true], 0.0);
             assert_eq!(dropped, 1, "{far}");
             assert!(g.ntx as usize * g.nty as usize <= 10_000);
             // The origin far away: nothing can be mapped, nothing panics.
-            assert_eq!(g.integrate((far, 0.0), &[(far, 1.0)], &[true]), 1);
+            assert_eq!(g.integrate((far, 0.0), &[(far, 1.0)], &[true], 0.0), 1);
         }
         let (cx, cy) = g.world_to_cell(1.0, 0.5);
         assert_eq!(g.cell(cx, cy).and_then(Cell::occupancy), Some(1.0));

@@ -295,7 +295,7 @@ mod tests {
         let mut g = ProbabilityGrid::new(0.05, CellModel::default());
         let hit = vec![true; pts.len()];
         for _ in 0..20 {
-            g.insert((0.0, 0.0), pts, &hit);
+            g.insert((0.0, 0.0), pts, &hit, 0.0);
         }
         g
     }

@@ -152,7 +152,12 @@ mod tests {
                 .iter()
                 .map(|&(x, y)| t.transform_point(x, y))
                 .collect();
-            grid.integrate(t.transform_point(s.origin.0, s.origin.1), &ends, &s.ray_hit);
+            grid.integrate(
+                t.transform_point(s.origin.0, s.origin.1),
+                &ends,
+                &s.ray_hit,
+                0.0,
+            );
         }
         let k = 20;
         let scan = PreparedScan::new(&d.scans[k], &Pose2::IDENTITY, 30.0, 0.05, 0, 0.0);

@@ -195,6 +195,13 @@ pub struct SlamConfig {
     /// No-return beams (≥ range_max or +inf) clear free space up to this range (m);
     /// 0 leaves them out of the map.
     pub no_return_range: f64,
+    /// Beams clear free space only from this far (m) from the sensor out; nearer cells are
+    /// left as they are (0: from the sensor, as a LiDAR). For a scan projected from a tilted
+    /// depth camera, which sees the floor band only from some distance out: nearer, its
+    /// first return in a bin can be the far part of a table top whose near edge lies below
+    /// its view, and clearing up to it would erase the edge that an earlier, farther view
+    /// mapped.
+    pub clear_from: f64,
     /// Use every (beam_skip+1)-th beam in matching (GMapping `lskip`).
     pub beam_skip: usize,
     /// Update the filter after this much travel (m) (GMapping `linearUpdate`).
@@ -260,6 +267,7 @@ impl Default for SlamConfig {
             resolution: 0.05,
             usable_range: 30.0,
             no_return_range: 8.0,
+            clear_from: 0.0,
             beam_skip: 0,
             linear_update: 1.0,
             angular_update: 0.5,
@@ -412,6 +420,7 @@ impl SlamConfig {
                 "must be finite and >= 0",
             ));
         }
+        check::non_negative("clear_from", self.clear_from)?;
         for (n, v) in [
             ("linear_update", self.linear_update),
             ("angular_update", self.angular_update),
@@ -520,6 +529,8 @@ mod tests {
         assert!(SlamConfig::from_json(r#"{"map_visit_limit": 256}"#).is_err());
         let e = SlamConfig::from_json(r#"{"heading_search_sigmas": -1}"#).expect_err("neg");
         assert!(e.to_string().contains("heading_search_sigmas"), "{e}");
+        let e = SlamConfig::from_json(r#"{"clear_from": -0.5}"#).expect_err("neg");
+        assert!(e.to_string().contains("clear_from"), "{e}");
         for (bad, field) in [
             (
                 r#"{"loop_search": {"linear_window": 0}}"#,

@@ -34,6 +34,8 @@ pub struct KeyframeScan {
     origin: (f64, f64),
     rays: Vec<(f64, f64)>,
     hit: Vec<bool>,
+    /// `SlamConfig::clear_from`: where its rays begin to clear.
+    clear_from: f64,
     /// Each ray's bearing and length from the origin, by bearing.
     fan: Vec<(f64, f64)>,
 }
@@ -42,7 +44,7 @@ pub struct KeyframeScan {
 const FAN_GAP: f64 = 0.05;
 
 impl KeyframeScan {
-    pub fn new(scan: &PreparedScan) -> Arc<Self> {
+    pub fn new(scan: &PreparedScan, clear_from: f64) -> Arc<Self> {
         let (ox, oy) = scan.origin;
         let mut fan: Vec<(f64, f64)> = scan
             .rays
@@ -54,6 +56,7 @@ impl KeyframeScan {
             origin: scan.origin,
             rays: scan.rays.clone(),
             hit: scan.ray_hit.clone(),
+            clear_from,
             fan,
         })
     }
@@ -172,7 +175,7 @@ pub fn search_loop(
             ends.push(at.transform_point(ox + f * (x - ox), oy + f * (y - oy)));
             hit.push(h && !cut);
         }
-        grid.insert(at.transform_point(ox, oy), &ends, &hit);
+        grid.insert(at.transform_point(ox, oy), &ends, &hit, kf.clear_from);
     }
     let window = SearchWindow {
         linear: cfg.linear_window + old.iter().map(|&(_, k)| growth(k)).fold(0.0, f64::max),
@@ -333,7 +336,7 @@ mod tests {
         path.extend((1..=3).map(|k| Pose2::new(0.0, 20.0 * k as f64 + 100.0, 0.0)));
         let keyframes: Vec<_> = path
             .iter()
-            .map(|p| KeyframeScan::new(&scan(walls, p)))
+            .map(|p| KeyframeScan::new(&scan(walls, p), 0.0))
             .collect();
         search_loop(cfg, 0.05, &path, &keyframes, belief, &scan(walls, &truth))
     }

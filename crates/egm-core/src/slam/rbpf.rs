@@ -388,6 +388,7 @@ impl Slam {
             }
         }
         // Map update at each particle's pose; shared tiles are copied on write.
+        let clear_from = self.cfg.clear_from;
         let dropped: usize = self
             .particles
             .par_iter_mut()
@@ -396,9 +397,9 @@ impl Slam {
                 let tf =
                     |q: &(f64, f64)| (p.pose.x + c * q.0 - s * q.1, p.pose.y + s * q.0 + c * q.1);
                 let ends: Vec<(f64, f64)> = prepared.rays.iter().map(tf).collect();
-                let dropped = p
-                    .map
-                    .integrate(tf(&prepared.origin), &ends, &prepared.ray_hit);
+                let dropped =
+                    p.map
+                        .integrate(tf(&prepared.origin), &ends, &prepared.ray_hit, clear_from);
                 p.node =
                     TrajectoryNode::new(p.pose, if first { None } else { Some(p.node.clone()) });
                 dropped
@@ -407,7 +408,8 @@ impl Slam {
             .unwrap_or(0);
         self.gate.report_mut().beams_outside_map_bound += dropped as u64;
         if cfg.loop_search.enabled {
-            self.keyframes.push(KeyframeScan::new(&prepared));
+            self.keyframes
+                .push(KeyframeScan::new(&prepared, self.cfg.clear_from));
         }
         let scores: Vec<f64> = results.iter().map(|r| r.0).collect();
         self.stats.push(UpdateStats {

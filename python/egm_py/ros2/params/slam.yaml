@@ -54,5 +54,6 @@ slam_gmapping:
     scan_queue: 5                   # scans that may wait while the filter works; more are dropped
     map_out: ""                     # map_server YAML (+ PGM) written at shutdown ("" = none)
     no_return_range: 8.0            # no-return beams clear free space up to this (m)
+    clear_from: 0.0                 # beams clear free space only from this far out (m; cameras-only: 1.3)
     tf_wait: 0.2                    # s a scan may wait for odometry TF to reach its stamp
     odom_lookup: latest             # a scan's odometry: latest received, before its stamp, interpolate
