@@ -317,12 +317,8 @@ pub struct GraphConfig {
     pub usable_range: f64,
     /// No-return beams clear free space up to this range (m); 0 leaves them out.
     pub no_return_range: f64,
-    /// Beams clear free space only from this far (m) from the sensor out; nearer cells are
-    /// left as they are (0: from the sensor, as a LiDAR). For a scan projected from a tilted
-    /// depth camera, which sees the floor band only from some distance out: nearer, its
-    /// first return in a bin can be the far part of a table top whose near edge lies below
-    /// its view, and clearing up to it would erase the edge that an earlier, farther view
-    /// mapped.
+    /// Beams clear free space only from this far (m) from the sensor out (0: from the
+    /// sensor); see [`crate::slam::SlamConfig::clear_from`].
     pub clear_from: f64,
     pub submap: SubmapConfig,
     pub motion_filter: MotionFilterConfig,
