@@ -259,3 +259,19 @@ def test_one_runs_csv_of_every_experiment_reports_like_the_sweep_rows(tmp_path):
     assert by_exp["environments"][0]["map_seg9_overlap"] == 1.0
     text = write_doc(by_exp, tmp_path / "o", tmp_path / "p.md").read_text()
     assert "Table 5: the hexagon" in text and "**Not in these runs:**" not in text
+
+
+def test_a_page_rewritten_without_the_runs_folders_keeps_its_drawings(tmp_path):
+    """Figure 10 needs the runs' folders; rewriting the page from runs.csv alone keeps the
+    drawing it shows and says that it was not redrawn (a missing drawing is not linked)."""
+    rows = [r for r in synthetic_rows() if r["experiment"] == "hexagon"]
+    write_runs(tmp_path / "runs.csv", rows)
+    by_exp = read_runs([tmp_path / "runs.csv"])
+    doc = tmp_path / "docs" / "p.md"
+    text = write_doc(by_exp, tmp_path / "o", doc).read_text()
+    assert "](fig10_hexagon_particles.png)" in text and "Not redrawn" in text
+    img = doc.parent / "img" / "paper" / "fig10_hexagon_particles.png"
+    img.write_bytes(b"earlier drawing")
+    text = write_doc(by_exp, tmp_path / "o2", doc).read_text()
+    assert "](img/paper/fig10_hexagon_particles.png)" in text
+    assert img.read_bytes() == b"earlier drawing"

@@ -162,8 +162,10 @@ def figure_hexagon(rows, out: Path) -> list[str]:
         d = _load(r) if r else None
         if d is not None and "particles" in d:
             runs[m] = d
+    line = "![Figure 10: particle clouds along the hexagon](fig10_hexagon_particles.png)"
     if not runs:
-        return []
+        # A page rewritten from runs.csv alone keeps the drawing it has (write_doc).
+        return [line, "", "(Not redrawn: the runs' folders (`_artifacts`) are not at hand.)", ""]
     grid = []
     for m, d in runs.items():
         t, start, parts = d["particle_t"], d["particle_start"], d["particles"]
@@ -181,7 +183,7 @@ def figure_hexagon(rows, out: Path) -> list[str]:
     n = len(parts[start[0] : start[1]]) if len(start) > 1 else 0
     title = f"SLAM particle clouds ({n} particles) along the hexagon, seed {first}; dashed: 0.5 m"
     plots.particle_clouds(out / "fig10_hexagon_particles.png", grid, title)
-    return ["![Figure 10: particle clouds along the hexagon](fig10_hexagon_particles.png)", ""]
+    return [line, ""]
 
 
 def figure_conditions(rows, out: Path) -> list[str]:

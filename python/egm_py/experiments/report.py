@@ -205,7 +205,7 @@ does not, and why.
 def write_doc(by_exp: dict[str, list[dict]], out: str | Path, doc: str | Path) -> Path:
     """Writes the report into `out` and docs/paper.md (`doc`) from it: the intro, the
     tables with the paper's numbers beside ours, the figures copied to img/paper/ beside
-    the page."""
+    the page (a figure not drawn this time keeps the drawing already there)."""
     out, doc = Path(out), Path(doc)
     out.mkdir(parents=True, exist_ok=True)
     lines = report_lines(by_exp, out)
@@ -217,6 +217,7 @@ def write_doc(by_exp: dict[str, list[dict]], out: str | Path, doc: str | Path) -
             name = line[line.index("](") + 2 : -1]
             if (out / name).exists():
                 atomic.write_file(img / name, (out / name).read_bytes())
+            if (img / name).exists():
                 line = line.replace(f"]({name})", f"](img/paper/{name})")
         text.append(line)
     sources = sorted({r.get("_source", "") for rows in by_exp.values() for r in rows} - {""})
