@@ -208,11 +208,7 @@ impl ProbabilityGrid {
             let Some(start) = super::clear_start(origin, (x, y), clear_from) else {
                 continue;
             };
-            let s = if clear_from > 0.0 {
-                self.cell_of(start.0, start.1)
-            } else {
-                o
-            };
+            let s = self.cell_of(start.0, start.1);
             let (cx, cy) = self.cell_of(x, y);
             for_each_cell_on_ray(s.0, s.1, cx, cy, |fx, fy| {
                 self.apply(fx, fy, m.miss_probability)

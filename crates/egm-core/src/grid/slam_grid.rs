@@ -341,11 +341,7 @@ impl SlamGrid {
             }
             let start = super::clear_start(origin, (x, y), clear_from);
             if let Some(start) = start {
-                let (sx, sy) = if clear_from > 0.0 {
-                    self.world_to_cell(start.0, start.1)
-                } else {
-                    (ox, oy)
-                };
+                let (sx, sy) = self.world_to_cell(start.0, start.1);
                 super::for_each_cell_on_ray(sx, sy, cx, cy, |fx, fy| self.mark_free(fx, fy));
             }
             if is_hit {
