@@ -393,6 +393,49 @@ def test_aces_held_odometry_interpolated_agrees_better_with_short_relations(data
         assert not info["stamps_ordered"] and info["scans_interpolated"] == 0, info
 
 
+def test_aces_laser_lag_is_measured_and_its_odometry_agrees_better_in_rotation(datasets, tmp_path):
+    """ACES's scans were taken before their stamps (a serial laser stamped on arrival):
+    the offset measured from the scans' own turns puts the odometry closer to the
+    benchmark's sub-second relations, in rotation and in translation, than at the stamps."""
+    log_path, rel = datasets / "aces" / "aces.clf", datasets / "aces" / "aces.relations"
+    if not log_path.exists():
+        pytest.skip(f"{log_path} not found (it lives in ../shared/datasets)")
+    measured = LaserLog.read_carmen(str(log_path))
+    at_stamps = LaserLog.read_carmen(str(log_path), laser_time_offset=0.0)
+    offset = json.loads(measured.odometry_info())["time_offset"]
+    assert -0.2 < offset["applied"] < -0.02, offset
+    assert offset["scans_shifted"] == len(measured) and offset["pairs"] > 500, offset
+    kept = json.loads(at_stamps.odometry_info())["time_offset"]
+    assert kept["given"] and kept["scans_shifted"] == 0, kept
+    r = np.loadtxt(rel)
+    short = tmp_path / "short.relations"
+    np.savetxt(short, r[r[:, 1] - r[:, 0] < 1.0], fmt="%.6f")
+
+    def error(log):
+        traj = np.c_[log.stamps, log.odom]
+        e = json.loads(egm_py.evaluate_relations(traj, str(short)))
+        return e["trans"]["mean"], e["rot_deg"]["mean"]
+
+    (t1, r1), (t0, r0) = error(measured), error(at_stamps)
+    assert t1 < t0 and r1 < 0.95 * r0, ((t1, r1), (t0, r0))
+
+
+def test_a_bad_laser_time_offset_is_refused_by_name(tmp_path, capsys):
+    path, _ = _held_odometry_log(tmp_path)
+    for bad in (float("nan"), 3.0):
+        with pytest.raises(ValueError, match="laser_time_offset"):
+            LaserLog.read_carmen(str(path), laser_time_offset=bad)
+    for bad in ("soon", "5", "nan"):
+        with pytest.raises(SystemExit):
+            main(["slam", str(path), "--time-offset", bad, "--out", str(tmp_path / "x")])
+        assert "--time-offset" in capsys.readouterr().err
+    out = tmp_path / "given"
+    args = ["slam", str(path), "--particles", "3", "--time-offset", "-0.1", "--out", str(out)]
+    assert main(args) == 0
+    offset = json.loads((out / "run.json").read_text())["odometry"]["time_offset"]
+    assert offset["given"] and offset["applied"] == -0.1 and offset["scans_shifted"] > 0, offset
+
+
 def test_fr079_odometry_is_rebuilt_and_agrees_better_with_the_relations(datasets):
     """FR079's ODOM poses integrate the unsigned speed (its scans confirm the velocity:
     the robot reverses); the rebuilt odometry is closer to the benchmark's relations."""

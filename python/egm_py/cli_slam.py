@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import platform
 import resource
 import time
@@ -51,6 +52,15 @@ def register(sub) -> None:
         " scans carry held samples (the odometry line before each scan; interpolated at"
         " the scan's stamp by default)",
     )
+    p.add_argument(
+        "--time-offset",
+        type=_time_offset,
+        default=None,
+        metavar="auto|SECONDS",
+        help="the laser's clock against the odometry's: scans whose odometry is interpolated"
+        " at their stamps take it at stamp + SECONDS; auto (default) measures it from the"
+        " scans' own turns and applies it when clearly nonzero; 0 keeps the stamps",
+    )
     p.add_argument("--progress", action="store_true", help="force the progress bar")
     p.set_defaults(func=run_slam)
 
@@ -59,6 +69,21 @@ def register(sub) -> None:
     e.add_argument("relations")
     e.add_argument("--json", action="store_true", help="print the full result as JSON")
     e.set_defaults(func=run_eval)
+
+
+def _time_offset(text: str) -> float | None:
+    """`--time-offset`: `auto` (None: measured) or seconds within ±2."""
+    if text == "auto":
+        return None
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is neither 'auto' nor a number of seconds"
+        ) from None
+    if not (math.isfinite(v) and abs(v) <= 2.0):
+        raise argparse.ArgumentTypeError(f"{text} s: a laser time offset must be within ±2 s")
+    return v
 
 
 def _fov_deg(text: str) -> float:
@@ -130,6 +155,7 @@ def _map_into(args, slam: Slam, tmp: Path, final: Path) -> int:
         layout,
         fov_deg=args.fov,
         repair_odometry=not args.raw_odometry,
+        laser_time_offset=args.time_offset,
     )
     t_read = time.perf_counter() - t_read
     progress = Progress(len(log), "egm slam", enabled=True if args.progress else None)
@@ -252,6 +278,17 @@ def _odometry_report(log) -> dict | None:
             " scans carry the odometry line before them (a held sample, up to one odometry"
             f" period old); {held['scans_interpolated']} scans took the odometry interpolated"
             " at their stamp instead (--raw-odometry keeps it as written; run.json: odometry)",
+            file=sys.stderr,
+        )
+    offset = (info or {}).get("time_offset") or {}
+    if offset.get("scans_shifted") and not offset.get("given"):
+        print(
+            f"egm slam: note: the laser's scans were taken {abs(offset['applied']):.3f} s"
+            f" {'before' if offset['applied'] < 0 else 'after'} their stamps by the"
+            f" odometry's clock (measured from {offset['pairs']} pairs of scans,"
+            f" ± {offset['std_error']:.3f} s);"
+            f" {offset['scans_shifted']} scans took the odometry at that time"
+            " (--time-offset 0 keeps the stamps; run.json: odometry.time_offset)",
             file=sys.stderr,
         )
     return info

@@ -55,6 +55,7 @@ def open_log(
     beam_layout: tuple[float, float] | None = None,
     fov_deg: float = 180.0,
     repair_odometry: bool = True,
+    laser_time_offset: float | None = None,
 ) -> LaserLog:
     """A CARMEN log (.clf/.log, optionally gzipped) or a ROS bag (.bag file, a ROS 2 bag
     folder or a bare ROS 2 .mcap file; recognised by content, whatever the name).
@@ -65,7 +66,10 @@ def open_log(
     within a log. `repair_odometry`: a CARMEN log whose odometry wrote reversals as
     forward travel (its poses against its own velocities) is rebuilt, and one whose scans
     carry held odometry samples (the ODOM line before each scan) takes the odometry
-    interpolated at each scan's stamp; False keeps it as written."""
+    interpolated at each scan's stamp; False keeps it as written. Scans that take the
+    odometry at their stamps take it at `stamp + laser_time_offset` (s): None measures the
+    laser's lag behind the odometry from the scans' own turns and applies it when clearly
+    nonzero (`odometry_info()`'s `time_offset`); 0 keeps the stamps."""
     from egm_py.atomic import check_input
 
     p = check_input(path, "log", kind="any")
@@ -75,19 +79,20 @@ def open_log(
                 f"{p}: is a directory but not a ROS 2 bag folder (no metadata.yaml); give a"
                 " log file, a ROS 1 .bag, a .mcap or a ROS 2 bag folder"
             )
-        return read_bag(p, scan_topic, odom_topic, beam_layout, repair_odometry)
+        return read_bag(p, scan_topic, odom_topic, beam_layout, repair_odometry, laser_time_offset)
     kind = _sniff(p)
     if kind in ("ros1", "mcap") or p.suffix in (".bag", ".db3", ".mcap"):
         if p.suffix == ".bag" and kind not in ("ros1",):
             raise ValueError(f"{p}: not a ROS 1 bag (no '#ROSBAG V2.0' header)")
         if p.suffix == ".mcap" and kind != "mcap" and not (p.parent / "metadata.yaml").exists():
             raise ValueError(f"{p}: not an MCAP file (no MCAP magic)")
-        return read_bag(p, scan_topic, odom_topic, beam_layout, repair_odometry)
+        return read_bag(p, scan_topic, odom_topic, beam_layout, repair_odometry, laser_time_offset)
     return LaserLog.read_carmen(
         str(p),
         fov_deg=fov_deg,
         memory_limit_mib=memory_limit_mib(),
         repair_odometry=repair_odometry,
+        laser_time_offset=laser_time_offset,
     )
 
 
@@ -142,6 +147,7 @@ def read_bag(
     odom_topic: str = "/odom",
     beam_layout: tuple[float, float] | None = None,
     repair_odometry: bool = True,
+    laser_time_offset: float | None = None,
 ) -> LaserLog:
     """sensor_msgs/LaserScan + nav_msgs/Odometry from a ROS 1 bag, a ROS 2 bag folder
     (metadata.yaml with sqlite3 or mcap storage, or a file inside it) or a bare ROS 2
@@ -153,7 +159,8 @@ def read_bag(
     the latest odometry message before it in that order, as CARMEN's FLASER lines carry
     it; when both streams' header stamps run forward, the odometry interpolated at the
     scan's stamp instead, as tf gives it (`repair_odometry=False` keeps the latest
-    message; `odometry_info()` says which). Each scan keeps its own header (beam count,
+    message; `odometry_info()` says which), and at `stamp + laser_time_offset` (None:
+    measured, see `open_log`). Each scan keeps its own header (beam count,
     angles, range limits) unless `beam_layout` replaces the angles of all of them."""
     path = Path(path)
     if path.is_file() and path.suffix in (".db3", ".mcap"):
@@ -168,7 +175,15 @@ def read_bag(
             messages = _mcap_messages(path, (scan_topic, odom_topic))
         else:
             messages = _rosbags_messages(path, (scan_topic, odom_topic))
-        return _pair_scans(path, messages, scan_topic, odom_topic, beam_layout, repair_odometry)
+        return _pair_scans(
+            path,
+            messages,
+            scan_topic,
+            odom_topic,
+            beam_layout,
+            repair_odometry,
+            laser_time_offset,
+        )
     except (OSError, ImportError):
         raise
     except ValueError as e:
@@ -320,7 +335,13 @@ def _compact(msg):
 
 
 def _pair_scans(
-    path: Path, messages, scan_topic, odom_topic, beam_layout, repair_odometry=True
+    path: Path,
+    messages,
+    scan_topic,
+    odom_topic,
+    beam_layout,
+    repair_odometry=True,
+    laser_time_offset=None,
 ) -> LaserLog:
     """Scans of `messages` ((topic, message) in acquisition order), each with the latest
     odometry pose before it (scans before the first odometry take that first pose), then
@@ -365,5 +386,5 @@ def _pair_scans(
     log = LaserLog.from_arrays(stamps, pose, ranges, amin, ainc, rmin, rmax)
     if repair_odometry:
         odom = np.array(odometry, dtype=float)
-        log.interpolate_held_odometry(odom[:, 0], odom[:, 1:])
+        log.interpolate_held_odometry(odom[:, 0], odom[:, 1:], laser_time_offset)
     return log

@@ -1,7 +1,8 @@
 //! Maps a CARMEN log and scores it: the whole-log benchmark without Python.
 //!
 //! `cargo run --release --example map_log -- LOG [RELATIONS] [--preset egm] [--particles N]
-//!  [--seed S] [--set JSON] [--fov DEG] [--out DIR]` prints wall time, real-time factor, peak memory
+//!  [--seed S] [--set JSON] [--fov DEG]
+//!  [--time-offset S] [--out DIR]` prints wall time, real-time factor, peak memory
 //! and, with RELATIONS, the relations metric; `--out` writes trajectory.tum, map.yaml/pgm/png
 //! and stats.json (the filter's per-update statistics).
 
@@ -48,6 +49,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let deg: f64 = args.next().ok_or("--fov needs degrees")?.parse()?;
                 options.flaser_fov = deg.to_radians();
             }
+            "--time-offset" => {
+                options.laser_time_offset =
+                    Some(args.next().ok_or("--time-offset needs seconds")?.parse()?)
+            }
             "--out" => out = Some(PathBuf::from(args.next().ok_or("--out needs a dir")?)),
             _ => pos.push(PathBuf::from(a)),
         }
@@ -69,6 +74,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         eprintln!("odometry: {}", log.odometry_check);
     } else if log.held_odometry.moving_scans > 0 {
         eprintln!("odometry: {}", log.held_odometry);
+    }
+    if let Some(t) = &log.time_offset {
+        eprintln!("odometry: {t}");
     }
     let t_read = t0.elapsed().as_secs_f64();
     let mut slam = Slam::new(cfg)?;

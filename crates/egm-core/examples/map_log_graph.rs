@@ -1,6 +1,6 @@
 //! Maps a CARMEN log with the graph back end and scores it, without Python.
 //!
-//! `cargo run --release --example map_log_graph -- LOG [RELATIONS] [--set JSON] [--out DIR]`
+//! `cargo run --release --example map_log_graph -- LOG [RELATIONS] [--set JSON] [--time-offset S] [--out DIR]`
 //! prints wall time, real-time factor, the graph's statistics and, with RELATIONS, the
 //! relations metric.
 
@@ -13,9 +13,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let mut pos = Vec::new();
     let (mut set, mut out) = (None, None);
+    let mut options = carmen::CarmenOptions::default();
     while let Some(a) = args.next() {
         match a.as_str() {
             "--set" => set = Some(args.next().ok_or("--set needs JSON")?),
+            "--time-offset" => {
+                options.laser_time_offset =
+                    Some(args.next().ok_or("--time-offset needs seconds")?.parse()?)
+            }
             "--out" => out = Some(PathBuf::from(args.next().ok_or("--out needs a dir")?)),
             _ => pos.push(PathBuf::from(a)),
         }
@@ -28,11 +33,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         cfg = egm_core::overlay::overlay_json(&cfg, &json)?;
         cfg.validate()?;
     }
-    let log = carmen::read_carmen(log_path, &Default::default())?;
+    let log = carmen::read_carmen(log_path, &options)?;
     if log.odometry_check.repaired {
         eprintln!("odometry: {}", log.odometry_check);
     } else if log.held_odometry.moving_scans > 0 {
         eprintln!("odometry: {}", log.held_odometry);
+    }
+    if let Some(t) = &log.time_offset {
+        eprintln!("odometry: {t}");
     }
     let t0 = std::time::Instant::now();
     let mut slam = GraphSlam::new(cfg)?;

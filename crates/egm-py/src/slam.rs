@@ -10,6 +10,7 @@ use egm_core::graph::{GraphConfig, GraphSlam};
 use egm_core::grid::OccupancyMap;
 use egm_core::io::carmen::{self, CarmenOptions, LaserRecord, OdomRecord};
 use egm_core::io::held_odometry;
+use egm_core::io::time_offset::{self, TimeOffsetConfig};
 use egm_core::io::tum::StampedPose;
 use egm_core::io::{kitti, map_files, relations, tum};
 use egm_core::slam::{Slam, SlamConfig};
@@ -39,9 +40,11 @@ impl LaserLog {
     /// `repair_odometry`: rebuild the odometry when its poses integrated the unsigned
     /// speed (reversals written as forward travel), and give scans that carry held
     /// odometry samples the odometry at their stamp (`odometry_info()` says what was
-    /// found and done).
+    /// found and done). Scans that took the odometry at their stamps take it at
+    /// `stamp + laser_time_offset` (s); None measures the offset from the log and applies
+    /// it when clearly nonzero (`odometry_info()`'s `time_offset`).
     #[staticmethod]
-    #[pyo3(signature = (path, range_max=None, fov_deg=180.0, memory_limit_mib=4096.0, repair_odometry=true))]
+    #[pyo3(signature = (path, range_max=None, fov_deg=180.0, memory_limit_mib=4096.0, repair_odometry=true, laser_time_offset=None))]
     fn read_carmen(
         py: Python<'_>,
         path: PathBuf,
@@ -49,12 +52,14 @@ impl LaserLog {
         fov_deg: f64,
         memory_limit_mib: f64,
         repair_odometry: bool,
+        laser_time_offset: Option<f64>,
     ) -> PyResult<Self> {
         let options = CarmenOptions {
             range_max,
             flaser_fov: fov_deg.to_radians(),
             memory_limit_mib,
             repair_odometry,
+            laser_time_offset,
         };
         let log = guard("LaserLog.read_carmen", || {
             py.detach(|| carmen::read_carmen(&path, &options))
@@ -69,6 +74,7 @@ impl LaserLog {
                 .ok()
                 .and_then(|mut v| {
                     v["held"] = serde_json::to_value(&log.held_odometry).ok()?;
+                    v["time_offset"] = serde_json::to_value(&log.time_offset).ok()?;
                     serde_json::to_string(&v).ok()
                 }),
         })
@@ -146,13 +152,17 @@ impl LaserLog {
     /// A bag's odometry messages, `stamps` (m) and `poses` (m, 3), against the poses its
     /// scans carry: when the scans carry held samples of it (each the latest message
     /// before the scan) and both streams' stamps run forward, every scan within the
-    /// odometry's span takes it interpolated at the scan's stamp, as tf does. Returns what
-    /// was found as JSON (moving_scans, held_scans, stamps_ordered, scans_interpolated),
-    /// also kept as `odometry_info()`'s `held`.
+    /// odometry's span takes it interpolated at the scan's stamp, as tf does, and then at
+    /// `stamp + laser_time_offset` (s; None measures the offset from the scans and applies
+    /// it when clearly nonzero). Returns what was found as JSON (moving_scans, held_scans,
+    /// stamps_ordered, scans_interpolated, time_offset), kept as `odometry_info()`'s `held`
+    /// and `time_offset`.
+    #[pyo3(signature = (stamps, poses, laser_time_offset=None))]
     fn interpolate_held_odometry(
         &mut self,
         stamps: &Bound<'_, PyAny>,
         poses: &Bound<'_, PyAny>,
+        laser_time_offset: Option<f64>,
     ) -> PyResult<String> {
         let stamps: PyReadonlyArray1<'_, f64> = array_arg(stamps, "stamps")?;
         let poses: PyReadonlyArray2<'_, f64> = array_arg(poses, "poses")?;
@@ -181,10 +191,30 @@ impl LaserLog {
                 rv: 0.0,
             });
         }
+        if let Some(t) = laser_time_offset {
+            CarmenOptions {
+                laser_time_offset: Some(t),
+                ..CarmenOptions::default()
+            }
+            .validate()
+            .map_err(to_py)?;
+        }
         let found = held_odometry::check_and_interpolate(&odometry, &mut self.records);
-        let held = serde_json::to_value(&found)
+        let offset = (found.scans_interpolated > 0).then(|| {
+            time_offset::measure_and_apply(
+                &odometry,
+                &mut self.records,
+                laser_time_offset,
+                &TimeOffsetConfig::default(),
+            )
+        });
+        let mut held = serde_json::to_value(&found)
             .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
-        self.odometry_info = Some(serde_json::json!({ "held": held }).to_string());
+        let offset = serde_json::to_value(&offset)
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+        self.odometry_info =
+            Some(serde_json::json!({ "held": held.clone(), "time_offset": offset }).to_string());
+        held["time_offset"] = offset;
         Ok(held.to_string())
     }
 

@@ -15,6 +15,7 @@
 //! they are never hits. The choice is kept in [`CarmenLog::range_max_choice`].
 
 use super::held_odometry::{self, HeldOdometry};
+use super::time_offset::{self, TimeOffset, TimeOffsetConfig};
 use super::unsigned_odometry::{self, OdometryCheck};
 use crate::error::{EgmError, Result};
 use crate::geometry::Pose2;
@@ -89,6 +90,10 @@ pub struct CarmenLog {
     /// stamp instead): see [`super::held_odometry`]. Not checked when the odometry was
     /// rebuilt above (that gives every scan the chain at its stamp already).
     pub held_odometry: HeldOdometry,
+    /// The laser's clock against the odometry's, measured (or given) when the scans took
+    /// the ODOM chain at their stamps above: see [`super::time_offset`]. `None` when they
+    /// kept the odometry they were written with.
+    pub time_offset: Option<TimeOffset>,
 }
 
 /// The `range_max` given to scans whose lines do not declare one, and why.
@@ -120,7 +125,15 @@ pub struct CarmenOptions {
     /// carry held odometry samples the odometry at their stamp (see
     /// [`super::held_odometry`]). Off: only checked.
     pub repair_odometry: bool,
+    /// The laser's clock against the odometry's (s): scans that take the ODOM chain at
+    /// their stamps (see `repair_odometry`) take it at `stamp + offset`. `None` measures it
+    /// from the log and applies it when it is clearly nonzero ([`super::time_offset`]);
+    /// `Some(0.0)` keeps the stamps.
+    pub laser_time_offset: Option<f64>,
 }
+
+/// A given laser time offset beyond this (s) is refused: no logger lags a scan by seconds.
+pub const MAX_TIME_OFFSET: f64 = 2.0;
 
 impl Default for CarmenOptions {
     fn default() -> Self {
@@ -129,6 +142,7 @@ impl Default for CarmenOptions {
             flaser_fov: std::f64::consts::PI,
             memory_limit_mib: 4096.0,
             repair_odometry: true,
+            laser_time_offset: None,
         }
     }
 }
@@ -145,6 +159,15 @@ impl CarmenOptions {
         }
         if let Some(r) = self.range_max {
             crate::check::positive("range_max", r)?;
+        }
+        if let Some(t) = self.laser_time_offset {
+            if !(t.is_finite() && t.abs() <= MAX_TIME_OFFSET) {
+                return Err(EgmError::invalid(
+                    "laser_time_offset",
+                    format!("{t} s"),
+                    format!("must be finite and within ±{MAX_TIME_OFFSET} s"),
+                ));
+            }
         }
         crate::check::positive("memory_limit_mib", self.memory_limit_mib)
     }
@@ -488,6 +511,14 @@ impl<'p> Parser<'p> {
                 held_odometry::check(&log.odometry, &log.lasers)
             };
         }
+        if log.odometry_check.repaired || log.held_odometry.scans_interpolated > 0 {
+            log.time_offset = Some(time_offset::measure_and_apply(
+                &log.odometry,
+                &mut log.lasers,
+                options.laser_time_offset,
+                &TimeOffsetConfig::default(),
+            ));
+        }
         Ok(log)
     }
 }
@@ -720,6 +751,24 @@ mod tests {
             let e = parse_carmen(line, Path::new("t.clf"), &opts).expect_err("bad fov");
             assert!(e.to_string().contains("flaser_fov"), "{e}");
         }
+    }
+
+    #[test]
+    fn a_laser_time_offset_must_be_finite_and_within_two_seconds() {
+        let line = "FLASER 3 1 2 3 0 0 0 0 0 0 1 h 1\n";
+        for t in [f64::NAN, f64::INFINITY, 2.5, -3.0] {
+            let opts = CarmenOptions {
+                laser_time_offset: Some(t),
+                ..Default::default()
+            };
+            let e = parse_carmen(line, Path::new("t.clf"), &opts).expect_err("bad offset");
+            assert!(e.to_string().contains("laser_time_offset"), "{e}");
+        }
+        let opts = CarmenOptions {
+            laser_time_offset: Some(-0.1),
+            ..Default::default()
+        };
+        assert!(parse_carmen(line, Path::new("t.clf"), &opts).is_ok());
     }
 
     /// Regression (issue 15): a few corrupt spikes made the largest reading the no-return

@@ -6,6 +6,7 @@ pub mod held_odometry;
 pub mod kitti;
 pub mod map_files;
 pub mod relations;
+pub mod time_offset;
 pub mod tum;
 pub mod unsigned_odometry;
 
