@@ -112,6 +112,13 @@ pub struct LoopSearchConfig {
     /// still fits this fraction as well: the shift's part along it is not taken (a
     /// corridor), and a place flat in two directions is no finding.
     pub flat_ratio: f64,
+    /// A place is not where the scan was taken when more of the scan's points fall there
+    /// in space the old keyframes saw free (a cell and its eight neighbours) than at the
+    /// particle's pose, by more than this share (people and doors move). FR079's false
+    /// closure at 2018 s fitted 0.55 at the place found, but put 30 % of the scan's
+    /// points in the old keyframes' free space, against none where the filter was; the
+    /// closure that undid it at 2072 s: 0.0–0.6 % against 1.3–6 %.
+    pub max_free_excess: f64,
     /// A loop moves the filter only once this many consecutive updates have found it at
     /// places that agree with the odometry between them (within `agree_xy` m and
     /// `agree_theta` rad): the real place is found again from the next viewpoint, where
@@ -140,6 +147,7 @@ impl Default for LoopSearchConfig {
             min_score: 0.55,
             max_near_ratio: 0.5,
             flat_ratio: 0.9,
+            max_free_excess: 0.05,
             confirmations: 1,
             agree_xy: 0.2,
             agree_theta: 0.05,
@@ -365,6 +373,7 @@ impl SlamConfig {
         check::open_unit("loop_search.min_score", ls.min_score)?;
         check::open_unit("loop_search.max_near_ratio", ls.max_near_ratio)?;
         check::open_unit("loop_search.flat_ratio", ls.flat_ratio)?;
+        check::unit("loop_search.max_free_excess", ls.max_free_excess)?;
         check::unit("loop_search.min_overlap", ls.min_overlap)?;
         check::count("loop_search.confirmations", ls.confirmations, 1_000)?;
         check::positive("loop_search.agree_xy", ls.agree_xy)?;

@@ -83,7 +83,8 @@ impl KeyframeScan {
     }
 }
 
-/// A place the scan fits the old keyframes, far better than near the particle's pose.
+/// A place the scan fits the old keyframes, far better than near the particle's pose
+/// (taken only when [`Found::consistent`]).
 #[derive(Debug, Clone, Copy)]
 pub struct Found {
     pub pose: Pose2,
@@ -94,6 +95,35 @@ pub struct Found {
     /// The part of the shift (m) left out, along a direction the fit runs on in (see
     /// [`FLAT_SHIFT`]); 0 where the place is distinct.
     pub along: f64,
+    /// The share of the scan's points that fall where the old keyframes saw free space
+    /// (their cell and its eight neighbours), at the particle's pose and at `pose`.
+    pub free_here: f64,
+    pub free_there: f64,
+}
+
+impl Found {
+    /// The place does not put more of the scan in the old keyframes' free space than the
+    /// particle's pose does (`max_free_excess` allowed): else the scan was not taken there.
+    pub fn consistent(&self, cfg: &LoopSearchConfig) -> bool {
+        self.free_there <= self.free_here + cfg.max_free_excess
+    }
+}
+
+/// The share of `points` at `pose` whose cell and its eight neighbours `grid` saw as free.
+fn in_free_space(grid: &ProbabilityGrid, points: &[(f64, f64)], pose: &Pose2) -> f64 {
+    let free = |cx: i32, cy: i32| {
+        let v = grid.raw(cx, cy);
+        v > 0.0 && v < 0.5
+    };
+    let n = points
+        .iter()
+        .filter(|&&(x, y)| {
+            let (wx, wy) = pose.transform_point(x, y);
+            let (cx, cy) = grid.cell_of(wx, wy);
+            (-1..=1).all(|dy| (-1..=1).all(|dx| free(cx + dx, cy + dy)))
+        })
+        .count();
+    n as f64 / points.len().max(1) as f64
 }
 
 /// Searches the scan of a particle at `pose` whose trajectory is `path` (one pose per
@@ -236,6 +266,8 @@ pub fn search_loop(
             score: found.score,
             here,
             along: 0.0,
+            free_here: in_free_space(&grid, &points, &pose),
+            free_there: in_free_space(&grid, &points, &found.pose),
         });
     }
     let u = axes[flattest].0;
@@ -250,6 +282,8 @@ pub fn search_loop(
         score: there.score,
         here,
         along: along.abs(),
+        free_here: in_free_space(&grid, &points, &pose),
+        free_there: in_free_space(&grid, &points, &there.pose),
     })
 }
 
@@ -360,6 +394,40 @@ mod tests {
             e.translation_norm() < 0.08 && e.theta.abs() < 0.02 && f.along == 0.0,
             "{f:?}"
         );
+    }
+
+    #[test]
+    fn a_place_that_puts_the_scan_in_the_old_keyframes_free_space_is_not_where_it_was_taken() {
+        // The room's old keyframes saw its middle free: the scan at its true pose falls on
+        // their walls, the same scan 1.2 m off (a place the search might find in a
+        // look-alike part) falls in that free space.
+        let (old, truth) = room_visit();
+        let mut grid = ProbabilityGrid::new(0.05, CellModel::default());
+        for p in &old {
+            let s = scan(&world(), p);
+            let ends: Vec<_> = s
+                .rays
+                .iter()
+                .map(|&(x, y)| p.transform_point(x, y))
+                .collect();
+            grid.insert((p.x, p.y), &ends, &s.ray_hit, 0.0);
+        }
+        let points = voxel_filter(&scan(&world(), &truth).hits, 0.1);
+        let at_truth = in_free_space(&grid, &points, &truth);
+        let off = in_free_space(&grid, &points, &truth.compose(&Pose2::new(-1.2, 0.4, 0.0)));
+        assert!(
+            at_truth < 0.02 && off > 0.2,
+            "free share at the truth {at_truth}, off {off}"
+        );
+        // The room's real loop (the test above) is consistent by the same measure.
+        let belief = truth.compose(&Pose2::new(0.6, -0.4, 0.06));
+        let f = find(&world(), &old, truth, belief).expect("found");
+        assert!(f.consistent(&LoopSearchConfig::default()), "{f:?}");
+        let strict = Found {
+            free_there: f.free_here + 0.06,
+            ..f
+        };
+        assert!(!strict.consistent(&LoopSearchConfig::default()));
     }
 
     #[test]

@@ -76,6 +76,11 @@ pub struct LoopClosure {
     pub score_near: f64,
     /// The part of the shift (m) left out along a direction the fit runs on in.
     pub left_along: f64,
+    /// The share of the scan's points in space the old keyframes saw free, at the best
+    /// particle's pose and where it was found; a place with more of them than `max_free_excess`
+    /// allows is not taken (`moved` false, `confirmations` 0).
+    pub free_here: f64,
+    pub free_there: f64,
     /// How many consecutive updates have found this loop (with agreeing corrections),
     /// this one included, and whether that was enough to move the filter.
     pub confirmations: usize,
@@ -464,9 +469,18 @@ impl Slam {
         // In the map frame: correction ∘ best = found.
         let correction = found.pose.compose(&best_pose.inverse());
         let ls = &cfg.loop_search;
-        let pending = Pending::next(self.pending_loop, found.pose, odom, ls);
-        let moved = pending.count >= ls.confirmations;
-        self.pending_loop = (!moved).then_some(pending);
+        let consistent = found.consistent(ls);
+        let pending = if consistent {
+            Pending::next(self.pending_loop, found.pose, odom, ls)
+        } else {
+            Pending {
+                found: found.pose,
+                odom,
+                count: 0,
+            }
+        };
+        let moved = consistent && pending.count >= ls.confirmations;
+        self.pending_loop = (consistent && !moved).then_some(pending);
         if moved {
             let matcher = cfg.matcher.matcher();
             let sc = score_config(cfg);
@@ -486,6 +500,8 @@ impl Slam {
             score: found.score,
             score_near: found.here,
             left_along: found.along,
+            free_here: found.free_here,
+            free_there: found.free_there,
             confirmations: pending.count,
             moved,
         })
