@@ -97,6 +97,7 @@ class LaserLog:
         fov_deg: float = 180.0,
         memory_limit_mib: float = 4096.0,
         repair_odometry: bool = True,
+        laser_time_offset: float | None = None,
     ) -> LaserLog: ...
     @staticmethod
     def from_arrays(
@@ -117,7 +118,12 @@ class LaserLog:
     def scan(self, i: int) -> LaserScan: ...
     def range_max_info(self) -> str | None: ...
     def odometry_info(self) -> str | None: ...
-    def interpolate_held_odometry(self, stamps: npt.ArrayLike, poses: npt.ArrayLike) -> str: ...
+    def interpolate_held_odometry(
+        self,
+        stamps: npt.ArrayLike,
+        poses: npt.ArrayLike,
+        laser_time_offset: float | None = None,
+    ) -> str: ...
 
 class Slam:
     def __init__(
