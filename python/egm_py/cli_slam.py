@@ -55,7 +55,7 @@ def register(sub) -> None:
     p.add_argument(
         "--time-offset",
         type=_time_offset,
-        default=None,
+        default="auto",  # argparse passes a string default through `type`: None
         metavar="auto|SECONDS",
         help="the laser's clock against the odometry's: scans whose odometry is interpolated"
         " at their stamps take it at stamp + SECONDS; auto (default) measures it from the"
