@@ -35,8 +35,11 @@ pub struct TimeOffsetConfig {
     /// within `max_mismatch` (rad) of the odometry's.
     pub min_overlap: f64,
     pub max_mismatch: f64,
-    /// At least this many matched pairs, or nothing is estimated.
+    /// At least this many matched pairs, or nothing is estimated; at most `max_pairs` are
+    /// matched (spread over the log: 2000 pairs give ±1 ms on ACES and FR079, and a long
+    /// log is read in bounded time).
     pub min_pairs: usize,
+    pub max_pairs: usize,
     /// Applied when |offset| is at least this many standard errors.
     pub significance: f64,
 }
@@ -50,6 +53,7 @@ impl Default for TimeOffsetConfig {
             min_overlap: 0.5,
             max_mismatch: 0.1,
             min_pairs: 50,
+            max_pairs: 4000,
             significance: 3.0,
         }
     }
@@ -133,13 +137,26 @@ pub fn scan_turns(
         max_iterations: 30,
         ..IcpMatcher::default()
     };
-    let mut turns = Vec::new();
+    // Pairs (i, j): j the first scan `pair_span` after i, the next pair starting at j (at
+    // least one scan on, whatever order the stamps run in); at most `max_pairs`, spread
+    // evenly over the log.
+    let mut pairs = Vec::new();
     let mut i = 0;
     while i < lasers.len() {
-        let (a, t1) = (&lasers[i], lasers[i].scan.stamp);
-        let j = i + lasers[i..].partition_point(|r| r.scan.stamp < t1 + cfg.pair_span);
-        let Some(b) = lasers.get(j) else { break };
+        let t1 = lasers[i].scan.stamp;
+        let j = i + lasers[i..]
+            .partition_point(|r| r.scan.stamp < t1 + cfg.pair_span)
+            .max(1);
+        if j >= lasers.len() {
+            break;
+        }
+        pairs.push((i, j));
         i = j;
+    }
+    let keep = pairs.len().div_ceil(cfg.max_pairs.max(1));
+    let mut turns = Vec::new();
+    for &(i, j) in pairs.iter().step_by(keep.max(1)) {
+        let (a, b, t1) = (&lasers[i], &lasers[j], lasers[i].scan.stamp);
         let (Some(oa), Some(ob)) = (
             OdomRecord::chain_at(chain, t1),
             OdomRecord::chain_at(chain, b.scan.stamp),
@@ -409,6 +426,22 @@ mod tests {
         let r = &lasers[10];
         let want = OdomRecord::chain_at(&chain, r.scan.stamp - 0.1).expect("inside");
         assert_eq!(r.odom, want);
+    }
+
+    #[test]
+    fn pairs_are_capped_and_stamps_out_of_order_end_the_walk() {
+        let (chain, mut lasers) = log(0.09);
+        let cfg = TimeOffsetConfig {
+            max_pairs: 10,
+            ..TimeOffsetConfig::default()
+        };
+        let capped = scan_turns(&chain, &lasers, &cfg);
+        assert!(!capped.is_empty() && capped.len() <= 10, "{}", capped.len());
+        // Spread over the log, not its first 10 pairs.
+        assert!(capped.last().expect("pairs").t1 > 60.0, "{capped:?}");
+        lasers.reverse();
+        let backwards = scan_turns(&chain, &lasers, &TimeOffsetConfig::default());
+        assert!(backwards.len() <= 1, "{}", backwards.len());
     }
 
     #[test]
