@@ -12,7 +12,8 @@
 //! far the robot turned between them; the odometry says the same at `stamp + δ` for every
 //! δ in ±`max_offset`, and the δ that agrees best (a Huber fit) is the offset. Rotation
 //! alone: a scan match fixes it in a corridor too, and it does not depend on the laser's
-//! mounting. It is applied only when it is clearly nonzero (`significance` standard errors).
+//! mounting. It is applied only when it is clearly nonzero (`significance` standard errors,
+//! and at least `min_offset`).
 
 use super::carmen::{LaserRecord, OdomRecord};
 use crate::geometry::{normalize_angle, Pose2};
@@ -40,8 +41,11 @@ pub struct TimeOffsetConfig {
     /// log is read in bounded time).
     pub min_pairs: usize,
     pub max_pairs: usize,
-    /// Applied when |offset| is at least this many standard errors.
+    /// Applied when |offset| is at least this many standard errors, and at least
+    /// `min_offset` s: below 10 ms the odometry moves under 5 mm at 0.5 m/s, not worth
+    /// moving a log's poses for (a synthetic log on one clock reads 2 ± 0.7 ms).
     pub significance: f64,
+    pub min_offset: f64,
 }
 
 impl Default for TimeOffsetConfig {
@@ -55,6 +59,7 @@ impl Default for TimeOffsetConfig {
             min_pairs: 50,
             max_pairs: 4000,
             significance: 3.0,
+            min_offset: 0.01,
         }
     }
 }
@@ -270,10 +275,13 @@ pub fn fit(chain: &[OdomRecord], turns: &[ScanTurn], cfg: &TimeOffsetConfig) -> 
 }
 
 impl TimeOffset {
-    /// The estimate, when it is clearly nonzero and not at the edge of the range tried.
+    /// The estimate, when it is clearly nonzero, at least `min_offset`, and not at the edge
+    /// of the range tried.
     pub fn significant(&self, cfg: &TimeOffsetConfig) -> Option<f64> {
         let (e, s) = (self.estimate?, self.std_error?);
-        (e.abs() >= cfg.significance * s && e.abs() < cfg.max_offset - 0.5 * cfg.step).then_some(e)
+        (e.abs() >= (cfg.significance * s).max(cfg.min_offset)
+            && e.abs() < cfg.max_offset - 0.5 * cfg.step)
+            .then_some(e)
     }
 }
 
@@ -406,11 +414,8 @@ mod tests {
             found.estimate.expect("enough pairs").abs() < 0.01,
             "{found:?}"
         );
-        if found.applied == 0.0 {
-            assert_eq!(lasers.iter().map(|r| r.odom).collect::<Vec<_>>(), kept);
-        } else {
-            assert!(found.applied.abs() < 0.01, "{found:?}");
-        }
+        assert_eq!(found.applied, 0.0, "{found:?}");
+        assert_eq!(lasers.iter().map(|r| r.odom).collect::<Vec<_>>(), kept);
     }
 
     #[test]
