@@ -192,12 +192,7 @@ impl LaserLog {
             });
         }
         if let Some(t) = laser_time_offset {
-            CarmenOptions {
-                laser_time_offset: Some(t),
-                ..CarmenOptions::default()
-            }
-            .validate()
-            .map_err(to_py)?;
+            time_offset::check_given(t).map_err(to_py)?;
         }
         let found = held_odometry::check_and_interpolate(&odometry, &mut self.records);
         let offset = (found.scans_interpolated > 0).then(|| {

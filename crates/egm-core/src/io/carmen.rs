@@ -132,9 +132,6 @@ pub struct CarmenOptions {
     pub laser_time_offset: Option<f64>,
 }
 
-/// A given laser time offset beyond this (s) is refused: no logger lags a scan by seconds.
-pub const MAX_TIME_OFFSET: f64 = 2.0;
-
 impl Default for CarmenOptions {
     fn default() -> Self {
         CarmenOptions {
@@ -161,13 +158,7 @@ impl CarmenOptions {
             crate::check::positive("range_max", r)?;
         }
         if let Some(t) = self.laser_time_offset {
-            if !(t.is_finite() && t.abs() <= MAX_TIME_OFFSET) {
-                return Err(EgmError::invalid(
-                    "laser_time_offset",
-                    format!("{t} s"),
-                    format!("must be finite and within ±{MAX_TIME_OFFSET} s"),
-                ));
-            }
+            time_offset::check_given(t)?;
         }
         crate::check::positive("memory_limit_mib", self.memory_limit_mib)
     }

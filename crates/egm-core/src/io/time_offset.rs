@@ -16,10 +16,27 @@
 //! and at least `min_offset`).
 
 use super::carmen::{LaserRecord, OdomRecord};
+use crate::error::{EgmError, Result};
 use crate::geometry::{normalize_angle, Pose2};
+use crate::graph::RobustKernel;
 use crate::grid::SlamGrid;
 use crate::matching::{evaluate, IcpMatcher, PreparedScan, ScanMatcher};
 use serde::Serialize;
+
+/// A given offset beyond this (s) is refused: no logger lags a scan by seconds.
+pub const MAX_TIME_OFFSET: f64 = 2.0;
+
+/// A given offset must be finite and within ±[`MAX_TIME_OFFSET`].
+pub fn check_given(offset: f64) -> Result<()> {
+    if offset.is_finite() && offset.abs() <= MAX_TIME_OFFSET {
+        return Ok(());
+    }
+    Err(EgmError::invalid(
+        "laser_time_offset",
+        format!("{offset} s"),
+        format!("must be finite and within ±{MAX_TIME_OFFSET} s"),
+    ))
+}
 
 /// How the offset is measured (the defaults serve every log).
 #[derive(Debug, Clone, PartialEq)]
@@ -236,19 +253,9 @@ pub fn fit(chain: &[OdomRecord], turns: &[ScanTurn], cfg: &TimeOffsetConfig) -> 
     if !(scale > 0.0) {
         return out;
     }
-    let c = 1.345 * scale;
-    let huber = |r: &[f64]| -> f64 {
-        r.iter()
-            .map(|&e| {
-                let a = e.abs();
-                if a <= c {
-                    0.5 * e * e
-                } else {
-                    c * (a - 0.5 * c)
-                }
-            })
-            .sum()
-    };
+    // Huber at 1.345 scales: 95 % of least squares' efficiency on Gaussian residuals.
+    let kernel = RobustKernel::Huber { delta: 1.345 };
+    let huber = |r: &[f64]| -> f64 { r.iter().map(|e| kernel.cost(e.abs() / scale)).sum() };
     let costs: Vec<f64> = (0..offsets.len()).map(|oi| huber(&at(oi))).collect();
     let best = (0..offsets.len())
         .min_by(|&a, &b| costs[a].total_cmp(&costs[b]))

@@ -469,18 +469,13 @@ impl Slam {
         // In the map frame: correction ∘ best = found.
         let correction = found.pose.compose(&best_pose.inverse());
         let ls = &cfg.loop_search;
-        let consistent = found.consistent(ls);
-        let pending = if consistent {
-            Pending::next(self.pending_loop, found.pose, odom, ls)
-        } else {
-            Pending {
-                found: found.pose,
-                odom,
-                count: 0,
-            }
-        };
-        let moved = consistent && pending.count >= ls.confirmations;
-        self.pending_loop = (consistent && !moved).then_some(pending);
+        // A place that puts the scan in the old keyframes' free space is no finding.
+        let pending = found
+            .consistent(ls)
+            .then(|| Pending::next(self.pending_loop, found.pose, odom, ls));
+        let count = pending.map_or(0, |p| p.count);
+        let moved = count >= ls.confirmations.max(1);
+        self.pending_loop = pending.filter(|_| !moved);
         if moved {
             let matcher = cfg.matcher.matcher();
             let sc = score_config(cfg);
@@ -502,7 +497,7 @@ impl Slam {
             left_along: found.along,
             free_here: found.free_here,
             free_there: found.free_there,
-            confirmations: pending.count,
+            confirmations: count,
             moved,
         })
     }
