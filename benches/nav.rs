@@ -184,8 +184,14 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             now += 0.1;
             black_box(
-                nav.step(&truth, (0.3, 0.0), &NavScans::main(&scan), now)
-                    .expect("step"),
+                nav.step(
+                    &truth,
+                    Some(&truth),
+                    (0.3, 0.0),
+                    &NavScans::main(&scan),
+                    now,
+                )
+                .expect("step"),
             )
         })
     });

@@ -133,3 +133,33 @@ def test_sense_is_the_tick_of_add_odometry_feed_and_merge():
     assert np.isfinite(full_a.ranges).sum() > 100  # the views saw the office
     # AS: two LiDARs and four cameras.
     assert va.sensor_ids() == vb.sensor_ids() and len(va.sensor_ids()) == 6
+
+
+def test_the_near_field_memory_follows_the_odometry():
+    """`step(..., odom=)` keeps the cameras' near returns in the odometry frame: the points
+    DWA checks move with the robot's odometry, not with a jump of its map estimate; without
+    odometry nothing is kept; a bad odometry pose raises."""
+    path = str(scenario_path("complex"))
+    w = World.from_file(path, "AS", 0)
+    m = Mission(MissionConfig(scenario="complex"))
+    grid, res, origin = w.occupancy(resolution=0.05)
+    nav = m.make_navigator(w, grid, res, origin, clear_static=True)
+    nav.set_goal(*w.waypoints[0])
+    views = fusion_views((0.05, w.robot_size[1] + 0.05), m.cfg)
+    for _ in range(3):
+        state = w.step(0.0, 0.0, 0.1)
+        views.sense(w)
+        nav.step(state.true_pose, (0.0, 0.0), views, state.time, odom=state.odom_pose)
+    pose, odom, now = state.true_pose, state.odom_pose, state.time
+    pts = nav.near_field_points(pose, odom, math.inf)
+    assert pts.ndim == 2 and pts.shape[1] == 2 and len(pts) > 0
+    assert np.all(np.hypot(pts[:, 0] - pose[0], pts[:, 1] - pose[1]) <= 1.5 + 0.05)
+    # The cells seen this tick are in the scan already.
+    assert len(nav.near_field_points(pose, odom, now)) < len(pts)
+    # A map estimate 0.3 m off moves the points by as much: they keep to the robot.
+    moved = nav.near_field_points((pose[0] + 0.3, pose[1], pose[2]), odom, math.inf)
+    np.testing.assert_allclose(moved, pts + [0.3, 0.0], atol=1e-9)
+    with pytest.raises(ValueError, match="odom"):
+        nav.step(pose, (0.0, 0.0), views, now + 0.1, odom=(math.nan, 0.0, 0.0))
+    nav.step(pose, (0.0, 0.0), views, now + 0.2)
+    assert len(nav.near_field_points(pose, odom, math.inf)) == 0

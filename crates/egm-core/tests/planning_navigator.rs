@@ -225,6 +225,7 @@ fn bad_inputs_are_errors() {
     let cmd = nav
         .step(
             &Pose2::new(1.0, 1.0, 0.0),
+            None,
             (0.0, 0.0),
             &NavScans::main(&scan),
             0.0,
@@ -236,6 +237,7 @@ fn bad_inputs_are_errors() {
     assert!(nav
         .step(
             &Pose2::new(f64::NAN, 1.0, 0.0),
+            None,
             (0.0, 0.0),
             &NavScans::main(&scan),
             0.0
@@ -244,6 +246,7 @@ fn bad_inputs_are_errors() {
     assert!(nav
         .step(
             &Pose2::new(1.0, 1.0, 0.0),
+            None,
             (f64::INFINITY, 0.0),
             &NavScans::main(&scan),
             0.0
@@ -345,7 +348,7 @@ fn the_cameras_near_field_memory_keeps_a_torso_the_lidar_does_not_see() {
                 cameras: Some(&cams),
                 ..NavScans::main(&lidar)
             };
-            nav.step(&pose, (0.0, 0.0), &scans, k as f64 * 0.1)
+            nav.step(&pose, None, (0.0, 0.0), &scans, k as f64 * 0.1)
                 .expect("step");
             costs.push(nav.costmap().cost_at(edge.0, edge.1).expect("inside"));
         }
@@ -370,4 +373,71 @@ fn the_cameras_near_field_memory_keeps_a_torso_the_lidar_does_not_see() {
     });
     assert_eq!(no_memory[0], LETHAL_OBSTACLE);
     assert!(no_memory[1] < LETHAL_OBSTACLE, "erased: {no_memory:?}");
+}
+
+/// Cameras only: a table top the cameras see only from 0.6 m out, then an AMCL correction
+/// of 0.3 m while the robot is nearer than that. The near-field memory that DWA checks
+/// keeps the table where the odometry puts it relative to the robot, not where the map
+/// frame moved it; without odometry there is no such memory.
+#[test]
+fn the_near_field_memory_keeps_a_table_top_by_odometry_through_a_localization_jump() {
+    let map = room(6.0, 3.0, &[]);
+    let table = Disc {
+        x: 2.4,
+        y: 1.5,
+        r: 0.2,
+    };
+    let camera = |truth: &Pose2, rng: &mut ChaCha8Rng| {
+        let with = cast_scan(&map, truth, 360, 4.5, &[table], 0.0, rng);
+        let without = cast_scan(&map, truth, 360, 4.5, &[], 0.0, rng);
+        let mut s = with.clone();
+        for (r, &free) in s.ranges.iter_mut().zip(&without.ranges) {
+            if *r < free && *r < 0.6 {
+                *r = free; // the view passes over the top this near
+            }
+        }
+        s
+    };
+    let run = |with_odometry: bool| {
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let mut nav = Navigator::new(&map, config()).expect("navigator");
+        nav.set_goal(5.5, 1.5).expect("goal");
+        // Driving at the table by odometry (the world frame here): seen at 1.0 and 0.7 m
+        // from its edge, then 0.5 m (blind), the estimate 0.3 m north by then.
+        let mut last = (Pose2::IDENTITY, Pose2::IDENTITY);
+        for (k, (x, jump)) in [(1.2, 0.0), (1.5, 0.0), (1.7, 0.3)].into_iter().enumerate() {
+            let truth = Pose2::new(x, 1.5, 0.0);
+            let estimate = Pose2::new(x, 1.5 + jump, 0.0);
+            let cams = camera(&truth, &mut rng);
+            let scans = NavScans {
+                main_from_cameras: true,
+                ..NavScans::main(&cams)
+            };
+            let odom = with_odometry.then_some(truth);
+            nav.step(&estimate, odom.as_ref(), (0.0, 0.0), &scans, k as f64 * 0.1)
+                .expect("step");
+            last = (estimate, truth);
+        }
+        nav.near_field_points(&last.0, &last.1, 0.2)
+    };
+    let kept = run(true);
+    assert!(!kept.is_empty(), "the table is remembered");
+    // Relative to the estimate, the remembered edge lies 0.5 m straight ahead, as it does
+    // relative to the truth; the costmap's mark lies 0.3 m to the side of that.
+    let (ex, ey) = (1.7, 1.8);
+    let nearest = kept
+        .iter()
+        .map(|&(x, y)| (x - ex).hypot(y - ey))
+        .fold(f64::INFINITY, f64::min);
+    assert!((nearest - 0.5).abs() < 0.03, "edge at {nearest:.3} m");
+    // (The walls, 1.4 m to either side, are remembered too.)
+    let near: Vec<_> = kept
+        .iter()
+        .filter(|&&(x, y)| (x - ex).hypot(y - ey) < 1.0)
+        .collect();
+    assert!(
+        near.iter().all(|&&(_, y)| (y - ey).abs() <= table.r + 0.03),
+        "ahead of the estimate, not of the map frame: {near:?}"
+    );
+    assert!(run(false).is_empty(), "no odometry, no memory");
 }

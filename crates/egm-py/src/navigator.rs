@@ -67,9 +67,12 @@ impl PyNavigator {
     }
 
     /// One control tick at `now` (s): `pose` (x, y, θ) or Pose2 in map, `velocity` (v, ω) of the
-    /// base, `views` merged this tick at `pose`. Returns (v, ω, status) with status "idle"
+    /// base, `views` merged this tick at `pose`, `odom` the base in odom (the odometry; it
+    /// keeps the cameras' near returns for DWA while they look over them, `near_field`;
+    /// None = no such memory). Returns (v, ω, status) with status "idle"
     /// (no goal), "moving", "blocked", "waiting" (at an occupied goal), "recovering",
     /// "goal_reached" or "exhausted" (the last two until the next `set_goal`).
+    #[pyo3(signature = (pose, velocity, views, now, odom=None))]
     fn step(
         &mut self,
         py: Python<'_>,
@@ -77,13 +80,15 @@ impl PyNavigator {
         velocity: (f64, f64),
         views: PyRef<'_, PyFusionViews>,
         now: f64,
+        odom: Option<PoseArg>,
     ) -> PyResult<(f64, f64, &'static str)> {
         let p = pose.get("pose")?;
+        let o = odom.map(|o| o.get("odom")).transpose()?;
         let nav = &mut self.nav;
         let guard = views.lock()?;
         let v = guard.views();
         let cmd = py
-            .detach(|| nav.step(&p, velocity, &NavScans::from_views(v), now))
+            .detach(|| nav.step(&p, o.as_ref(), velocity, &NavScans::from_views(v), now))
             .map_err(to_py)?;
         self.behavior = match cmd.status {
             NavStatus::Recovering(b) => Some(behavior_name(b)),
@@ -107,6 +112,24 @@ impl PyNavigator {
         d.set_item("recoveries", s.recoveries)?;
         d.set_item("static_freed", s.static_freed)?;
         Ok(d)
+    }
+
+    /// The near-field memory as map points, shape (N, 2): the cameras' near returns kept by
+    /// odometry that DWA checks beside the scan, for the robot at `pose` (map) and `odom`
+    /// (odom); cells seen at `now` are left out (they are in the scan).
+    fn near_field_points<'py>(
+        &self,
+        py: Python<'py>,
+        pose: PoseArg,
+        odom: PoseArg,
+        now: f64,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let pts = self
+            .nav
+            .near_field_points(&pose.get("pose")?, &odom.get("odom")?, now);
+        let n = pts.len();
+        let flat: Vec<f64> = pts.into_iter().flat_map(|(x, y)| [x, y]).collect();
+        PyArray1::from_vec(py, flat).reshape([n, 2])
     }
 
     /// CPU time (s, of the stepping thread) per part since construction: costmap,

@@ -104,6 +104,10 @@ struct ObjState {
     active: bool,
 }
 
+/// An object due to appear (`appear_at`) waits while it would land this near (m) the
+/// robot's base: a suitcase put down 2 cm from the robot would count as the robot's
+/// collision.
+const APPEAR_CLEARANCE: f64 = 0.3;
 /// A yielding walker does not step towards the robot's centre when nearer than the robot's
 /// radius plus this (m): the person's half-width (0.23 m) and a step of margin.
 const WALKER_REACH: f64 = 0.45;
@@ -505,12 +509,23 @@ impl World {
         }
         self.odom.update(&prev, &self.true_pose);
         for i in 0..self.objects.len() {
-            if !self.objects[i].active && self.objects[i].appear_at.is_some_and(|t| t <= self.time)
-            {
+            let o = &self.objects[i];
+            if !o.active && o.appear_at.is_some_and(|t| t <= self.time) && self.room_to_appear(i) {
                 self.activate(i);
             }
         }
         self.fire_sensors();
+    }
+
+    /// Nobody puts a thing down on the robot: an object due to appear waits until every
+    /// part of it lies more than [`APPEAR_CLEARANCE`] from the robot's base.
+    fn room_to_appear(&self, i: usize) -> bool {
+        let reach = self.cfg.robot.radius + APPEAR_CLEARANCE;
+        let (x, y) = (self.true_pose.x, self.true_pose.y);
+        self.objects[i]
+            .parts
+            .clone()
+            .all(|pi| self.geoms[pi].distance(x, y) > reach)
     }
 
     fn record_contacts(&mut self) {

@@ -239,6 +239,38 @@ fn walkers_walk_and_obstacles_appear_on_time() {
     assert!(moved > 1.0, "walker2 walked {moved} m in 15 s");
 }
 
+/// An object due to appear beside the robot waits until the robot has moved off: nothing
+/// is put down on it, and no contact is counted against it.
+#[test]
+fn objects_do_not_appear_on_the_robot() {
+    let toml = room_toml("room", [8.0, 4.0], [2.0, 2.0, 0.0], [6.0, 2.0])
+        + r#"
+[[objects]]
+type = "box"
+name = "suitcase"
+pose = [2.0, 2.5, 0.0]
+size = [0.5, 0.3]
+height = 0.7
+appear_at = 1.0
+"#;
+    let mut w = world(scenario(&toml, "room.toml"), SensorSetup::none(), 0);
+    let names = w.part_names();
+    let body = names
+        .iter()
+        .position(|(o, _, _)| o == "suitcase")
+        .expect("part");
+    // Its near edge is 0.35 m from the centre, 8 cm from the base: it waits.
+    w.step(0.0, 0.0, 2.0).expect("step");
+    assert!(!w.geoms()[body].active, "put down on the robot");
+    // The robot drives 1 m away (east); then it appears, with no contact.
+    for _ in 0..40 {
+        w.step(0.4, 0.0, 0.1).expect("step");
+    }
+    assert!(w.true_pose().x > 2.8, "{:?}", w.true_pose());
+    assert!(w.geoms()[body].active, "appears once there is room");
+    assert!(w.contacts().is_empty(), "{:?}", w.contacts());
+}
+
 /// A walker whose path runs through the standing robot waits in front of it, then turns
 /// back; one told not to yield walks into it (the contact is recorded, the robot pushed).
 #[test]

@@ -205,7 +205,7 @@ class Mission:
                 if self.rec is not None:
                     self.rec.tick(phase, now, state.true_pose, est, state.odom_pose, scan)
                 t2 = time.process_time()
-                v, w, status = nav.step(pose, vel, fusion, now)
+                v, w, status = nav.step(pose, vel, fusion, now, odom=state.odom_pose)
                 step_cpu += time.process_time() - t2
                 if status in ("goal_reached", "exhausted"):
                     seg.end = status

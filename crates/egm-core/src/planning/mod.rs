@@ -9,6 +9,7 @@ pub mod costmap;
 pub mod dwa;
 pub mod global;
 pub mod navigator;
+pub mod near_field;
 pub mod recovery;
 
 pub use costmap::{
@@ -22,4 +23,5 @@ pub use global::{
 pub use navigator::{
     free_prefix, NavCommand, NavCpu, NavScans, NavStats, NavStatus, Navigator, NavigatorConfig,
 };
+pub use near_field::{NearField, NearFieldConfig};
 pub use recovery::{Recovery, RecoveryBehavior, RecoveryConfig, RecoveryOutput};

@@ -28,6 +28,7 @@
 use super::costmap::{Costmap, CostmapConfig};
 use super::dwa::{Dwa, DwaConfig, DwaStatus};
 use super::global::{first_blocked, GlobalPlanner, GlobalPlannerConfig};
+use super::near_field::{NearField, NearFieldConfig};
 use super::recovery::{Recovery, RecoveryBehavior, RecoveryConfig, RecoveryOutput};
 use crate::check;
 use crate::cpu_time::ThreadClock;
@@ -92,6 +93,10 @@ pub struct NavigatorConfig {
     /// beside the robot until the cameras look at it from `camera_clear_from` out. `None` =
     /// the marks stay until a ray clears them.
     pub camera_memory: Option<f64>,
+    /// The cameras' returns near the robot kept in the odometry frame for DWA's clearance
+    /// check, while the camera looks over them (see [`super::near_field`]); used when
+    /// [`Navigator::step`] is given the odometry.
+    pub near_field: NearFieldConfig,
 }
 
 impl Default for NavigatorConfig {
@@ -116,6 +121,7 @@ impl Default for NavigatorConfig {
             static_clear_margin: 0.15,
             camera_clear_from: 1.3,
             camera_memory: Some(4.0),
+            near_field: NearFieldConfig::default(),
         }
     }
 }
@@ -146,6 +152,7 @@ impl NavigatorConfig {
         if let Some(v) = self.camera_memory {
             check::non_negative("camera_memory", v)?;
         }
+        self.near_field.validate()?;
         Ok(())
     }
 }
@@ -272,6 +279,8 @@ pub struct Navigator {
     stats: NavStats,
     cpu: NavCpu,
     points: Vec<(f64, f64)>,
+    /// The near-field memories of the cameras' band and of their low band.
+    near: [NearField; 2],
 }
 
 impl Navigator {
@@ -287,6 +296,10 @@ impl Navigator {
         config.costmap = costmap.config().clone();
         config.validate()?;
         Ok(Navigator {
+            near: [
+                NearField::new(config.near_field.clone())?,
+                NearField::new(config.near_field.clone())?,
+            ],
             planner: GlobalPlanner::new(config.planner.clone())?,
             dwa: Dwa::new(config.dwa.clone())?,
             recovery: Recovery::new(config.recovery.clone())?,
@@ -353,19 +366,32 @@ impl Navigator {
         Ok(())
     }
 
+    /// The near-field memory's cells (cameras' band, then low band) as map points, for a
+    /// robot at `pose` (map) and `odom` (odom): what DWA checked beside the scan at the
+    /// last step when given that step's poses (cells seen at `now` are in the scan).
+    pub fn near_field_points(&self, pose: &Pose2, odom: &Pose2, now: f64) -> Vec<(f64, f64)> {
+        let mut out = Vec::new();
+        for memory in &self.near {
+            memory.points_in(pose, odom, now, &mut out);
+        }
+        out
+    }
+
     /// One control period at time `now` (s): `pose` is base_link in map (the estimate),
-    /// `velocity` the base's (v, ω), `scans` the period's scans taken at `pose`.
+    /// `odom` base_link in odom (the odometry, for the near-field memory; `None` = no
+    /// memory), `velocity` the base's (v, ω), `scans` the period's scans taken at `pose`.
     pub fn step(
         &mut self,
         pose: &Pose2,
+        odom: Option<&Pose2>,
         velocity: (f64, f64),
         scans: &NavScans<'_>,
         now: f64,
     ) -> Result<NavCommand> {
-        if !(pose.is_finite() && now.is_finite()) {
+        if !(pose.is_finite() && now.is_finite() && odom.is_none_or(|o| o.is_finite())) {
             return Err(EgmError::invalid(
                 "navigator input",
-                format!("pose {pose:?}, now {now}"),
+                format!("pose {pose:?}, odom {odom:?}, now {now}"),
                 "must be finite",
             ));
         }
@@ -389,10 +415,11 @@ impl Navigator {
         }
         let clock = ThreadClock::start();
         self.update_costmap(pose, scans, now)?;
+        self.update_near_field(odom, scans, now);
         let t1 = clock.elapsed();
         self.update_plan(pose, goal, now)?;
         let t2 = clock.elapsed();
-        let cmd = self.control(pose, velocity, scans.main, goal, now);
+        let cmd = self.control(pose, odom, velocity, scans.main, goal, now);
         let t3 = clock.elapsed();
         self.cpu.costmap += t1;
         self.cpu.planning += t2 - t1;
@@ -430,6 +457,26 @@ impl Navigator {
             cm.update_obstacles_from(1, low, pose, &base, self.config.low_clear_from)?;
         }
         Ok(())
+    }
+
+    fn update_near_field(&mut self, odom: Option<&Pose2>, scans: &NavScans<'_>, now: f64) {
+        let Some(odom) = odom else {
+            self.clear_near_field();
+            return;
+        };
+        let band = scans
+            .cameras
+            .or(Some(scans.main).filter(|_| scans.main_from_cameras));
+        for (memory, scan) in self.near.iter_mut().zip([band, scans.low]) {
+            match scan {
+                Some(scan) => memory.update(odom, scan, now),
+                None => memory.clear(),
+            }
+        }
+    }
+
+    fn clear_near_field(&mut self) {
+        self.near.iter_mut().for_each(NearField::clear);
     }
 
     /// The path ends short of the goal: someone stands on it or in the way.
@@ -485,6 +532,7 @@ impl Navigator {
     fn control(
         &mut self,
         pose: &Pose2,
+        odom: Option<&Pose2>,
         velocity: (f64, f64),
         main: &LaserScan,
         goal: (f64, f64),
@@ -506,6 +554,11 @@ impl Navigator {
                     self.approach = approach;
                 }
                 scan_points(pose, main, self.config.dwa_scan_range, &mut self.points);
+                if let Some(odom) = odom {
+                    for memory in &self.near {
+                        memory.points_in(pose, odom, now, &mut self.points);
+                    }
+                }
                 let cmd = self
                     .dwa
                     .step(&self.costmap, pose, velocity, path, &self.points)?;
@@ -536,6 +589,7 @@ impl Navigator {
             let since = *self.wait_since.get_or_insert(now);
             if now - since >= cfg.occupied_goal_clear_period {
                 self.costmap.clear_obstacles();
+                self.near.iter_mut().for_each(NearField::clear);
                 self.wait_since = Some(now);
             }
         } else {
@@ -560,7 +614,10 @@ impl Navigator {
                 self.recovering = true;
                 nav = NavStatus::Recovering(behavior);
             }
-            RecoveryOutput::Finished(_) => {
+            RecoveryOutput::Finished(behavior) => {
+                if behavior == RecoveryBehavior::ClearCostmap {
+                    self.clear_near_field();
+                }
                 self.path = None;
                 self.recovering = false;
             }

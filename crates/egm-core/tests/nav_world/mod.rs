@@ -272,6 +272,7 @@ impl NavLoop {
             .nav
             .step(
                 &self.robot.pose,
+                Some(&self.robot.pose),
                 (self.robot.v, self.robot.w),
                 &NavScans::main(scan),
                 self.t,
