@@ -13,11 +13,12 @@ from egm_py.mission import (
     REFERENCE_CLEARANCE,
     Mission,
     MissionConfig,
+    Segment,
     path_length,
     shortest_paths,
 )
 from egm_py.nav import Costmap
-from egm_py.sim import World, scenario_path
+from egm_py.sim import Contact, World, scenario_path
 
 
 @pytest.fixture(scope="module")
@@ -196,3 +197,24 @@ def test_cameras_free_a_ghost_in_the_saved_map_and_nothing_real(setup):
         assert (costs[ghost] < 254).all()
     else:
         assert (costs[ghost] == 254).all()
+
+
+def test_a_walker_running_into_a_robot_moving_away_is_no_collision():
+    """A contact is the robot's collision when it drove into the part; a person who walks
+    into it while it stands, or while it moves away from them, struck it. Statics always
+    count while the robot drives."""
+    m = Mission(MissionConfig(scenario="simple"))
+    m.cmd_log = [(0.0, 0.3, 0.0, 0.3, 0.0), (1.0, 0.0, 0.0, 0.0, 0.0)]
+    seg = Segment("navigation", 0, "home→P0", (1.0, 1.0))
+    m._classify_contacts(
+        seg,
+        [
+            Contact(0.5, "walker1", "person", "torso", 0.25),  # it drove into them
+            Contact(0.6, "walker1", "person", "torso", -0.1),  # they caught up with it
+            Contact(0.7, "desk", "desk", "top", -0.1),  # a static: the robot's doing
+            Contact(1.5, "walker1", "person", "torso", 0.0),  # it stood
+        ],
+    )
+    assert (seg.collisions, seg.struck) == (2, 2)
+    assert [c.driving for c in seg.contacts] == [True, False, True, False]
+    assert "moving away" in str(seg.contacts[1]) and "standing" in str(seg.contacts[3])

@@ -89,8 +89,8 @@ def phase_table(ph: PhaseResult) -> list[str]:
         " Shortest = the shortest path that keeps the robot's disc"
         f" {REFERENCE_CLEARANCE * 100:.0f} cm from every true footprint present at the start"
         " (A* on a configuration-space raster, string-pulled)."
-        " Collisions = contacts while the robot translated; struck = a walking person ran"
-        " into the robot while it stood or turned in place.",
+        " Collisions = contacts the robot drove into; struck = a walking person ran"
+        " into the robot while it stood, turned in place or moved away from them.",
     ]
     freed = sum(x.static_freed for x in ph.segments)
     if freed:

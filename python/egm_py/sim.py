@@ -18,12 +18,15 @@ __all__ = ["SENSOR_SETUPS", "Contact", "World", "WorldState", "render_top_view",
 
 
 class Contact(NamedTuple):
-    """A contact the robot started: at `time` (s), with `part` of `object` of type `kind`."""
+    """A contact the robot started: at `time` (s), with `part` of `object` of type `kind`;
+    `approach` (m/s) is the robot's speed toward the part then (0 or less: it stood or
+    moved away, and a walker closed the gap)."""
 
     time: float
     object: str
     kind: str
     part: str
+    approach: float = 0.0
 
 
 class WorldState(NamedTuple):

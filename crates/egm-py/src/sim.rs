@@ -141,13 +141,14 @@ impl PyWorld {
         pose2(self.inner.odom_pose())
     }
 
-    /// Contacts the robot started: a list of `egm_py.sim.Contact(time, object, kind, part)`.
+    /// Contacts the robot started: a list of `egm_py.sim.Contact(time, object, kind, part,
+    /// approach)`.
     #[getter]
     fn contacts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         let cls = CONTACT.import(py, "egm_py.sim", "Contact")?;
         let out = PyList::empty(py);
         for c in self.inner.contacts() {
-            out.append(cls.call1((c.time, &c.object, &c.kind, &c.part))?)?;
+            out.append(cls.call1((c.time, &c.object, &c.kind, &c.part, c.approach))?)?;
         }
         Ok(out)
     }

@@ -75,6 +75,10 @@ pub struct Contact {
     /// The object's type (`desk`, `wall`, …).
     pub kind: String,
     pub part: String,
+    /// The robot's speed toward the part when the contact started (m/s): its forward
+    /// velocity along the direction to the part's nearest point; 0 or less when the robot
+    /// stood or moved away, and a walker closed the gap.
+    pub approach: f64,
 }
 
 struct PartRef {
@@ -533,6 +537,9 @@ impl World {
             Ok(mut v) => std::mem::take(&mut *v),
             Err(_) => return,
         };
+        if !events.is_empty() {
+            self.refresh_geoms();
+        }
         for e in events {
             let CollisionEvent::Started(a, b, _) = e else {
                 continue;
@@ -550,14 +557,30 @@ impl World {
             let (pi, _, _) = unpack_user_data(co.user_data);
             if let Some(p) = self.parts.get(pi) {
                 let o = &self.objects[p.object];
+                let approach = self.approach_speed(&self.geoms[pi]);
                 self.contacts.push(Contact {
                     time: self.time,
                     object: o.name.clone(),
                     kind: o.kind.clone(),
                     part: p.name.clone(),
+                    approach,
                 });
             }
         }
+    }
+
+    /// The robot's forward velocity along the direction from its centre to the nearest
+    /// point of `g` (the distance's gradient, by central differences).
+    fn approach_speed(&self, g: &Geom) -> f64 {
+        let (x, y, th) = (self.true_pose.x, self.true_pose.y, self.true_pose.theta);
+        let h = 1e-4;
+        let gx = g.distance(x + h, y) - g.distance(x - h, y);
+        let gy = g.distance(x, y + h) - g.distance(x, y - h);
+        let n = gx.hypot(gy);
+        if n < 1e-12 {
+            return self.drive.v.abs(); // centre inside the part: no direction to tell
+        }
+        -self.drive.v * (th.cos() * gx + th.sin() * gy) / n
     }
 
     fn refresh_geoms(&mut self) {

@@ -322,3 +322,43 @@ yields = {yields}
     assert!(contacts > 0, "a blind walker walks into the robot");
     assert!(pushed > 0.05, "and pushes it {pushed:.3} m");
 }
+
+/// A contact tells how fast the robot moved toward the part: driving into a box, about
+/// its speed; a walker catching up with it from behind, less than nothing.
+#[test]
+fn a_contact_records_the_robots_approach_speed() {
+    let run = |extra: &str, v: f64| {
+        let toml = room_toml("corridor", [10.0, 4.0], [4.0, 2.0, 0.0], [9.0, 2.0]) + extra;
+        let mut w = world(scenario(&toml, "corridor.toml"), SensorSetup::none(), 0);
+        for _ in 0..60 {
+            w.step(v, 0.0, 0.1).expect("step");
+            if !w.contacts().is_empty() {
+                break;
+            }
+        }
+        w.contacts().first().cloned().expect("a contact")
+    };
+    let box_ahead = r#"
+[[objects]]
+type = "box"
+name = "crate"
+pose = [5.5, 2.0, 0.0]
+size = [0.4, 0.4]
+height = 0.5
+"#;
+    let c = run(box_ahead, 0.3);
+    assert_eq!(c.object, "crate");
+    assert!((c.approach - 0.3).abs() < 0.05, "{c:?}");
+    let walker_behind = r#"
+[[objects]]
+type = "person"
+name = "runner"
+path = [[1.0, 2.0], [9.5, 2.0]]
+speed = 1.2
+loop = false
+yields = false
+"#;
+    let c = run(walker_behind, 0.2);
+    assert_eq!(c.object, "runner");
+    assert!(c.approach < 0.0, "moving away from them: {c:?}");
+}

@@ -14,8 +14,9 @@ MODULES = ("fusion", "slam", "amcl", "planning", "dwa", "sim")
 @dataclass(frozen=True)
 class SegmentContact:
     """A contact of the robot (`egm_py.sim.Contact`) classified: `driving` when the robot
-    was translating (a collision; `cmd_v`, `odom_v` the commanded and measured speeds),
-    else a walking person struck the standing robot."""
+    drove into it (a collision; `cmd_v`, `odom_v` the commanded and measured speeds,
+    `approach` its speed toward the part), else a walking person struck the robot, which
+    stood or was moving away from them (`approach` <= 0.02 m/s)."""
 
     time: float
     object: str
@@ -23,10 +24,13 @@ class SegmentContact:
     driving: bool
     cmd_v: float = 0.0
     odom_v: float = 0.0
+    approach: float = 0.0
 
     def __str__(self) -> str:
         if self.driving:
             how = f"driving: cmd v={self.cmd_v:.2f}, odom v={self.odom_v:.2f}"
+        elif abs(self.cmd_v) > 0.02 or abs(self.odom_v) > 0.05:
+            how = f"moving away: cmd v={self.cmd_v:.2f}, toward it {self.approach:.2f}"
         else:
             how = "standing"
         return f"{self.time:.1f}:{self.object}:{self.part}({how})"
@@ -44,8 +48,8 @@ class Segment:
     time: float = 0.0
     reached: bool = False
     final_error: float = math.nan  # true distance to the goal at the end (m)
-    collisions: int = 0  # contacts while the robot was driving (translating)
-    struck: int = 0  # contacts of a walking person with the robot standing still
+    collisions: int = 0  # contacts the robot drove into (translating toward them)
+    struck: int = 0  # a walking person ran into the robot standing or moving away
     shortest: float = math.nan  # shortest collision-free path on the true world (m)
     #: Each contact, classified (the CSV writes them as "t:object:part(how); ...").
     contacts: list[SegmentContact] = field(default_factory=list)

@@ -148,18 +148,22 @@ class Mission:
 
     def _classify_contacts(self, seg: Segment, contacts) -> None:
         """A contact counts as a collision when the robot was translating (commanded or
-        measured); a person walking into a standing (or turning) robot is `struck`."""
+        measured) into it; a person walking into a standing (or turning) robot, or into
+        one moving away from them (toward them at 0.02 m/s or less), is `struck`."""
         cmds = np.asarray(self.cmd_log)
         for c in contacts:
             k = int(np.searchsorted(cmds[:, 0], c.time, side="right")) - 1 if len(cmds) else -1
             v, vm = (float(cmds[k, 1]), float(cmds[k, 3])) if k >= 0 else (0.0, 0.0)
             driving = abs(v) > 0.02 or abs(vm) > 0.05
+            if driving and c.kind == "person" and c.approach <= 0.02:
+                driving = False  # they walked into a robot moving away from them
             if driving:
                 seg.collisions += 1
-                seg.contacts.append(SegmentContact(c.time, c.object, c.part, True, v, vm))
             else:
                 seg.struck += 1
-                seg.contacts.append(SegmentContact(c.time, c.object, c.part, False))
+            seg.contacts.append(
+                SegmentContact(c.time, c.object, c.part, driving, v, vm, c.approach)
+            )
 
     # ----- the control loop shared by both phases -----
     def drive(
