@@ -11,8 +11,9 @@
   status)``; ``Recovery(config=None)``: ``update(t, pose, status, costmap)``.
 * ``Navigator(grid, resolution, origin=None, config=None)``: the whole navigation loop
   (costmap, A*, DWA, recovery, goal policy; one nested config); ``set_goal(x, y)``, then
-  per tick ``step(pose, velocity, fusion_views, now) -> (v, w, status)``; ``stats()``,
-  ``cpu()``, ``path()``.
+  per tick ``step(pose, velocity, fusion_views, now, odom=None) -> (v, w, status)`` (with
+  the odometry pose it keeps the cameras' near returns for DWA while they look over them,
+  ``near_field_points(pose, odom, now)``); ``stats()``, ``cpu()``, ``path()``.
 * ``overlap_ratio(particles, true_pose, radius=0.5)``: the paper's overlap ratio (eqs.
   11–12) of any particle cloud, AMCL's own count.
 

@@ -5,16 +5,16 @@
 //! of a thing as the robot comes near: a coffee table's top leaves the view at about 0.6 m,
 //! a lamp's base at 1.3 m. The costmap remembers those marks in the map frame, where they
 //! move with every localization correction (0.2 m with cameras only); DWA's raw-point check
-//! reads only this period's scan. This memory keeps the returns in `odom`, where 4 s of
+//! reads only this period's scan. This memory keeps the returns in `odom`, where seconds of
 //! driving drift by millimetres, and hands them to DWA beside the scan's.
 //!
 //! A remembered cell is forgotten when the camera should see it and does not: the scan's
 //! beam on its bearing reaches past it while the robot is at least as far from it as when
 //! it was last seen (the distance at which the camera did see it). Nearer than that the
-//! camera may simply be looking over it, so it is kept, until `memory` seconds have passed
-//! since it was last seen. A person who walks away is therefore forgotten at the next
-//! period; what the robot drives up to is kept. Bearings no camera covers (NaN beams) do
-//! not clear.
+//! camera may simply be looking over it, so it is kept, while it lies within `reach` (at
+//! most `memory` seconds after it was last seen). A person who walks away is therefore
+//! forgotten at the next period; what the robot drives up to is kept. Bearings no camera
+//! covers (NaN beams) do not clear.
 
 use crate::check;
 use crate::error::Result;
@@ -28,8 +28,16 @@ use std::f64::consts::TAU;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct NearFieldConfig {
-    /// How long (s) a cell is kept after it was last seen (4.0, the costmap's
-    /// `camera_memory`); `None` = the memory is off.
+    /// How long (s) a cell is kept at most after it was last seen (60.0): a bound on the
+    /// odometry's drift while the robot dwells beside a thing, not a forgetting of what
+    /// moves (the camera's view does that, once the robot is as far from the cell as when
+    /// it saw it). The costmap's 4 s (`camera_memory`) let a lamp's base go while the
+    /// robot still stood beside it. The costmap's clears (the recovery, the wait at an
+    /// occupied goal) do not empty this memory: it holds what the cameras cannot see now,
+    /// a sofa arm beside the robot, and forgetting it drove the robot into that arm. The
+    /// clear-costmap recovery forgets only the cells the saved map does not explain (the
+    /// ghosts of people), else a robot boxed in by them gives the goal up.
+    /// `None` = the memory is off.
     pub memory: Option<f64>,
     /// Only returns this near (m, from base_link) are kept (1.5): the cameras see the
     /// whole obstacle band from 1.3 m out, and DWA looks 1.24 m ahead at full speed.
@@ -44,7 +52,7 @@ pub struct NearFieldConfig {
 impl Default for NearFieldConfig {
     fn default() -> Self {
         NearFieldConfig {
-            memory: Some(4.0),
+            memory: Some(60.0),
             reach: 1.5,
             resolution: 0.02,
             see_through: 0.1,
@@ -167,6 +175,17 @@ impl NearField {
         }
     }
 
+    /// Keeps only the cells whose map point (for a robot at `pose` in map and `odom` in
+    /// odom) `keep(x, y)` accepts.
+    pub fn retain_in(&mut self, pose: &Pose2, odom: &Pose2, keep: impl Fn(f64, f64) -> bool) {
+        let odom_to_map = pose.compose(&odom.inverse());
+        let r = self.config.resolution;
+        self.cells.retain(|&(i, j), _| {
+            let (x, y) = odom_to_map.transform_point((i as f64 + 0.5) * r, (j as f64 + 0.5) * r);
+            keep(x, y)
+        });
+    }
+
     /// The remembered cells not seen at `now` (those are in the scan already), as points
     /// in the frame of `pose` = base_link in map, given `odom` = base_link in odom at the
     /// same instant; appended to `out`.
@@ -263,7 +282,7 @@ mod tests {
         assert!(pts.iter().all(|p| (p.1 - 0.2).abs() < 0.03), "{pts:?}");
         // ... until it is older than the memory.
         let odom = Pose2::new(1.525, 0.0, 0.0);
-        m.update(&odom, &scan(&[]), t + 4.0);
+        m.update(&odom, &scan(&[]), t + 60.0);
         assert!(m.is_empty());
     }
 
@@ -288,6 +307,20 @@ mod tests {
         assert_eq!(m.len(), 1);
         assert!(points(&m, &odom, &odom, 0.25).is_empty());
         assert_eq!(points(&m, &odom, &odom, 0.3).len(), 1);
+    }
+
+    #[test]
+    fn retain_in_judges_the_cells_where_the_map_estimate_puts_them() {
+        let mut m = memory();
+        let odom = Pose2::new(1.0, 0.0, 0.0);
+        m.update(&odom, &scan(&[(0.0, 1.0), (PI / 2.0, 1.0)]), 0.0);
+        assert_eq!(m.len(), 2);
+        // The map estimate is 5 m east of the odometry: keep what lies east of x = 6.5.
+        let pose = Pose2::new(6.0, 0.0, 0.0);
+        m.retain_in(&pose, &odom, |x, _| x > 6.5);
+        let pts = points(&m, &pose, &odom, 1.0);
+        assert_eq!(pts.len(), 1);
+        assert!((pts[0].0 - 7.0).abs() < 0.02 && pts[0].1.abs() < 0.02, "{pts:?}");
     }
 
     #[test]
