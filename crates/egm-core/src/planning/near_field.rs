@@ -32,11 +32,8 @@ pub struct NearFieldConfig {
     /// odometry's drift while the robot dwells beside a thing, not a forgetting of what
     /// moves (the camera's view does that, once the robot is as far from the cell as when
     /// it saw it). The costmap's 4 s (`camera_memory`) let a lamp's base go while the
-    /// robot still stood beside it. The costmap's clears (the recovery, the wait at an
-    /// occupied goal) do not empty this memory: it holds what the cameras cannot see now,
-    /// a sofa arm beside the robot, and forgetting it drove the robot into that arm. The
-    /// clear-costmap recovery forgets only the cells the saved map does not explain (the
-    /// ghosts of people), else a robot boxed in by them gives the goal up.
+    /// robot still stood beside it. The navigator empties it with the costmap's clears
+    /// (the clear-costmap recovery, the wait at an occupied goal), which are for ghosts.
     /// `None` = the memory is off.
     pub memory: Option<f64>,
     /// Only returns this near (m, from base_link) are kept (1.5): the cameras see the
@@ -175,17 +172,6 @@ impl NearField {
         }
     }
 
-    /// Keeps only the cells whose map point (for a robot at `pose` in map and `odom` in
-    /// odom) `keep(x, y)` accepts.
-    pub fn retain_in(&mut self, pose: &Pose2, odom: &Pose2, keep: impl Fn(f64, f64) -> bool) {
-        let odom_to_map = pose.compose(&odom.inverse());
-        let r = self.config.resolution;
-        self.cells.retain(|&(i, j), _| {
-            let (x, y) = odom_to_map.transform_point((i as f64 + 0.5) * r, (j as f64 + 0.5) * r);
-            keep(x, y)
-        });
-    }
-
     /// The remembered cells not seen at `now` (those are in the scan already), as points
     /// in the frame of `pose` = base_link in map, given `odom` = base_link in odom at the
     /// same instant; appended to `out`.
@@ -307,20 +293,6 @@ mod tests {
         assert_eq!(m.len(), 1);
         assert!(points(&m, &odom, &odom, 0.25).is_empty());
         assert_eq!(points(&m, &odom, &odom, 0.3).len(), 1);
-    }
-
-    #[test]
-    fn retain_in_judges_the_cells_where_the_map_estimate_puts_them() {
-        let mut m = memory();
-        let odom = Pose2::new(1.0, 0.0, 0.0);
-        m.update(&odom, &scan(&[(0.0, 1.0), (PI / 2.0, 1.0)]), 0.0);
-        assert_eq!(m.len(), 2);
-        // The map estimate is 5 m east of the odometry: keep what lies east of x = 6.5.
-        let pose = Pose2::new(6.0, 0.0, 0.0);
-        m.retain_in(&pose, &odom, |x, _| x > 6.5);
-        let pts = points(&m, &pose, &odom, 1.0);
-        assert_eq!(pts.len(), 1);
-        assert!((pts[0].0 - 7.0).abs() < 0.02 && pts[0].1.abs() < 0.02, "{pts:?}");
     }
 
     #[test]
