@@ -73,8 +73,10 @@ def test_contact_with_a_wall_is_reported():
     assert w.contacts, "drove into the wall"
     c = w.contacts[0]
     assert isinstance(c, Contact) and c.kind == "wall" and c.time > 0
-    t, obj, kind, part = c  # a record that unpacks like a tuple
-    assert (t, obj, kind, part) == (c.time, c.object, c.kind, c.part)
+    t, obj, kind, part, approach = c  # a record that unpacks like a tuple
+    assert (t, obj, kind, part, approach) == (c.time, c.object, c.kind, c.part, c.approach)
+    # Straight at the wall at 0.5 m/s (still accelerating at 0.8 m/s²).
+    assert 0.3 < approach <= 0.5 + 1e-9
     assert w.true_pose[0] == pytest.approx(0.27, abs=0.03)
 
 
