@@ -143,7 +143,9 @@ def test_the_near_field_memory_follows_the_odometry():
     w = World.from_file(path, "AS", 0)
     m = Mission(MissionConfig(scenario="complex"))
     grid, res, origin = w.occupancy(resolution=0.05)
-    nav = m.make_navigator(w, grid, res, origin, clear_static=True)
+    cfg = m.navigator_config(w, clear_static=True)
+    assert cfg.get("near_field") is None  # off by default
+    nav = Navigator(grid, res, origin, {**cfg, "near_field": {"memory": 60.0}})
     nav.set_goal(*w.waypoints[0])
     views = fusion_views((0.05, w.robot_size[1] + 0.05), m.cfg)
     for _ in range(3):

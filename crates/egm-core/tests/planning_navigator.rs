@@ -400,7 +400,9 @@ fn the_near_field_memory_keeps_a_table_top_by_odometry_through_a_localization_ju
     };
     let run = |with_odometry: bool| {
         let mut rng = ChaCha8Rng::seed_from_u64(4);
-        let mut nav = Navigator::new(&map, config()).expect("navigator");
+        let mut cfg = config();
+        cfg.near_field.memory = Some(60.0);
+        let mut nav = Navigator::new(&map, cfg).expect("navigator");
         nav.set_goal(5.5, 1.5).expect("goal");
         // Driving at the table by odometry (the world frame here): seen at 1.0 and 0.7 m
         // from its edge, then 0.5 m (blind), the estimate 0.3 m north by then.

@@ -28,13 +28,15 @@ use std::f64::consts::TAU;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct NearFieldConfig {
-    /// How long (s) a cell is kept at most after it was last seen (60.0): a bound on the
+    /// How long (s) a cell is kept at most after it was last seen: a bound on the
     /// odometry's drift while the robot dwells beside a thing, not a forgetting of what
     /// moves (the camera's view does that, once the robot is as far from the cell as when
-    /// it saw it). The costmap's 4 s (`camera_memory`) let a lamp's base go while the
-    /// robot still stood beside it. The navigator empties it with the costmap's clears
+    /// it saw it); 60 s measured best of 4 s and 60 s (4 s let a lamp's base go while the
+    /// robot still stood beside it). The navigator empties it with the costmap's clears
     /// (the clear-costmap recovery, the wait at an occupied goal), which are for ghosts.
-    /// `None` = the memory is off.
+    /// `None` = off, the default: on saved maps it cut LRFB_C's collisions 6 → 2 in 30
+    /// runs, but whole missions (both phases) with it had 7 in 10 against 1 without
+    /// (docs/concepts.md).
     pub memory: Option<f64>,
     /// Only returns this near (m, from base_link) are kept (1.5): the cameras see the
     /// whole obstacle band from 1.3 m out, and DWA looks 1.24 m ahead at full speed.
@@ -49,7 +51,7 @@ pub struct NearFieldConfig {
 impl Default for NearFieldConfig {
     fn default() -> Self {
         NearFieldConfig {
-            memory: Some(60.0),
+            memory: None,
             reach: 1.5,
             resolution: 0.02,
             see_through: 0.1,
@@ -224,7 +226,11 @@ mod tests {
     }
 
     fn memory() -> NearField {
-        NearField::new(NearFieldConfig::default()).expect("config")
+        NearField::new(NearFieldConfig {
+            memory: Some(60.0),
+            ..NearFieldConfig::default()
+        })
+        .expect("config")
     }
 
     fn points(m: &NearField, pose: &Pose2, odom: &Pose2, now: f64) -> Vec<(f64, f64)> {
