@@ -95,7 +95,7 @@ pub struct NavigatorConfig {
     pub camera_memory: Option<f64>,
     /// The cameras' returns near the robot kept in the odometry frame for DWA's clearance
     /// check, while the camera looks over them (see [`super::near_field`]); used when
-    /// [`Navigator::step`] is given the odometry.
+    /// its `memory` is set (off by default) and [`Navigator::step`] is given the odometry.
     pub near_field: NearFieldConfig,
 }
 
