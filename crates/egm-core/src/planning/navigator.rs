@@ -589,7 +589,7 @@ impl Navigator {
             let since = *self.wait_since.get_or_insert(now);
             if now - since >= cfg.occupied_goal_clear_period {
                 self.costmap.clear_obstacles();
-                self.near.iter_mut().for_each(NearField::clear);
+                self.clear_near_field();
                 self.wait_since = Some(now);
             }
         } else {

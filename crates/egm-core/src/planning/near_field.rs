@@ -112,11 +112,6 @@ impl NearField {
         self.cells.clear();
     }
 
-    fn centre(&self, (i, j): (i32, i32)) -> (f64, f64) {
-        let r = self.config.resolution;
-        ((i as f64 + 0.5) * r, (j as f64 + 0.5) * r)
-    }
-
     /// One period: `scan` (base_link) taken at `odom` (base_link in odom) at `now` (s).
     /// Forgets what the scan shows gone or what is too old or too far, then remembers the
     /// scan's returns within `reach`.
@@ -125,32 +120,28 @@ impl NearField {
             self.cells.clear();
             return;
         };
-        let c = self.config.clone();
+        let c = &self.config;
         let to_base = odom.inverse();
         let (amin, inc) = (scan.angle_min as f64, scan.angle_increment as f64);
-        let cells = std::mem::take(&mut self.cells);
-        self.cells = cells
-            .into_iter()
-            .filter(|&(key, seen)| {
-                if now - seen.at > memory {
-                    return false;
-                }
-                let (x, y) = self.centre(key);
-                let (bx, by) = to_base.transform_point(x, y);
-                let d = bx.hypot(by);
-                if d > c.reach {
-                    return false;
-                }
-                if d < seen.from {
-                    return true; // nearer than it was seen from: the camera may look over it
-                }
-                let Some(r) = beam_at(scan, by.atan2(bx)) else {
-                    return true; // outside the scan's span
-                };
-                // NaN: no camera covers the bearing; a return short of it: hidden.
-                !(r == f32::INFINITY || (r.is_finite() && r as f64 > d + c.see_through))
-            })
-            .collect();
+        self.cells.retain(|&key, seen| {
+            if now - seen.at > memory {
+                return false;
+            }
+            let (x, y) = centre(key, c.resolution);
+            let (bx, by) = to_base.transform_point(x, y);
+            let d = bx.hypot(by);
+            if d > c.reach {
+                return false;
+            }
+            if d < seen.from {
+                return true; // nearer than it was seen from: the camera may look over it
+            }
+            let Some(r) = beam_at(scan, by.atan2(bx)) else {
+                return true; // outside the scan's span
+            };
+            // NaN: no camera covers the bearing; a return short of it: hidden.
+            !(r == f32::INFINITY || (r.is_finite() && r as f64 > d + c.see_through))
+        });
         for (i, &r) in scan.ranges.iter().enumerate() {
             if !(scan.is_hit(r) && (r as f64) <= c.reach) {
                 continue;
@@ -162,7 +153,7 @@ impl NearField {
                 (x / c.resolution).floor() as i32,
                 (y / c.resolution).floor() as i32,
             );
-            let (cx, cy) = self.centre(key);
+            let (cx, cy) = centre(key, c.resolution);
             let (ux, uy) = to_base.transform_point(cx, cy);
             self.cells.insert(
                 key,
@@ -181,11 +172,16 @@ impl NearField {
         let odom_to_map = pose.compose(&odom.inverse());
         for (&key, seen) in &self.cells {
             if seen.at < now {
-                let (x, y) = self.centre(key);
+                let (x, y) = centre(key, self.config.resolution);
                 out.push(odom_to_map.transform_point(x, y));
             }
         }
     }
+}
+
+/// The centre of cell `(i, j)` of a `resolution` grid (odom frame).
+fn centre((i, j): (i32, i32), resolution: f64) -> (f64, f64) {
+    ((i as f64 + 0.5) * resolution, (j as f64 + 0.5) * resolution)
 }
 
 /// The range of `scan`'s beam nearest `bearing` (rad, in the scan's frame); `None` outside
