@@ -6,7 +6,8 @@ collisions, reached), then prints the per-seed ratio to the shortest path and it
         --out /tmp/nav_as.csv
 
 `--set dwa.robot_radius=0.3` (repeatable) changes one field of the navigator's config
-(`Mission.navigator_config`), for measuring a margin before changing its default;
+(`Mission.navigator_config`), for measuring a margin before changing its default, in both
+phases or (`--set-phase`) in one of them;
 `--slam linear_update=0.5` one field of the mapping phase's SLAM config."""
 
 from __future__ import annotations
@@ -43,14 +44,18 @@ def _set(cfg: dict, key: str, value) -> None:
 
 
 class _Tuned(Mission):
-    def __init__(self, config, overrides, **kw):
+    def __init__(self, config, overrides, phase="both", **kw):
         super().__init__(config, **kw)
         self.overrides = overrides
+        self.phase = phase
 
     def navigator_config(self, world, clear_static):
         cfg = super().navigator_config(world, clear_static)
-        for k, v in self.overrides:
-            _set(cfg, k, v)
+        # The navigation phase is the one whose static layer is a saved map.
+        phase = "navigation" if clear_static else "mapping"
+        if self.phase in ("both", phase):
+            for k, v in self.overrides:
+                _set(cfg, k, v)
         return cfg
 
 
@@ -66,6 +71,12 @@ def main(argv=None) -> int:
     p.add_argument("--mapper", default="egm")
     p.add_argument("--seeds", default="0-4", help="e.g. 0-29 or 1,4,7")
     p.add_argument("--set", action="append", default=[], help="navigator field=JSON value")
+    p.add_argument(
+        "--set-phase",
+        choices=("both", "mapping", "navigation"),
+        default="both",
+        help="the phase whose navigator --set changes",
+    )
     p.add_argument(
         "--slam", action="append", default=[], help="SLAM config field=JSON value (mapping)"
     )
@@ -121,7 +132,7 @@ def main(argv=None) -> int:
             )
             if a.maps:
                 mdir = Path(a.maps) / f"seed{seed}"
-                m = _Tuned(cfg, overrides, out=mdir)
+                m = _Tuned(cfg, overrides, a.set_phase, out=mdir)
                 mapping = None
                 if (mdir / "map.yaml").exists():
                     m.map_yaml = mdir / "map.yaml"
@@ -129,7 +140,7 @@ def main(argv=None) -> int:
                     mapping = m.run_mapping()
                 nav = m.run_navigation()
             else:
-                mapping, nav = _Tuned(cfg, overrides).run()
+                mapping, nav = _Tuned(cfg, overrides, a.set_phase).run()
             slam_err = mapping.totals()["loc_error_mean"] if mapping else math.nan
             if a.traj:
                 Path(a.traj).mkdir(parents=True, exist_ok=True)

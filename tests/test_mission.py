@@ -101,6 +101,8 @@ def test_navigation_keeps_amcls_covariance_at_each_update(short_run):
         ("static_clear_margin", math.nan),
         ("camera_clear_from", -0.1),
         ("camera_clear_from", math.inf),
+        ("near_field_memory", 0.0),
+        ("near_field_memory", math.nan),
     ],
 )
 def test_bad_config_values_raise_value_error(field, value):

@@ -143,9 +143,11 @@ def test_the_near_field_memory_follows_the_odometry():
     w = World.from_file(path, "AS", 0)
     m = Mission(MissionConfig(scenario="complex"))
     grid, res, origin = w.occupancy(resolution=0.05)
+    # The mission keeps it in phase 2 (steering by AMCL), not in phase 1 (the truth).
+    assert m.navigator_config(w, clear_static=False)["near_field"]["memory"] is None
     cfg = m.navigator_config(w, clear_static=True)
-    assert cfg.get("near_field") is None  # off by default
-    nav = Navigator(grid, res, origin, {**cfg, "near_field": {"memory": 60.0}})
+    assert cfg["near_field"]["memory"] == m.cfg.near_field_memory == 60.0
+    nav = Navigator(grid, res, origin, cfg)
     nav.set_goal(*w.waypoints[0])
     views = fusion_views((0.05, w.robot_size[1] + 0.05), m.cfg)
     for _ in range(3):

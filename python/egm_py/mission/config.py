@@ -88,6 +88,11 @@ class MissionConfig:
     map_visit_limit: int = 255
     #: Obstacle points for DWA: merged-scan returns within this range (m).
     dwa_scan_range: float = 3.0
+    #: In phase 2, DWA keeps the cameras' near returns in the odometry frame for up to
+    #: this long (s; the navigator's `near_field.memory`): AMCL's corrections move the
+    #: costmap's camera marks off a table top the cameras no longer see. Phase 1 steers by
+    #: the true pose, whose frame does not move, and keeps none. None = off.
+    near_field_memory: float | None = 60.0
     #: Run phase 2 (navigation) after mapping.
     navigate: bool = True
 
@@ -143,6 +148,9 @@ class MissionConfig:
             v = self.static_clear_from
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 bad("static_clear_from", v, "must be finite and > 0, or None")
+        v = self.near_field_memory
+        if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            bad("near_field_memory", v, "must be finite and > 0, or None")
         v = self.static_clear_margin
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
             bad("static_clear_margin", v, "must be finite and >= 0")

@@ -125,6 +125,8 @@ class Mission:
             "camera_clear_from": cfg.camera_clear_from,
             "static_clear_from": cfg.static_clear_from if clear_static else None,
             "static_clear_margin": cfg.static_clear_margin,
+            # Phase 2 (a saved map) steers by AMCL, whose corrections move the map frame.
+            "near_field": {"memory": cfg.near_field_memory if clear_static else None},
         }
 
     @staticmethod
