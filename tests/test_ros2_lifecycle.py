@@ -39,6 +39,7 @@ def test_node_exits_cleanly_on_sigint_under_sim_time(ros2, node):  # noqa: F811
     [
         ("slam", "particles:=-5", "`particles`"),
         ("slam", "delta:=0.0", "resolution"),
+        ("slam", "laser_time_offset:=5.0", "laser_time_offset"),
         ("localize", "max_particles:=100000000", "MiB"),
         ("sim", "scenario:=nowhere", "nowhere.toml"),
     ],

@@ -147,3 +147,39 @@ def test_slam_node_maps_the_intel_bag_over_dds(ros2, intel):  # noqa: F811
     assert span > SECTION * 0.9
     assert tf_rate >= 0.7 / TF_PERIOD, (len(m2o), span)
     assert err <= hi + spread, (err, offline, log)
+
+
+def test_laser_time_offset_shifts_every_scan_stamp(ros2, intel):  # noqa: F811
+    """`laser_time_offset` (urg_node's time_offset) is added to each scan's stamp before the
+    node reads it: the trajectory it writes is stamped at the bag's scan stamps plus it."""
+    from egm_py.ros2 import harness, replay
+    from egm_py.ros2.msgs import to_sec
+
+    env, domain, tmp = ros2
+    offset = -0.125
+    messages, static = replay.load(intel / "intel.bag", ["/scan", "/tf"], 0.0, 40.0)
+    scans = np.array([to_sec(m.header.stamp) for _, topic, m in messages if topic == "/scan"])
+    traj = tmp / "ros2.tum"
+    params = {"use_sim_time": True, "trajectory_out": str(traj), "scan_queue": 100}
+    params["laser_time_offset"] = offset
+    node = harness.spawn("slam", params, env, tmp / "slam.log")
+    try:
+        with harness.Session("test_slam_offset", domain) as s:
+            player = replay.Player(s.node, messages, static, RATE)
+            assert player.wait_for_subscribers(["/scan", "/tf"], 30.0), (
+                "the slam node did not subscribe: " + (tmp / "slam.log").read_text()
+            )
+            time.sleep(0.5)
+            player.play()
+            time.sleep(2.0)
+        assert harness.stop(node) == 0, (tmp / "slam.log").read_text()
+    finally:
+        harness.stop(node)
+    stamps = np.loadtxt(traj, ndmin=2)[:, 0]
+    assert len(stamps) > 5, (tmp / "slam.log").read_text()
+    # each written stamp is a scan's stamp shifted by the offset (to the microsecond)
+    nearest = np.abs((stamps - offset)[:, None] - scans[None, :]).min(axis=1)
+    assert nearest.max() < 1e-5, nearest
+    # ... and not the unshifted stamps (scans come 0.03-0.5 s apart: a few may coincide)
+    unshifted = np.abs(stamps[:, None] - scans[None, :]).min(axis=1)
+    assert np.mean(unshifted < 1e-5) < 0.5, unshifted

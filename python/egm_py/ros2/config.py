@@ -60,6 +60,11 @@ SLAM = {
     # On the Intel bag (whose stamps run backwards in places), "before" and "interpolate"
     # raise the relation error from 0.024 m to about 0.038 and 0.045-0.050 m.
     "odom_lookup": "latest",
+    # s added to each scan's stamp before anything reads it (urg_node's time_offset): a
+    # laser stamped when its scan arrives was read earlier (ACES -0.082 s, FR079 -0.126 s;
+    # `egm slam --time-offset auto` measures it on a recorded log, run.json's
+    # odometry.time_offset); within +-2 s
+    "laser_time_offset": 0.0,
 }
 
 #: gmapping parameters egm accepts (so launch files carry over) but does not use: its map

@@ -15,6 +15,7 @@ while the filter is busy and one scan already waits is dropped and counted.
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from pathlib import Path
@@ -55,6 +56,9 @@ class SlamNode(Node):
                 f"odom_lookup = {p['odom_lookup']!r}: expected latest, before or interpolate"
             )
         self.mode = p["odom_lookup"]
+        self.offset = float(p["laser_time_offset"])
+        if not (math.isfinite(self.offset) and abs(self.offset) <= 2.0):
+            raise ValueError(f"laser_time_offset = {self.offset!r}: must be within +-2 s")
         self.held = 0  # scans paired with the latest odometry, older than they are
         # scans wait for odometry TF at their stamp (in the executor, not the worker)
         self.waiting = base.TfMessageFilter(
@@ -98,6 +102,8 @@ class SlamNode(Node):
         self.scans_seen += 1
         if (self.scans_seen - 1) % max(int(self.p["throttle_scans"]), 1):
             return
+        if self.offset:
+            msg.header.stamp = msgs.to_stamp(msgs.to_sec(msg.header.stamp) + self.offset)
         if self.mode == "latest":  # the odometry received last, now
             odom = self.tf.lookup(self.p["odom_frame"], self.p["base_frame"])
             self.worker.submit((msg, odom))

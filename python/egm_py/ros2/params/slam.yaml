@@ -57,3 +57,4 @@ slam_gmapping:
     clear_from: 0.0                 # beams clear free space only from this far out (m; cameras-only: 1.3)
     tf_wait: 0.2                    # s a scan may wait for odometry TF to reach its stamp
     odom_lookup: latest             # a scan's odometry: latest received, before its stamp, interpolate
+    laser_time_offset: 0.0          # s added to each scan's stamp (a laser stamped on arrival: < 0); within +-2
