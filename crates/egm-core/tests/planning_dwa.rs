@@ -486,3 +486,65 @@ fn a_reconfigured_goal_tolerance_takes_effect_at_the_next_step() {
     let second = gap(&robot);
     assert!(second <= 0.07, "now {second:.3} m out (was {first:.3})");
 }
+
+/// `slow_distance`: driving down a free room past a point 0.15 m beside its path, the robot
+/// slows to `slow_speed` while the point lies ahead within the zone, and speeds up again once
+/// the point is behind its centre; without the zone it passes at full speed.
+#[test]
+fn slows_down_past_a_near_point_ahead() {
+    let map = room(10.0, 4.0, &[]);
+    let cm = Costmap::from_map(&map, CostmapConfig::default()).expect("costmap");
+    let goal = Pose2::new(9.0, 2.0, 0.0);
+    let start = Pose2::new(1.0, 2.0, 0.0);
+    let path = plan(&cm, &start, &goal, PlannerAlgorithm::Astar)
+        .expect("plan")
+        .poses;
+    let point = (5.0, 2.0 + 0.3 + 0.15); // 0.15 m beyond robot_radius 0.3 of the straight path
+    let run = |slow: Option<f64>| {
+        let cfg = DwaConfig {
+            slow_distance: slow,
+            ..DwaConfig::default()
+        };
+        let mut dwa = Dwa::new(cfg.clone()).expect("dwa");
+        let mut robot = Robot::new(start);
+        let (mut v_near, mut v_after) = (0.0_f64, 0.0_f64);
+        for _ in 0..600 {
+            let cmd = dwa
+                .step(&cm, &robot.pose, (robot.v, robot.w), &path, &[point])
+                .expect("step");
+            if cmd.status == DwaStatus::GoalReached {
+                break;
+            }
+            robot.apply(cmd.v, cmd.w, PERIOD, cfg.acc_lim_x, cfg.acc_lim_theta);
+            let (dx, dy) = (point.0 - robot.pose.x, point.1 - robot.pose.y);
+            if dx > 0.05 && dx.hypot(dy) < cfg.footprint_radius + 0.3 - 0.05 {
+                v_near = v_near.max(robot.v);
+            }
+            if dx < -1.0 {
+                v_after = v_after.max(robot.v);
+            }
+        }
+        (v_near, v_after)
+    };
+    let (near, after) = run(Some(0.3));
+    let cfg = DwaConfig::default();
+    assert!(
+        near > 0.0 && near <= cfg.slow_speed + 1e-9,
+        "near the point at {near:.2} m/s"
+    );
+    assert!(after > 0.45, "speeds up past it: {after:.2} m/s");
+    let (near_off, _) = run(None);
+    assert!(
+        near_off > 0.45,
+        "without the zone it keeps its speed: {near_off:.2} m/s"
+    );
+    // A bad zone is an error naming the field.
+    let bad = DwaConfig {
+        slow_distance: Some(-0.1),
+        ..DwaConfig::default()
+    };
+    assert!(Dwa::new(bad)
+        .unwrap_err()
+        .to_string()
+        .contains("slow_distance"));
+}

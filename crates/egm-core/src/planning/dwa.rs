@@ -86,6 +86,14 @@ pub struct DwaConfig {
     /// short of it by at most that diagonal (1.4 cm here; with the costmap's 5 cm cells, as
     /// before, the reading was up to 3.5 cm off either way).
     pub scan_mask_resolution: f64,
+    /// While a scan point (or a remembered near one) lies ahead of the robot's centre within
+    /// this distance (m) of the footprint (`footprint_radius`), drive no faster than
+    /// `slow_speed` (nav2 collision_monitor's slowdown zone): what the sensors see that near
+    /// may be the edge of something reaching into their blind ring, a person among them.
+    /// `None` = off.
+    pub slow_distance: Option<f64>,
+    /// See `slow_distance`, m/s (0.25); the robot brakes to it at `acc_lim_x`.
+    pub slow_speed: f64,
 }
 
 impl Default for DwaConfig {
@@ -119,6 +127,8 @@ impl Default for DwaConfig {
             rotate_to_path: None,
             rotate_lookahead: 0.5,
             scan_mask_resolution: 0.01,
+            slow_distance: None,
+            slow_speed: 0.25,
         }
     }
 }
@@ -185,6 +195,10 @@ impl DwaConfig {
                 "must be <= 0.1 m (the clearance is read to within its cell's diagonal)",
             ));
         }
+        if let Some(d) = self.slow_distance {
+            check::non_negative("slow_distance", d)?;
+        }
+        check::positive("slow_speed", self.slow_speed)?;
         Ok(())
     }
 }
@@ -467,8 +481,13 @@ impl Dwa {
         // The dynamic window.
         let dv = c.acc_lim_x * c.sim_period;
         let dw = c.acc_lim_theta * c.sim_period;
-        let v_hi = (v0 + dv).min(c.max_vel_x).max(c.min_vel_x);
+        let mut v_hi = (v0 + dv).min(c.max_vel_x).max(c.min_vel_x);
         let v_lo = (v0 - dv).max(c.min_vel_x).min(v_hi);
+        if c.slow_distance
+            .is_some_and(|d| near_ahead(pose, scan_points, c.footprint_radius + d))
+        {
+            v_hi = v_hi.min(c.slow_speed.max(v_lo));
+        }
         let w_hi = (w0 + dw).min(c.max_vel_theta).max(-c.max_vel_theta);
         let w_lo = (w0 - dw).max(-c.max_vel_theta).min(w_hi);
 
@@ -702,6 +721,15 @@ impl Dwa {
 
 /// The turn rate toward a heading `err` (rad) away from which the robot can still stop on
 /// that heading.
+/// Whether a point lies within `dist` of `pose`'s centre in the half-plane ahead of it.
+fn near_ahead(pose: &Pose2, points: &[(f64, f64)], dist: f64) -> bool {
+    let (s, c) = pose.theta.sin_cos();
+    points.iter().any(|&(x, y)| {
+        let (dx, dy) = (x - pose.x, y - pose.y);
+        dx * c + dy * s >= 0.0 && dx * dx + dy * dy < dist * dist
+    })
+}
+
 fn stopping_turn_rate(c: &DwaConfig, err: f64) -> f64 {
     (2.0 * c.acc_lim_theta * err.abs())
         .sqrt()
