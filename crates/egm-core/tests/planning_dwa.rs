@@ -543,8 +543,6 @@ fn slows_down_past_a_near_point_ahead() {
         slow_distance: Some(-0.1),
         ..DwaConfig::default()
     };
-    assert!(Dwa::new(bad)
-        .unwrap_err()
-        .to_string()
-        .contains("slow_distance"));
+    let err = Dwa::new(bad).expect_err("a negative slow_distance");
+    assert!(err.to_string().contains("slow_distance"), "{err}");
 }
