@@ -143,10 +143,13 @@ def test_the_near_field_memory_follows_the_odometry():
     w = World.from_file(path, "AS", 0)
     m = Mission(MissionConfig(scenario="complex"))
     grid, res, origin = w.occupancy(resolution=0.05)
-    # The mission keeps it in phase 2 (steering by AMCL), not in phase 1 (the truth).
-    assert m.navigator_config(w, clear_static=False)["near_field"]["memory"] is None
-    cfg = m.navigator_config(w, clear_static=True)
-    assert cfg["near_field"]["memory"] == m.cfg.near_field_memory == 60.0
+    # The mission keeps it only in phase 2 (steering by AMCL) with cameras alone: not in
+    # phase 1 (the truth), not with a LiDAR (AS here).
+    assert m.navigator_config(w, clear_static=True)["near_field"]["memory"] is None
+    cam = Mission(MissionConfig(scenario="complex", setup="LRFB_C"))
+    assert cam.navigator_config(w, clear_static=False)["near_field"]["memory"] is None
+    cfg = cam.navigator_config(w, clear_static=True)
+    assert cfg["near_field"]["memory"] == cam.cfg.near_field_memory == 60.0
     nav = Navigator(grid, res, origin, cfg)
     nav.set_goal(*w.waypoints[0])
     views = fusion_views((0.05, w.robot_size[1] + 0.05), m.cfg)

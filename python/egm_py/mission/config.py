@@ -88,10 +88,11 @@ class MissionConfig:
     map_visit_limit: int = 255
     #: Obstacle points for DWA: merged-scan returns within this range (m).
     dwa_scan_range: float = 3.0
-    #: In phase 2, DWA keeps the cameras' near returns in the odometry frame for up to
-    #: this long (s; the navigator's `near_field.memory`): AMCL's corrections move the
-    #: costmap's camera marks off a table top the cameras no longer see. Phase 1 steers by
-    #: the true pose, whose frame does not move, and keeps none. None = off.
+    #: In phase 2 of the cameras-only setup (LRFB_C), DWA keeps the cameras' near returns
+    #: in the odometry frame for up to this long (s; the navigator's `near_field.memory`):
+    #: AMCL's corrections, about 0.2 m there, move the costmap's camera marks off a table
+    #: top the cameras no longer see. With a LiDAR they stay within the margins, and phase
+    #: 1 steers by the true pose, whose frame does not move: no memory. None = off.
     near_field_memory: float | None = 60.0
     #: Run phase 2 (navigation) after mapping.
     navigate: bool = True

@@ -85,6 +85,12 @@ class Mission:
         cameras may correct (`static_clear_from`)."""
         return Navigator(grid, res, origin, self.navigator_config(world, clear_static))
 
+    @property
+    def camera_only(self) -> bool:
+        """No LiDAR feeds the scan (LRFB_C): SLAM and AMCL see the room through the cameras'
+        four 58° fans, and AMCL's error (about 0.2 m) exceeds the navigation margins."""
+        return self.cfg.setup == "LRFB_C"
+
     def navigator_config(self, world: World, clear_static: bool) -> dict:
         """The `NavigatorConfig` (as a dict) of the mission's navigator; a subclass may
         change it (scripts/nav_seeds.py sweeps margins this way)."""
@@ -125,8 +131,11 @@ class Mission:
             "camera_clear_from": cfg.camera_clear_from,
             "static_clear_from": cfg.static_clear_from if clear_static else None,
             "static_clear_margin": cfg.static_clear_margin,
-            # Phase 2 (a saved map) steers by AMCL, whose corrections move the map frame.
-            "near_field": {"memory": cfg.near_field_memory if clear_static else None},
+            # Phase 2 (a saved map) steers by AMCL, whose corrections move the map frame;
+            # with a LiDAR they stay within the margins (docs/concepts.md).
+            "near_field": {
+                "memory": cfg.near_field_memory if clear_static and self.camera_only else None
+            },
         }
 
     @staticmethod
@@ -272,7 +281,7 @@ class Mission:
         nav = self.make_navigator(world, grid, res, origin, clear_static=False)
         # The graph back end has no visit limit (its submaps keep probabilities).
         over = {} if cfg.mapper == "graph" else {"map_visit_limit": cfg.map_visit_limit}
-        if cfg.setup == "LRFB_C":
+        if self.camera_only:
             # Camera-only: a no-return bin means "nothing within the camera's range", and
             # no bin says anything about the band nearer than where the view meets it.
             over["no_return_range"] = cfg.camera_range
