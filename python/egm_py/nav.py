@@ -14,7 +14,8 @@
   per tick ``step(pose, velocity, fusion_views, now, odom=None) -> (v, w, status)`` (with
   the odometry pose and ``{"near_field": {"memory": 60.0}}`` in the config it keeps the
   cameras' near returns for DWA while they look over them, ``near_field_points(pose, odom,
-  now)``; off by default, on in the mission's phase 2); ``stats()``, ``cpu()``, ``path()``.
+  now)``; off by default, on in the mission's phase 2 with cameras alone); ``stats()``,
+  ``cpu()``, ``path()``.
 * ``overlap_ratio(particles, true_pose, radius=0.5)``: the paper's overlap ratio (eqs.
   11–12) of any particle cloud, AMCL's own count.
 
