@@ -719,8 +719,6 @@ impl Dwa {
     }
 }
 
-/// The turn rate toward a heading `err` (rad) away from which the robot can still stop on
-/// that heading.
 /// Whether a point lies within `dist` of `pose`'s centre in the half-plane ahead of it.
 fn near_ahead(pose: &Pose2, points: &[(f64, f64)], dist: f64) -> bool {
     let (s, c) = pose.theta.sin_cos();
@@ -730,6 +728,8 @@ fn near_ahead(pose: &Pose2, points: &[(f64, f64)], dist: f64) -> bool {
     })
 }
 
+/// The turn rate toward a heading `err` (rad) away from which the robot can still stop on
+/// that heading.
 fn stopping_turn_rate(c: &DwaConfig, err: f64) -> f64 {
     (2.0 * c.acc_lim_theta * err.abs())
         .sqrt()

@@ -34,9 +34,8 @@ pub struct NearFieldConfig {
     /// it saw it); 60 s measured best of 4 s and 60 s (4 s let a lamp's base go while the
     /// robot still stood beside it). The navigator empties it with the costmap's clears
     /// (the clear-costmap recovery, the wait at an occupied goal), which are for ghosts.
-    /// `None` = off, the default: on saved maps it cut LRFB_C's collisions 6 → 2 in 30
-    /// runs, but whole missions (both phases) with it had 7 in 10 against 1 without
-    /// (docs/concepts.md).
+    /// `None` = off, the default; the mission sets 60 s in phase 2 of the cameras-only setup,
+    /// where AMCL's error exceeds the margins (docs/concepts.md).
     pub memory: Option<f64>,
     /// Only returns this near (m, from base_link) are kept (1.5): the cameras see the
     /// whole obstacle band from 1.3 m out, and DWA looks 1.24 m ahead at full speed.
