@@ -132,29 +132,6 @@ impl PyNavigator {
         PyArray1::from_vec(py, flat).reshape([n, 2])
     }
 
-    /// The moving segments DWA keeps clear of, shape (N, 4): per point x, y (map) and its
-    /// segment's velocity vx, vy (m/s, map), for the robot at `pose` (map) and `odom`
-    /// (odom) (empty unless `moving.horizon` is set).
-    fn moving_points<'py>(
-        &self,
-        py: Python<'py>,
-        pose: PoseArg,
-        odom: PoseArg,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let obstacles = self
-            .nav
-            .moving_obstacles(&pose.get("pose")?, &odom.get("odom")?);
-        let flat: Vec<f64> = obstacles
-            .iter()
-            .flat_map(|m| {
-                let (vx, vy) = m.velocity;
-                m.points.iter().flat_map(move |&(x, y)| [x, y, vx, vy])
-            })
-            .collect();
-        let n = flat.len() / 4;
-        PyArray1::from_vec(py, flat).reshape([n, 4])
-    }
-
     /// CPU time (s, of the stepping thread) per part since construction: costmap,
     /// planning, control.
     fn cpu<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {

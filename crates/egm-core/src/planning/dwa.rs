@@ -308,36 +308,11 @@ impl ScanMask {
     }
 }
 
-/// Something that moves (a person): DWA checks each simulated pose at time t against its
-/// points moved by `velocity` · min(t, `until`), with the scan points' margins.
-#[derive(Debug, Clone, PartialEq)]
-pub struct MovingObstacle {
-    /// Where its points are now (map).
-    pub points: Vec<(f64, f64)>,
-    /// m/s (map).
-    pub velocity: (f64, f64),
-    /// How far ahead (s) the constant velocity is trusted; later it is taken to stand.
-    pub until: f64,
-}
-
-impl MovingObstacle {
-    /// The distance from (x, y) to its points as they will be `t` seconds from now.
-    fn clearance_at(&self, x: f64, y: f64, t: f64) -> f64 {
-        let tau = t.min(self.until);
-        let (qx, qy) = (x - self.velocity.0 * tau, y - self.velocity.1 * tau);
-        self.points
-            .iter()
-            .map(|p| (p.0 - qx).hypot(p.1 - qy))
-            .fold(f64::INFINITY, f64::min)
-    }
-}
-
 /// The local planner with its state (goal latch, oscillation flags) and buffers.
 #[derive(Debug, Clone)]
 pub struct Dwa {
     pub config: DwaConfig,
     mask: ScanMask,
-    moving: Vec<MovingObstacle>,
     traj: Vec<Pose2>,
     best: Vec<Pose2>,
     latched_goal: Option<Pose2>,
@@ -356,7 +331,6 @@ impl Dwa {
         Ok(Dwa {
             config,
             mask: ScanMask::default(),
-            moving: Vec::new(),
             traj: Vec::new(),
             best: Vec::new(),
             latched_goal: None,
@@ -399,22 +373,6 @@ impl Dwa {
         path: &[Pose2],
         scan_points: &[(f64, f64)],
     ) -> Result<DwaCommand> {
-        self.step_among(cm, pose, velocity, path, scan_points, &[])
-    }
-
-    /// [`Self::step`] with things that move: each simulated pose keeps the scan points'
-    /// margins from where they will be at its time.
-    pub fn step_among(
-        &mut self,
-        cm: &Costmap,
-        pose: &Pose2,
-        velocity: (f64, f64),
-        path: &[Pose2],
-        scan_points: &[(f64, f64)],
-        moving: &[MovingObstacle],
-    ) -> Result<DwaCommand> {
-        self.moving.clear();
-        self.moving.extend_from_slice(moving);
         if !pose.is_finite() {
             return Err(EgmError::invalid(
                 "pose",
@@ -696,7 +654,7 @@ impl Dwa {
         let mut escaping = cm.cost_at(pose.x, pose.y) == Some(INSCRIBED_INFLATED_OBSTACLE)
             || self.mask.clearance(pose.x, pose.y) < c.robot_radius;
         let mut escape_points = 0usize;
-        for k in 1..=steps {
+        for _ in 0..steps {
             // Exact unicycle arc over dt.
             if w.abs() > 1e-9 {
                 let th1 = p.theta + w * dt;
@@ -708,12 +666,7 @@ impl Dwa {
                 p.y += v * dt * p.theta.sin();
             }
             let cost = cm.cost_at(p.x, p.y)?;
-            let t = k as f64 * dt;
-            let clearance = self
-                .moving
-                .iter()
-                .map(|m| m.clearance_at(p.x, p.y, t))
-                .fold(self.mask.clearance(p.x, p.y), f64::min);
+            let clearance = self.mask.clearance(p.x, p.y);
             if cost > INSCRIBED_INFLATED_OBSTACLE || clearance < c.footprint_radius {
                 return None; // lethal or unknown, or touching a scan point
             }

@@ -8,7 +8,6 @@
 pub mod costmap;
 pub mod dwa;
 pub mod global;
-pub mod moving;
 pub mod navigator;
 pub mod near_field;
 pub mod recovery;
@@ -17,11 +16,10 @@ pub use costmap::{
     Costmap, CostmapConfig, FREE_SPACE, INSCRIBED_INFLATED_OBSTACLE, LETHAL_OBSTACLE,
     MAX_NON_OBSTACLE, NO_INFORMATION,
 };
-pub use dwa::{Dwa, DwaCommand, DwaConfig, DwaStatus, MovingObstacle};
+pub use dwa::{Dwa, DwaCommand, DwaConfig, DwaStatus};
 pub use global::{
     first_blocked, path_blocked, plan, GlobalPlanner, GlobalPlannerConfig, Plan, PlannerAlgorithm,
 };
-pub use moving::{MovingConfig, MovingTracker, Track};
 pub use navigator::{
     free_prefix, NavCommand, NavCpu, NavScans, NavStats, NavStatus, Navigator, NavigatorConfig,
 };

@@ -26,10 +26,8 @@
 //!    as the local planner gets beside a waiting walker) instead of recovering.
 
 use super::costmap::{Costmap, CostmapConfig};
-use super::dwa::MovingObstacle;
 use super::dwa::{Dwa, DwaConfig, DwaStatus};
 use super::global::{first_blocked, GlobalPlanner, GlobalPlannerConfig};
-use super::moving::{MovingConfig, MovingTracker};
 use super::near_field::{NearField, NearFieldConfig};
 use super::recovery::{Recovery, RecoveryBehavior, RecoveryConfig, RecoveryOutput};
 use crate::check;
@@ -99,10 +97,6 @@ pub struct NavigatorConfig {
     /// check, while the camera looks over them (see [`super::near_field`]); used when
     /// its `memory` is set (off by default) and [`Navigator::step`] is given the odometry.
     pub near_field: NearFieldConfig,
-    /// The scan's moving segments tracked in the odometry frame and swept ahead along their
-    /// velocity for DWA's check (see [`super::moving`]); used when its `horizon` is set (off
-    /// by default) and [`Navigator::step`] is given the odometry.
-    pub moving: MovingConfig,
 }
 
 impl Default for NavigatorConfig {
@@ -128,7 +122,6 @@ impl Default for NavigatorConfig {
             camera_clear_from: 1.3,
             camera_memory: Some(4.0),
             near_field: NearFieldConfig::default(),
-            moving: MovingConfig::default(),
         }
     }
 }
@@ -160,7 +153,6 @@ impl NavigatorConfig {
             check::non_negative("camera_memory", v)?;
         }
         self.near_field.validate()?;
-        self.moving.validate()?;
         Ok(())
     }
 }
@@ -289,8 +281,6 @@ pub struct Navigator {
     points: Vec<(f64, f64)>,
     /// The near-field memories of the cameras' band and of their low band.
     near: [NearField; 2],
-    moving: MovingTracker,
-    movers: Vec<MovingObstacle>,
 }
 
 impl Navigator {
@@ -310,7 +300,6 @@ impl Navigator {
                 NearField::new(config.near_field.clone())?,
                 NearField::new(config.near_field.clone())?,
             ],
-            moving: MovingTracker::new(config.moving.clone())?,
             planner: GlobalPlanner::new(config.planner.clone())?,
             dwa: Dwa::new(config.dwa.clone())?,
             recovery: Recovery::new(config.recovery.clone())?,
@@ -326,7 +315,6 @@ impl Navigator {
             stats: NavStats::default(),
             cpu: NavCpu::default(),
             points: Vec::new(),
-            movers: Vec::new(),
         })
     }
 
@@ -376,14 +364,6 @@ impl Navigator {
         self.done = None;
         self.stats = NavStats::default();
         Ok(())
-    }
-
-    /// The moving tracks (see [`super::moving`]) as DWA's moving obstacles (map), for a
-    /// robot at `pose` (map) and `odom` (odom).
-    pub fn moving_obstacles(&self, pose: &Pose2, odom: &Pose2) -> Vec<MovingObstacle> {
-        let mut out = Vec::new();
-        self.moving.obstacles_in(pose, odom, &mut out);
-        out
     }
 
     /// The near-field memory's cells (cameras' band, then low band) as map points, for a
@@ -436,10 +416,6 @@ impl Navigator {
         let clock = ThreadClock::start();
         self.update_costmap(pose, scans, now)?;
         self.update_near_field(odom, scans, now);
-        match odom {
-            Some(odom) => self.moving.update(odom, scans.main),
-            None => self.moving.clear(),
-        }
         let t1 = clock.elapsed();
         self.update_plan(pose, goal, now)?;
         let t2 = clock.elapsed();
@@ -578,21 +554,14 @@ impl Navigator {
                     self.approach = approach;
                 }
                 scan_points(pose, main, self.config.dwa_scan_range, &mut self.points);
-                self.movers.clear();
                 if let Some(odom) = odom {
                     for memory in &self.near {
                         memory.points_in(pose, odom, now, &mut self.points);
                     }
-                    self.moving.obstacles_in(pose, odom, &mut self.movers);
                 }
-                let cmd = self.dwa.step_among(
-                    &self.costmap,
-                    pose,
-                    velocity,
-                    path,
-                    &self.points,
-                    &self.movers,
-                )?;
+                let cmd = self
+                    .dwa
+                    .step(&self.costmap, pose, velocity, path, &self.points)?;
                 (cmd.v, cmd.w, cmd.status)
             }
             _ => (0.0, 0.0, DwaStatus::NoValidTrajectory),
@@ -648,12 +617,9 @@ impl Navigator {
             RecoveryOutput::Finished(behavior) => {
                 // The clear-costmap recovery is for ghosts: it empties the near field too
                 // (kept through it, people's trails boxed the robot in: 14 goals lost in
-                // 30 runs), but for what lies where the cameras cannot look.
+                // 30 runs).
                 if behavior == RecoveryBehavior::ClearCostmap {
-                    match odom {
-                        Some(odom) => self.near.iter_mut().for_each(|m| m.clear_except_near(odom)),
-                        None => self.clear_near_field(),
-                    }
+                    self.clear_near_field();
                 }
                 self.path = None;
                 self.recovering = false;

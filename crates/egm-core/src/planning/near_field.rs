@@ -45,12 +45,6 @@ pub struct NearFieldConfig {
     /// A beam that ends this much (m) beyond a cell sees past it (0.1, about the
     /// cameras' depth noise at 1.5 m plus a cell).
     pub see_through: f64,
-    /// The clear-costmap recovery forgets only cells farther than this (m, from base_link)
-    /// (0.5): nearer, the cameras see nothing (0.3 m minimum depth, 0.23 m beyond the
-    /// footprint at the sides), so what it erased there they could never mark again, and
-    /// the robot drove into the sofa it had been kept from (ROS 1's clear_costmap_recovery
-    /// keeps a square round the robot, `reset_distance`, for that reason). 0 = forget all.
-    pub keep_on_clear: f64,
 }
 
 impl Default for NearFieldConfig {
@@ -60,7 +54,6 @@ impl Default for NearFieldConfig {
             reach: 1.5,
             resolution: 0.02,
             see_through: 0.1,
-            keep_on_clear: 0.5,
         }
     }
 }
@@ -73,7 +66,6 @@ impl NearFieldConfig {
         check::positive("near_field.reach", self.reach)?;
         check::positive("near_field.resolution", self.resolution)?;
         check::non_negative("near_field.see_through", self.see_through)?;
-        check::non_negative("near_field.keep_on_clear", self.keep_on_clear)?;
         Ok(())
     }
 }
@@ -117,18 +109,6 @@ impl NearField {
 
     pub fn clear(&mut self) {
         self.cells.clear();
-    }
-
-    /// The clear-costmap recovery's forgetting: every cell farther than `keep_on_clear`
-    /// from the robot at `odom` (base_link in odom); the nearer ones the cameras cannot see.
-    pub fn clear_except_near(&mut self, odom: &Pose2) {
-        let (keep, res) = (self.config.keep_on_clear, self.config.resolution);
-        let to_base = odom.inverse();
-        self.cells.retain(|&key, _| {
-            let (x, y) = centre(key, res);
-            let (bx, by) = to_base.transform_point(x, y);
-            bx.hypot(by) <= keep
-        });
     }
 
     /// One period: `scan` (base_link) taken at `odom` (base_link in odom) at `now` (s).
@@ -346,38 +326,9 @@ mod tests {
                 reach: f64::NAN,
                 ..NearFieldConfig::default()
             },
-            NearFieldConfig {
-                keep_on_clear: -0.1,
-                ..NearFieldConfig::default()
-            },
         ] {
             let e = NearField::new(bad).expect_err("bad config").to_string();
             assert!(e.contains("near_field."), "{e}");
         }
-    }
-
-    #[test]
-    fn the_recovery_clear_keeps_what_lies_where_the_cameras_cannot_look() {
-        // Seen 0.9 m to the left (a sofa's arm) and 1.4 m ahead (a walker's trail); the
-        // robot then sidesteps 0.45 m toward the arm, which the cameras now look over.
-        let mut m = memory();
-        let start = Pose2::new(2.0, 1.0, 0.3);
-        m.update(&start, &scan(&[(PI / 2.0, 0.9), (0.0, 1.4)]), 0.0);
-        let odom = start.compose(&Pose2::new(0.0, 0.45, 0.0));
-        assert_eq!(m.len(), 2);
-        m.clear_except_near(&odom);
-        assert_eq!(m.len(), 1, "the arm, within keep_on_clear, stays");
-        let left = points(&m, &odom, &odom, 0.1)[0];
-        let d = (left.0 - odom.x).hypot(left.1 - odom.y);
-        assert!(d <= 0.5, "kept a point {d} m away");
-        let mut all = NearField::new(NearFieldConfig {
-            memory: Some(60.0),
-            keep_on_clear: 0.0,
-            ..NearFieldConfig::default()
-        })
-        .expect("config");
-        all.update(&start, &scan(&[(PI / 2.0, 0.9)]), 0.0);
-        all.clear_except_near(&odom);
-        assert!(all.is_empty(), "0 forgets all");
     }
 }

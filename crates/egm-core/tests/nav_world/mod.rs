@@ -254,7 +254,7 @@ impl NavLoop {
 
     /// One period with the people `discs` (a 360-beam, 8 m scan); the navigator's command.
     pub fn step(&mut self, discs: &[Disc]) -> NavCommand {
-        let mut scan = cast_scan(
+        let scan = cast_scan(
             &self.map,
             &self.robot.pose,
             360,
@@ -263,7 +263,6 @@ impl NavLoop {
             0.005,
             &mut self.rng,
         );
-        scan.stamp = self.t;
         self.step_scan(&scan)
     }
 
