@@ -150,6 +150,10 @@ def test_the_near_field_memory_follows_the_odometry():
     assert cam.navigator_config(w, clear_static=False)["near_field"]["memory"] is None
     cfg = cam.navigator_config(w, clear_static=True)
     assert cfg["near_field"]["memory"] == cam.cfg.near_field_memory == 60.0
+    # ... and there the recoveries back up first (into the cameras' view), then clear.
+    assert cfg["recovery"]["behaviors"] == ["back_up", "clear_costmap", "rotate"]
+    for other in (m.navigator_config(w, True), cam.navigator_config(w, False)):
+        assert "behaviors" not in other["recovery"]
     nav = Navigator(grid, res, origin, cfg)
     nav.set_goal(*w.waypoints[0])
     views = fusion_views((0.05, w.robot_size[1] + 0.05), m.cfg)

@@ -36,6 +36,15 @@ AMCL_CONFIG = {
 }
 
 
+#: The recovery order of phase 2 with cameras alone: back up first, then clear, then turn.
+#: Stuck beside something, the robot is inside the cameras' blind ring (nothing nearer than
+#: 0.3 m from the lens), where the near-field memory holds what they saw on the way in;
+#: clearing first forgot it and the robot drove into what it had been kept from (the sofa
+#: on seed 29). Backing away brings it into view again. With a LiDAR there is no blind
+#: ring, and the default order (clear, turn, back up: move_base's) stays.
+CAMERA_RECOVERY = ["back_up", "clear_costmap", "rotate"]
+
+
 class Mission:
     """Runs the two phases; `run()` returns (mapping, navigation) PhaseResults."""
 
@@ -123,7 +132,11 @@ class Mission:
                 # (after a waypoint, a wait or a recovery) instead of driving a loop.
                 "rotate_to_path": math.pi / 4,
             },
-            "recovery": {"progress_timeout": 8.0, "footprint_radius": r + 0.02},
+            "recovery": {
+                "progress_timeout": 8.0,
+                "footprint_radius": r + 0.02,
+                **({"behaviors": CAMERA_RECOVERY} if clear_static and self.camera_only else {}),
+            },
             "replan_period": cfg.replan_period,
             "goal_tolerance": cfg.goal_tolerance,
             "dwa_scan_range": cfg.dwa_scan_range,
