@@ -42,7 +42,7 @@ AMCL_CONFIG = {
 #: clearing first forgot it and the robot drove into what it had been kept from (the sofa
 #: on seed 29). Backing away brings it into view again. With a LiDAR there is no blind
 #: ring, and the default order (clear, turn, back up: move_base's) stays.
-CAMERA_RECOVERY = ["back_up", "clear_costmap", "rotate"]
+CAMERA_RECOVERY = ("back_up", "clear_costmap", "rotate")
 
 
 class Mission:
@@ -106,6 +106,8 @@ class Mission:
         cfg = self.cfg
         r = world.robot_size[0]
         limits = world.robot_limits
+        # Phase 2 (a saved map) with cameras alone: the near-field memory and its recoveries.
+        phase2_cameras = clear_static and self.camera_only
         return {
             "costmap": self._costmap_config(r),
             # A person standing on the waypoint makes the goal cell inscribed: plan to the
@@ -135,7 +137,7 @@ class Mission:
             "recovery": {
                 "progress_timeout": 8.0,
                 "footprint_radius": r + 0.02,
-                **({"behaviors": CAMERA_RECOVERY} if clear_static and self.camera_only else {}),
+                **({"behaviors": list(CAMERA_RECOVERY)} if phase2_cameras else {}),
             },
             "replan_period": cfg.replan_period,
             "goal_tolerance": cfg.goal_tolerance,
@@ -146,9 +148,7 @@ class Mission:
             "static_clear_margin": cfg.static_clear_margin,
             # Phase 2 (a saved map) steers by AMCL, whose corrections move the map frame;
             # with a LiDAR they stay within the margins (docs/concepts.md).
-            "near_field": {
-                "memory": cfg.near_field_memory if clear_static and self.camera_only else None
-            },
+            "near_field": {"memory": cfg.near_field_memory if phase2_cameras else None},
         }
 
     @staticmethod
