@@ -9,14 +9,18 @@ import numpy as np
 import pytest
 from egm_py import read_map
 from egm_py.cli import main
+from egm_py.geometry import GridMap
 from egm_py.mission import (
     REFERENCE_CLEARANCE,
     Mission,
     MissionConfig,
     Segment,
+    grid_clearance,
+    narrowest,
     path_length,
     shortest_paths,
 )
+from egm_py.mission.reference import densify
 from egm_py.nav import Costmap
 from egm_py.sim import Contact, World, scenario_path
 
@@ -121,6 +125,7 @@ def test_cli_writes_tables_and_plots(tmp_path):
     assert (out / "trajectory.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     summary = (out / "summary.md").read_text()
     assert "| home→P0 |" in summary and "**1/1**" in summary
+    assert "its narrowest (cm)" in summary
     lines = (out / "segments.csv").read_text().splitlines()
     assert lines[0].startswith("phase,index,name,goal,distance") and len(lines) == 3
 
@@ -151,6 +156,25 @@ def test_the_reference_path_keeps_its_clearance_from_the_true_geometry():
     # robot that keeps 10 cm goes round the middle desk instead.
     assert path_length(paths[5]) < 10.0
     assert path_length(shortest_paths(w, goals[4:6], clearance=0.10)[1]) > 11.0
+    # Each keeps its 1 cm; P4 -> P5 keeps less than the 3 cm the navigation keeps.
+    assert all(narrowest(w, p) >= REFERENCE_CLEARANCE - 1e-6 for p in paths)
+    assert narrowest(w, paths[5]) < 0.03
+    assert math.isnan(narrowest(w, None))
+    # On the true world rasterized on 2 cm cells the disc along it stays off every cell.
+    assert grid_clearance(w.occupancy(resolution=0.02), densify(paths[5])).min() >= r
+
+
+def test_grid_clearance_measures_to_the_occupied_cells_squares():
+    grid = np.zeros((4, 5), dtype=np.float32)
+    grid[1, 2] = 1.0  # the square x in [2.5, 3.5) m, y in [1.5, 2.5) m (1 m cells)
+    m = GridMap(grid, 1.0, (0.5, 0.5, 0.0))
+    pts = np.array([[3.0, 2.0], [5.5, 2.0], [3.0, 0.5], [4.5, 3.5], [2.0, 2.0]])
+    d = grid_clearance(m, pts)
+    assert np.allclose(d, [0.0, 2.0, 1.0, math.sqrt(2.0), 0.5])
+    assert np.isinf(grid_clearance(GridMap(np.zeros((2, 2)), 1.0, (0, 0, 0)), pts)).all()
+    line = densify(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.35]]), step=0.1)
+    assert np.allclose(line[[0, -1]], [[0, 0], [1, 0.35]])
+    assert np.hypot(*np.diff(line, axis=0).T).max() <= 0.1 + 1e-9
 
 
 @pytest.mark.parametrize("setup", ["AS", "FB_L"])

@@ -62,21 +62,25 @@ def write_csv(path: Path, phases: list[PhaseResult]) -> None:
 def phase_table(ph: PhaseResult) -> list[str]:
     err_name = "SLAM error (m)" if ph.phase == "mapping" else "loc. error (m)"
     lines = [
-        f"| segment | distance (m) | shortest (m) | time (s) | goal reached | {err_name}"
-        " | overlap ratio | collisions | struck by walker | recoveries |",
-        "|---|---:|---:|---:|:---:|---:|---:|---:|---:|---:|",
+        f"| segment | distance (m) | shortest (m) | its narrowest (cm) | time (s) | goal reached"
+        f" | {err_name} | overlap ratio | collisions | struck by walker | recoveries |",
+        "|---|---:|---:|---:|---:|:---:|---:|---:|---:|---:|---:|",
     ]
     for s in ph.segments:
         ovl = "–" if math.isnan(s.overlap_mean) else f"{s.overlap_mean * 100:.1f}%"
         lines.append(
-            f"| {s.name} | {s.distance:.2f} | {_fmt(s.shortest)} | {s.time:.1f}"
+            f"| {s.name} | {s.distance:.2f} | {_fmt(s.shortest)} | {_fmt(s.narrowest * 100, 1)}"
+            f" | {s.time:.1f}"
             f" | {'yes' if s.reached else 'no'} | {_fmt(s.loc_error_mean, 3)} | {ovl}"
             f" | {s.collisions} | {s.struck} | {s.recoveries} |"
         )
     t = ph.totals()
     ovl = "–" if math.isnan(t["overlap_mean"]) else f"{t['overlap_mean'] * 100:.1f}%"
+    known = [s.narrowest for s in ph.segments if not math.isnan(s.narrowest)]
+    narrow = min(known, default=math.nan)
     lines.append(
-        f"| **total** | **{t['distance']:.2f}** | **{_fmt(t['shortest'])}** | **{t['time']:.1f}**"
+        f"| **total** | **{t['distance']:.2f}** | **{_fmt(t['shortest'])}**"
+        f" | **{_fmt(narrow * 100, 1)}** | **{t['time']:.1f}**"
         f" | **{t['reached']}/{t['goals']}** | **{_fmt(t['loc_error_mean'], 3)}** | **{ovl}**"
         f" | **{t['collisions']}** | **{t['struck']}**"
         f" | **{sum(s.recoveries for s in ph.segments)}** |"
@@ -88,7 +92,9 @@ def phase_table(ph: PhaseResult) -> list[str]:
         f" ({_fmt((ratio - 1) * 100, 1)}% longer)."
         " Shortest = the shortest path that keeps the robot's disc"
         f" {REFERENCE_CLEARANCE * 100:.0f} cm from every true footprint present at the start"
-        " (A* on a configuration-space raster, string-pulled)."
+        " (A* on a configuration-space raster, string-pulled); its narrowest = the least"
+        " clearance it keeps beyond the disc: where that is below the navigation's margins"
+        " (3 cm beyond the disc, on 5 cm cells), the robot goes round."
         " Collisions = contacts the robot drove into; struck = a walking person ran"
         " into the robot while it stood, turned in place or moved away from them.",
     ]

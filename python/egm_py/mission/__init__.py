@@ -19,7 +19,7 @@ timeout), collisions (World contacts), localization error against ground truth, 
 ratio (fraction of AMCL particles within 0.5 m of the truth) and CPU time per module.
 
 Modules: `config` (MissionConfig), `metrics` (Segment, SegmentContact, PhaseResult),
-`sensors` (fusion_views), `reference` (shortest_paths), `runner` (Mission).
+`sensors` (fusion_views), `reference` (shortest_paths, narrowest), `runner` (Mission).
 """
 
 from egm_py.mission.config import MissionConfig
@@ -27,6 +27,8 @@ from egm_py.mission.metrics import MODULES, PhaseResult, Segment, SegmentContact
 from egm_py.mission.reference import (
     REFERENCE_CLEARANCE,
     REFERENCE_RESOLUTION,
+    grid_clearance,
+    narrowest,
     path_length,
     shortest_paths,
 )
@@ -44,6 +46,8 @@ __all__ = [
     "Segment",
     "SegmentContact",
     "fusion_views",
+    "grid_clearance",
+    "narrowest",
     "path_length",
     "shortest_paths",
 ]

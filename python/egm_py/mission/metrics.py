@@ -51,6 +51,8 @@ class Segment:
     collisions: int = 0  # contacts the robot drove into (translating toward them)
     struck: int = 0  # a walking person ran into the robot standing or moving away
     shortest: float = math.nan  # shortest collision-free path on the true world (m)
+    #: The least clearance (m) beyond the robot's disc along that path (`narrowest`).
+    narrowest: float = math.nan
     #: Each contact, classified (the CSV writes them as "t:object:part(how); ...").
     contacts: list[SegmentContact] = field(default_factory=list)
     v_mean: float = math.nan  # commanded linear velocity: mean and standard deviation (m/s)

@@ -76,6 +76,43 @@ def shortest_paths(
     return out
 
 
+def densify(path: np.ndarray, step: float = 0.01) -> np.ndarray:
+    """The polyline's (N, 2) points every `step` m or less along each piece, ends kept."""
+    pieces = [
+        np.linspace(a, b, 2 + int(math.dist(a, b) / step), endpoint=False)
+        for a, b in zip(path[:-1, :2], path[1:, :2], strict=True)
+    ]
+    return np.concatenate([*pieces, path[-1:, :2]]) if pieces else path[:, :2]
+
+
+def narrowest(world: World, path: np.ndarray | None) -> float:
+    """The least clearance (m) beyond the robot's disc along a path on the true world
+    (sampled every 1 cm); NaN for None. The reference keeps at least its `clearance`;
+    where it keeps less than the navigation's margins, the robot must go round."""
+    if path is None:
+        return math.nan
+    return float(world.clearance(densify(path)).min()) - world.robot_size[0]
+
+
+def grid_clearance(grid_map, points: np.ndarray, threshold: float = 0.5) -> np.ndarray:
+    """Distance (m) from each point (N, 2) to the nearest occupied cell of a map
+    (`GridMap`; cells >= `threshold`, each a res x res square; 0 inside one, inf when
+    none): what a planner on that map sees. On a 5 cm map an obstacle's edge anywhere in
+    a cell fills it, so a gap narrows by up to a cell before any SLAM error."""
+    grid, res, origin = np.asarray(grid_map.grid), grid_map.resolution, grid_map.origin
+    rows, cols = np.nonzero(grid >= threshold)
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    out = np.full(len(pts), np.inf)
+    if len(rows) == 0:
+        return out
+    centres = np.stack([origin[0] + (cols + 0.5) * res, origin[1] + (rows + 0.5) * res], 1)
+    chunk = max(1, 2_000_000 // len(centres))  # (chunk, cells, 2) floats at a time
+    for i in range(0, len(pts), chunk):
+        gap = np.maximum(np.abs(pts[i : i + chunk, None, :] - centres[None]) - res / 2, 0.0)
+        out[i : i + chunk] = np.hypot(gap[..., 0], gap[..., 1]).min(axis=1)
+    return out
+
+
 def path_length(path: np.ndarray | None) -> float:
     """Length (m) of a polyline (N, 2); NaN for None."""
     if path is None:

@@ -14,7 +14,7 @@ from egm_py import Slam, read_map
 from egm_py.geometry import Pose2, compose_array, wrap_angle
 from egm_py.mission.config import MissionConfig
 from egm_py.mission.metrics import MODULES, PhaseResult, Segment, SegmentContact
-from egm_py.mission.reference import path_length, shortest_paths
+from egm_py.mission.reference import narrowest, path_length, shortest_paths
 from egm_py.mission.sensors import fusion_views
 from egm_py.nav import Amcl, Navigator, overlap_ratio
 from egm_py.sim import World, WorldState, scenario_path
@@ -214,6 +214,7 @@ class Mission:
         for gi, goal in enumerate(goals):
             seg = Segment(phase, gi, f"{prev_name}→P{gi}", goal)
             seg.shortest, seg._reference = path_length(reference[gi]), reference[gi]
+            seg.narrowest = narrowest(world, reference[gi])
             prev_name = f"P{gi}"
             t_start = state.time
             contacts0 = len(world.contacts)
