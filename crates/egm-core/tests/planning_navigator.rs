@@ -162,11 +162,11 @@ fn boxed_in_it_runs_the_recoveries_then_gives_the_goal_up() {
     }
     assert_eq!(last, Some(NavStatus::Exhausted));
     // Clearing the costmap and backing up (the ring is behind it too) finish at once; the
-    // rotation drives.
+    // rotation drives. All three count.
     assert!(s
         .statuses
         .contains(&NavStatus::Recovering(RecoveryBehavior::Rotate)));
-    assert_eq!(s.nav.stats().recoveries, 1, "{:?}", s.nav.stats());
+    assert_eq!(s.nav.stats().recoveries, 3, "{:?}", s.nav.stats());
     assert_eq!(s.nav.stats().replans, 0, "no plan leaves the ring");
     // Over: zero commands until a new goal.
     let cmd = s.step_scan(&cage);
@@ -205,7 +205,8 @@ fn stuck_within_the_margin_of_the_goal_counts_as_reached() {
             .any(|st| matches!(st, NavStatus::Recovering(_))),
         "no recovery drove"
     );
-    assert_eq!(s.nav.stats().recoveries, 0);
+    // The clear ran first (it finishes at once, before the verdict).
+    assert_eq!(s.nav.stats().recoveries, 1);
     // 0.3 m out is beyond that margin: it recovers.
     let mut s = NavLoop::new(room(8.0, 6.0, &[]), Pose2::new(3.0, 3.0, 0.0), cfg, 5);
     s.nav.set_goal(3.3, 3.0).expect("goal");

@@ -615,6 +615,11 @@ impl Navigator {
                 nav = NavStatus::Recovering(behavior);
             }
             RecoveryOutput::Finished(behavior) => {
+                if !self.recovering {
+                    // Started and finished in this period (a clear; a back-up with no room
+                    // behind): no command, but a behaviour ran.
+                    self.stats.recoveries += 1;
+                }
                 // The clear-costmap recovery is for ghosts: it empties the near field too
                 // (kept through it, people's trails boxed the robot in: 14 goals lost in
                 // 30 runs).
