@@ -93,8 +93,8 @@ def phase_table(ph: PhaseResult) -> list[str]:
         " Shortest = the shortest path that keeps the robot's disc"
         f" {REFERENCE_CLEARANCE * 100:.0f} cm from every true footprint present at the start"
         " (A* on a configuration-space raster, string-pulled); its narrowest = the least"
-        " clearance it keeps beyond the disc: where that is below the navigation's margins"
-        " (3 cm beyond the disc, on 5 cm cells), the robot goes round."
+        " clearance it keeps beyond the disc (below the 3 cm the navigation keeps, that way"
+        " is closed to the robot)."
         " Collisions = contacts the robot drove into; struck = a walking person ran"
         " into the robot while it stood, turned in place or moved away from them.",
     ]
