@@ -172,6 +172,8 @@ def test_grid_clearance_measures_to_the_occupied_cells_squares():
     d = grid_clearance(m, pts)
     assert np.allclose(d, [0.0, 2.0, 1.0, math.sqrt(2.0), 0.5])
     assert np.isinf(grid_clearance(GridMap(np.zeros((2, 2)), 1.0, (0, 0, 0)), pts)).all()
+    with pytest.raises(ValueError, match="yaw 0.5"):
+        grid_clearance(GridMap(grid, 1.0, (0.5, 0.5, 0.5)), pts)
     line = densify(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.35]]), step=0.1)
     assert np.allclose(line[[0, -1]], [[0, 0], [1, 0.35]])
     assert np.hypot(*np.diff(line, axis=0).T).max() <= 0.1 + 1e-9

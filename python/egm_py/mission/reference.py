@@ -88,7 +88,7 @@ def densify(path: np.ndarray, step: float = 0.01) -> np.ndarray:
 def narrowest(world: World, path: np.ndarray | None) -> float:
     """The least clearance (m) beyond the robot's disc along a path on the true world
     (sampled every 1 cm); NaN for None. The reference keeps at least its `clearance`;
-    where it keeps less than the navigation's margins, the robot must go round."""
+    where it keeps less than the navigation's margins, that way is closed to the robot."""
     if path is None:
         return math.nan
     return float(world.clearance(densify(path)).min()) - world.robot_size[0]
@@ -100,6 +100,8 @@ def grid_clearance(grid_map, points: np.ndarray, threshold: float = 0.5) -> np.n
     none): what a planner on that map sees. On a 5 cm map an obstacle's edge anywhere in
     a cell fills it, so a gap narrows by up to a cell before any SLAM error."""
     grid, res, origin = np.asarray(grid_map.grid), grid_map.resolution, grid_map.origin
+    if len(origin) > 2 and origin[2] != 0.0:
+        raise ValueError(f"grid_clearance: map origin yaw {origin[2]!r}: only 0 is supported")
     rows, cols = np.nonzero(grid >= threshold)
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
     out = np.full(len(pts), np.inf)
