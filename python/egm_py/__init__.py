@@ -16,6 +16,7 @@ from egm_py._egm import (
     slam_presets,
     synthetic_drive,
     write_kitti,
+    write_map,
     write_tum,
 )
 from egm_py.geometry import GridMap, Pose2
@@ -37,5 +38,6 @@ __all__ = [
     "slam_presets",
     "synthetic_drive",
     "write_kitti",
+    "write_map",
     "write_tum",
 ]

@@ -54,6 +54,21 @@ impl PyNavigator {
         })
     }
 
+    /// Lays a saved map's low layer (grid, resolution, origin, as `new` takes the map; e.g.
+    /// `map_low.yaml` beside a mission's `map.yaml`) on the costmap: lethal cells that a
+    /// clear-costmap recovery and static clearing keep and only the cameras' low band frees.
+    /// Returns the number of costmap cells laid.
+    #[pyo3(signature = (grid, resolution, origin=None))]
+    fn set_low_layer(
+        &mut self,
+        grid: &Bound<'_, PyAny>,
+        resolution: f64,
+        origin: Option<PoseArg>,
+    ) -> PyResult<usize> {
+        let map = map_of(grid, resolution, origin)?;
+        self.nav.set_low_layer(&map).map_err(to_py)
+    }
+
     /// The configuration in force, as JSON.
     fn config_json(&self) -> PyResult<String> {
         serde_json::to_string_pretty(self.nav.config())

@@ -784,6 +784,23 @@ fn read_map(py: Python<'_>, yaml_path: PathBuf) -> PyResult<Bound<'_, PyAny>> {
     grid_map(py, arr.into_any(), m.resolution, &m.origin)
 }
 
+/// Writes a map as map_server files (YAML + PGM beside it, as `Slam.save_map` writes):
+/// `grid` (H, W) of probabilities in [0, 1] or -1 (unknown), row 0 at the bottom;
+/// `resolution`; `origin` (x, y, θ) of cell (0, 0)'s outer corner. `read_map` reads it back.
+#[pyfunction]
+#[pyo3(signature = (yaml_path, grid, resolution, origin=None))]
+fn write_map(
+    py: Python<'_>,
+    yaml_path: PathBuf,
+    grid: &Bound<'_, PyAny>,
+    resolution: f64,
+    origin: Option<PoseArg>,
+) -> PyResult<()> {
+    let m = crate::nav::map_of(grid, resolution, origin)?;
+    py.detach(|| map_files::write_map(&m, &yaml_path))
+        .map_err(to_py)
+}
+
 /// Names of the built-in SLAM presets (the filter's and the graph's).
 #[pyfunction]
 fn slam_presets() -> Vec<&'static str> {
@@ -798,6 +815,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(evaluate_relations, m)?)?;
     m.add_function(wrap_pyfunction!(slam_presets, m)?)?;
     m.add_function(wrap_pyfunction!(read_map, m)?)?;
+    m.add_function(wrap_pyfunction!(write_map, m)?)?;
     m.add_function(wrap_pyfunction!(synthetic_drive, m)?)?;
     m.add_function(wrap_pyfunction!(write_tum, m)?)?;
     m.add_function(wrap_pyfunction!(write_kitti, m)?)?;

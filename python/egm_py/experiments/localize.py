@@ -60,7 +60,7 @@ def localize_from_unknown_start(mission) -> dict:
     errors: list[tuple[float, float, float, float]] = []
     start_t, start_d = world.time, world.distance_driven
 
-    def update(state, scan, seg):
+    def update(state, scan, seg, views):
         if amcl.update(state.odom_pose, scan):
             (x, y, th), _ = amcl.estimate()
             tx, ty, tth = state.true_pose

@@ -86,6 +86,11 @@ class MissionConfig:
     #: `map_visit_limit`); smaller forgets a person who stood still while the robot mapped
     #: sooner. 255 = GMapping; 32 did no better over 30 complex seeds (docs/concepts.md).
     map_visit_limit: int = 255
+    #: Phase 1 lays the low band's returns on the map by SLAM's trajectory, a low layer
+    #: saved beside the map (`map_low.yaml`) that phase 2's costmap holds as lethal
+    #: (`egm_py.mission.low_layer`): a lamp's base known from every side the mapping run saw
+    #: it from. Needs `low_band`.
+    low_layer: bool = True
     #: Obstacle points for DWA: merged-scan returns within this range (m).
     dwa_scan_range: float = 3.0
     #: In phase 2 of the cameras-only setup (LRFB_C), DWA keeps the cameras' near returns

@@ -4,15 +4,15 @@ control loop (`Mission.drive`)."""
 from __future__ import annotations
 
 import math
-import re
 import time
 from pathlib import Path
 
 import numpy as np
 
-from egm_py import Slam, read_map
-from egm_py.geometry import Pose2, compose_array, wrap_angle
+from egm_py import Slam, read_map, write_map
+from egm_py.geometry import GridMap, Pose2, compose_array, wrap_angle
 from egm_py.mission.config import MissionConfig
+from egm_py.mission.low_layer import LowLayer
 from egm_py.mission.metrics import MODULES, PhaseResult, Segment, SegmentContact
 from egm_py.mission.reference import narrowest, path_length, shortest_paths
 from egm_py.mission.sensors import fusion_views
@@ -60,9 +60,16 @@ class Mission:
         self.dt = 1.0 / config.control_rate
         self.map_yaml: Path | None = None
         self.slam_map = None
+        #: Phase 1's low layer (`egm_py.mission.low_layer`), a GridMap on the map's cells.
+        self.low_map = None
         self._kidnap_shift: Pose2 | None = None
 
     # ----- helpers -----
+    @staticmethod
+    def low_yaml(map_yaml: Path) -> Path:
+        """The low layer's map file beside a mission's `map.yaml` (`map_low.yaml`)."""
+        return map_yaml.with_name(map_yaml.stem + "_low.yaml")
+
     def make_world(self, seed: int) -> World:
         path = str(scenario_path(self.cfg.scenario))
         return World.from_file(path, self.cfg.setup, seed, config=self.cfg.world_config)
@@ -195,8 +202,9 @@ class Mission:
     ):
         """Drives through `goals` with the navigator `nav`. `locate(state)` gives the pose
         the robot steers by from the world's `WorldState`, `update_filter(state, scan,
-        seg)` runs SLAM or AMCL (and records errors), `estimate(state)` the filter's pose
-        for the logs (default: `locate`). A tick: sensors and fusion (`FusionViews.sense`)
+        seg, views)` runs SLAM or AMCL (and records errors; `views`: the tick's
+        `FusionViews`), `estimate(state)` the filter's pose for the logs (default:
+        `locate`). A tick: sensors and fusion (`FusionViews.sense`)
         -> localization -> `nav.step` -> `world.step` (which returns the next state) ->
         metrics: five calls into Rust with data, and a pose composition and `wrap_angle`
         (the filter's estimate and overlap also when it updates)."""
@@ -226,7 +234,7 @@ class Mission:
                 scan = fusion.sense(world)
                 t1 = time.process_time()
                 cpu["fusion"] += t1 - t0
-                update_filter(state, scan, seg)
+                update_filter(state, scan, seg, fusion)
                 pose = locate(state)
                 est = estimate(state)
                 truth_log.append((now, *state.true_pose))
@@ -306,9 +314,12 @@ class Mission:
         # SLAM's frame starts at its first pose; the map is anchored at the known home pose
         # (as an operator places a map), so that map = world frame for phase 2 and the truth.
         home = Pose2(*world.home)
+        low = LowLayer() if cfg.low_layer and cfg.low_band is not None else None
 
-        def update(state, scan, seg):
+        def update(state, scan, seg, views):
             t = time.process_time()
+            if low is not None and views.low() is not None:
+                low.add(scan.stamp, views.low())
             if slam.update(self._slam_odom(state), scan):
                 bx, by, _ = home * slam.best_pose
                 tx, ty, _ = state.true_pose
@@ -340,21 +351,21 @@ class Mission:
         for row in traj:
             row[1:] = (home * row[1:]).to_tuple()
         grid, res, origin = slam.map()
+        if low is not None:
+            # On the map's own cells and in its frame, by the poses it was built from.
+            layer = low.grid(slam.trajectory(), GridMap(grid, res, origin))
         origin = (home * origin).to_tuple()
         self.slam_map = (grid, res, origin)
+        if low is not None:
+            self.low_map = GridMap(layer.grid, res, origin)
         if self.rec is not None:
             self.rec.map("mapping", world.time, grid, res, origin)
         if self.out is not None:
             self.out.mkdir(parents=True, exist_ok=True)
             self.map_yaml = self.out / "map.yaml"
-            slam.save_map(str(self.map_yaml))
-            text = re.sub(
-                r"^origin: .*$",
-                f"origin: [{origin[0]!r}, {origin[1]!r}, {origin[2]!r}]",
-                self.map_yaml.read_text(),
-                flags=re.M,
-            )
-            self.map_yaml.write_text(text)
+            write_map(str(self.map_yaml), grid, res, origin)
+            if self.low_map is not None:
+                write_map(str(self.low_yaml(self.map_yaml)), *self.low_map)
         res = PhaseResult("mapping", segments, cpu, truth, traj if len(traj) else est)
         res.wall_time = time.perf_counter() - wall
         res.commands = np.asarray(self.cmd_log).reshape(-1, 5)
@@ -364,14 +375,19 @@ class Mission:
     def run_navigation(self) -> PhaseResult:
         cfg = self.cfg
         wall = time.perf_counter()
+        low = self.low_map
         if self.map_yaml is not None:
             grid, res, origin = read_map(str(self.map_yaml))
+            low_yaml = self.low_yaml(self.map_yaml)
+            low = read_map(str(low_yaml)) if low_yaml.exists() else None
         elif self.slam_map is not None:
             grid, res, origin = self.slam_map
         else:
             raise ValueError("run_navigation needs a map: run_mapping first")
         world = self.make_world(cfg.seed + 1)
         nav = self.make_navigator(world, grid, res, origin, clear_static=True)
+        if low is not None and cfg.low_layer:
+            nav.set_low_layer(*low)
         if self.rec is not None:
             self.rec.map("navigation", 0.0, grid, res, origin)  # static: once
         amcl = Amcl(
@@ -394,7 +410,7 @@ class Mission:
             # The pose `update` (which `drive` calls first in each tick) steered by.
             return tf["pose"]
 
-        def update(state, scan, seg):
+        def update(state, scan, seg, views):
             t = time.process_time()
             odom = state.odom_pose
             if amcl.update(odom, scan):

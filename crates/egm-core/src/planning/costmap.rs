@@ -87,6 +87,17 @@ impl CostmapConfig {
 /// How many observation sources the obstacle layer keeps apart (one bit each).
 pub const OBSTACLE_SOURCES: usize = 8;
 
+fn check_source(source: usize) -> Result<()> {
+    if source >= OBSTACLE_SOURCES {
+        return Err(EgmError::invalid(
+            "costmap observation source",
+            source,
+            format!("must be < {OBSTACLE_SOURCES}"),
+        ));
+    }
+    Ok(())
+}
+
 /// The costmap. Cell (0, 0) is the lower-left one, as in [`OccupancyMap`].
 #[derive(Debug, Clone)]
 pub struct Costmap {
@@ -100,6 +111,11 @@ pub struct Costmap {
     /// clears only its own bit, as ROS gives each source its own obstacle layer: a LiDAR ray
     /// passing over a low lamp base must not erase what a camera saw of that base.
     obstacle_layer: Vec<u8>,
+    /// The saved map's low layer ([`Self::set_low_layer`]): obstacles under the mapping
+    /// band (a lamp's 3 cm base) that the mapping run's low band saw.
+    low_layer: Vec<bool>,
+    /// The bit of the observation source whose rays free `low_layer` cells (0: none).
+    low_clearer: u8,
     master: Vec<u8>,
     // inflation machinery, kept across updates
     edt: DistanceTransform,
@@ -151,6 +167,8 @@ impl Costmap {
             origin: map.origin,
             static_layer,
             obstacle_layer: vec![0; n],
+            low_layer: vec![false; n],
+            low_clearer: 0,
             master: vec![FREE_SPACE; n],
             edt: DistanceTransform::new(),
             lethal: vec![false; n],
@@ -212,7 +230,7 @@ impl Costmap {
 
     #[inline]
     fn is_lethal(&self, i: usize) -> bool {
-        self.static_layer[i] == LETHAL_OBSTACLE || self.obstacle_layer[i] != 0
+        self.static_layer[i] == LETHAL_OBSTACLE || self.obstacle_layer[i] != 0 || self.low_layer[i]
     }
 
     /// Recomputes the whole master grid: lethal cells of both layers, inflation around them.
@@ -254,6 +272,16 @@ impl Costmap {
             self.grow_dirty(col, row);
         }
         changed
+    }
+
+    /// Frees a low-layer cell, growing the dirty box if it changes.
+    #[inline]
+    fn free_low(&mut self, col: usize, row: usize) {
+        let i = row * self.width + col;
+        if self.low_layer[i] {
+            self.low_layer[i] = false;
+            self.grow_dirty(col, row);
+        }
     }
 
     #[inline]
@@ -373,13 +401,7 @@ impl Costmap {
     /// an obstacle beside or under it): what it saw stays for `max_age`, then goes. Returns
     /// the number of cells forgotten.
     pub fn expire(&mut self, source: usize, max_age: f64) -> Result<usize> {
-        if source >= OBSTACLE_SOURCES {
-            return Err(EgmError::invalid(
-                "costmap observation source",
-                source,
-                format!("must be < {OBSTACLE_SOURCES}"),
-            ));
-        }
+        check_source(source)?;
         if !(max_age.is_finite() && max_age >= 0.0) {
             return Err(EgmError::invalid(
                 "costmap max_age",
@@ -404,6 +426,37 @@ impl Costmap {
         if n > 0 {
             self.inflate_dirty();
         }
+        Ok(n)
+    }
+
+    /// Lays a saved map's low layer on the costmap: the cells holding the centres of
+    /// `low`'s occupied cells (at or above `occupied_thresh`; any geometry) become lethal.
+    /// Like the static layer the low layer survives [`Self::clear_obstacles`], and
+    /// [`Self::clear_static`] leaves it alone (its scan sees the robot's height band, not
+    /// the floor under it); only the rays of observation source `source`, the band that
+    /// sees that low, free its cells, where they would clear that source's own marks.
+    /// Replaces an earlier low layer; returns the number of cells laid.
+    pub fn set_low_layer(&mut self, low: &OccupancyMap, source: usize) -> Result<usize> {
+        check_source(source)?;
+        let g = low.checked_geometry()?;
+        self.low_layer.fill(false);
+        self.low_clearer = 1u8 << source;
+        let mut n = 0;
+        for row in 0..low.height {
+            for col in 0..low.width {
+                let p = low.data[row * low.width + col];
+                if !(p.is_finite() && p >= self.cfg.occupied_thresh) {
+                    continue;
+                }
+                let (x, y) = g.cell_to_world(col, row);
+                if let Some((c, r)) = self.world_to_cell(x, y) {
+                    let i = r * self.width + c;
+                    n += usize::from(!self.low_layer[i]);
+                    self.low_layer[i] = true;
+                }
+            }
+        }
+        self.inflate();
         Ok(n)
     }
 
@@ -457,13 +510,7 @@ impl Costmap {
                 "must be finite and ≥ 0",
             ));
         }
-        if source >= OBSTACLE_SOURCES {
-            return Err(EgmError::invalid(
-                "costmap observation source",
-                source,
-                format!("must be < {OBSTACLE_SOURCES}"),
-            ));
-        }
+        check_source(source)?;
         let bit = 1u8 << source;
         scan.validate()?;
         if !robot.is_finite() {
@@ -643,6 +690,9 @@ impl Costmap {
         for (x, y) in ray {
             if x >= 0 && y >= 0 && x < w && y < h {
                 self.set_obstacle(x as usize, y as usize, bit, false);
+                if bit == self.low_clearer {
+                    self.free_low(x as usize, y as usize);
+                }
             } else if (sx > 0 && x >= w)
                 || (sx < 0 && x < 0)
                 || (sy > 0 && y >= h)
@@ -864,6 +914,59 @@ mod tests {
         assert!(cm.expire(8, 1.0).is_err());
         assert!(cm.expire(2, f64::NAN).is_err());
         assert!(cm.set_clock(f64::INFINITY).is_err());
+    }
+
+    /// A saved low layer (a lamp base under the mapping band): lethal and inflated; kept by
+    /// a clear-costmap, by static clearing and by the other sources' rays; freed by the rays
+    /// of the source that sees that low, beyond its blind range.
+    #[test]
+    fn the_low_layer_is_kept_but_by_the_band_that_sees_it() {
+        let mut cm = Costmap::from_map(&room(), CostmapConfig::default()).expect("costmap");
+        // The low map on other cells (2.5 cm, shifted): its occupied cell centre (1.5125,
+        // 0.3125) falls in the costmap's cell (30, 6); a cell under the threshold does not.
+        let mut low = OccupancyMap::new(100, 40, 0.025, Pose2::new(0.0, 0.3, 0.0)).expect("low");
+        low.data.iter_mut().for_each(|v| *v = 0.0);
+        low.data[60] = 1.0;
+        low.data[90] = 0.5;
+        assert_eq!(cm.set_low_layer(&low, 1).expect("low layer"), 1);
+        assert_eq!(cm.cost(30, 6), LETHAL_OBSTACLE);
+        assert_eq!(cm.cost_at(1.525, 0.475), Some(INSCRIBED_INFLATED_OBSTACLE));
+        assert_eq!(
+            cm.cost_at(2.275, 0.325),
+            Some(FREE_SPACE),
+            "under the threshold"
+        );
+        let beam = |r: f32| LaserScan {
+            stamp: 0.0,
+            angle_min: 0.0,
+            angle_increment: 0.1,
+            range_min: 0.05,
+            range_max: 10.0,
+            ranges: vec![r],
+        };
+        let robot = Pose2::new(0.5, 0.325, 0.0);
+        let id = Pose2::IDENTITY;
+        cm.clear_obstacles();
+        cm.update_obstacles(&beam(f32::INFINITY), &robot, &id)
+            .expect("lidar");
+        cm.update_obstacles_from(2, &beam(f32::INFINITY), &robot, &id, 0.0)
+            .expect("cameras");
+        cm.clear_static(&ring(f32::INFINITY, 10.0), &robot, &id, 0.0, 0.0)
+            .expect("static clearing");
+        assert_eq!(cm.cost(30, 6), LETHAL_OBSTACLE, "kept");
+        // The low band itself, blind nearer than 1.2 m: keeps it; from 0.5 m out: frees it.
+        cm.update_obstacles_from(1, &beam(f32::INFINITY), &robot, &id, 1.2)
+            .expect("low band");
+        assert_eq!(cm.cost(30, 6), LETHAL_OBSTACLE, "blind");
+        cm.update_obstacles_from(1, &beam(f32::INFINITY), &robot, &id, 0.5)
+            .expect("low band");
+        assert_eq!(cm.cost(30, 6), FREE_SPACE, "freed");
+        let windowed = cm.master.clone();
+        cm.inflate();
+        assert_eq!(windowed, cm.master, "the window re-inflated what changed");
+        assert!(cm.set_low_layer(&low, OBSTACLE_SOURCES).is_err());
+        low.resolution = 0.0;
+        assert!(cm.set_low_layer(&low, 1).is_err());
     }
 
     fn ring(r: f32, range_max: f32) -> LaserScan {

@@ -39,6 +39,9 @@ use crate::grid::OccupancyMap;
 use crate::scan::LaserScan;
 use serde::{Deserialize, Serialize};
 
+/// The costmap observation source of the cameras' low band.
+const LOW_SOURCE: usize = 1;
+
 /// Every setting of the navigation loop (the mission's values by default).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -318,6 +321,12 @@ impl Navigator {
         })
     }
 
+    /// Lays a saved map's low layer on the costmap ([`Costmap::set_low_layer`]), freed only
+    /// by the low band's rays (source 1); returns the number of cells laid.
+    pub fn set_low_layer(&mut self, low: &OccupancyMap) -> Result<usize> {
+        self.costmap.set_low_layer(low, LOW_SOURCE)
+    }
+
     pub fn config(&self) -> &NavigatorConfig {
         &self.config
     }
@@ -454,7 +463,7 @@ impl Navigator {
                 cm.clear_static(full, pose, &base, from, self.config.static_clear_margin)?;
         }
         if let Some(low) = scans.low {
-            cm.update_obstacles_from(1, low, pose, &base, self.config.low_clear_from)?;
+            cm.update_obstacles_from(LOW_SOURCE, low, pose, &base, self.config.low_clear_from)?;
         }
         Ok(())
     }
