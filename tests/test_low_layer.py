@@ -41,19 +41,18 @@ def cell_centres(m: GridMap) -> np.ndarray:
 
 def test_a_cell_is_occupied_where_enough_ticks_saw_a_return():
     like = GridMap(np.zeros((20, 40), np.float32), 0.05, (-1.0, -0.5, 0.0))
-    low = LowLayer(min_hits=3)
+    low = LowLayer(clear_from=0.5, min_hits=3)
     # The robot at x = 0, 0.1, 0.2 (θ = 0) sees a return at x = 0.775 each time: cell
     # (row 10, col 35). Two beams of one tick in that cell are one vote.
     traj = [(float(k), 0.1 * k, 0.0, 0.0) for k in range(4)]
     for k in range(3):
         low.add(float(k), beam([0.775 - 0.1 * k, 0.775 - 0.1 * k], float(k)))
-    low.add(3.0, beam([0.3], 3.0, angle=math.pi / 2))  # seen once at (0.3, 0.3): noise
+    low.add(3.0, beam([0.6], 3.0, angle=math.pi / 2))  # seen once at (0.3, 0.6): noise
     low.add(9.0, beam([0.775], 9.0))  # no trajectory row: left out
-    low.add(10.0, beam([np.inf, np.nan], 10.0))  # no returns
     g = low.grid(np.array(traj), like)
     assert g.resolution == like.resolution and g.origin == like.origin
     assert [tuple(c) for c in np.argwhere(g.grid > 0.5)] == [(10, 35)]
-    assert not (LowLayer(min_hits=4).grid(np.array(traj), like).grid > 0.5).any()
+    assert not (LowLayer(0.5, min_hits=4).grid(np.array(traj), like).grid > 0.5).any()
     # Placed by poses that disagree by a cell, the three returns do not make a cell.
     off = np.array(traj)
     off[1, 1] += 0.05
@@ -62,12 +61,45 @@ def test_a_cell_is_occupied_where_enough_ticks_saw_a_return():
     assert not (low.grid(np.array(traj) + [0.0, 5.0, 0.0, 0.0], like).grid > 0.5).any()
 
 
+def test_a_cell_seen_free_often_enough_is_free():
+    """Three hits where a walker passed; then the rays of later ticks see the floor there
+    free (+inf: nothing within range) from `clear_from` out. A NaN bin says nothing."""
+    like = GridMap(np.zeros((20, 40), np.float32), 0.05, (-1.0, -0.5, 0.0))
+
+    def layer(free_ticks: int, nan_ticks: int = 0) -> np.ndarray:
+        low = LowLayer(clear_from=0.5)
+        for k in range(3):
+            low.add(float(k), beam([0.775], float(k)))
+        for k in range(3, 3 + free_ticks):
+            low.add(float(k), beam([np.inf], float(k)))
+        for k in range(3 + free_ticks, 3 + free_ticks + nan_ticks):
+            low.add(float(k), beam([np.nan], float(k)))
+        n = 3 + free_ticks + nan_ticks
+        traj = np.array([(float(k), 0.0, 0.0, 0.0) for k in range(n)])
+        return np.argwhere(low.grid(traj, like).grid > 0.5)
+
+    # 3 hits of 11 ticks that saw it (> 0.25, the main map's rule) stay; of 12, go.
+    assert [tuple(c) for c in layer(8)] == [(10, 35)]
+    assert len(layer(9)) == 0
+    assert [tuple(c) for c in layer(8, nan_ticks=20)] == [(10, 35)]
+    # Nearer than clear_from a ray vouches for nothing: a return at 0.4 m stays.
+    low = LowLayer(clear_from=0.5)
+    for k in range(10):
+        low.add(float(k), beam([0.4] if k < 3 else [np.inf], float(k)))
+    traj = np.array([(float(k), 0.0, 0.0, 0.0) for k in range(10)])
+    assert [tuple(c) for c in np.argwhere(low.grid(traj, like).grid > 0.5)] == [(10, 28)]
+
+
 def test_bad_low_layer_input_is_an_error():
     with pytest.raises(ValueError, match="min_hits"):
-        LowLayer(min_hits=0)
+        LowLayer(0.5, min_hits=0)
+    with pytest.raises(ValueError, match="occupied_share"):
+        LowLayer(0.5, occupied_share=1.0)
+    with pytest.raises(ValueError, match="clear_from"):
+        LowLayer(float("nan"))
     like = GridMap(np.zeros((4, 4), np.float32), 0.05, (0.0, 0.0, 0.3))
     with pytest.raises(ValueError, match="yaw"):
-        LowLayer().grid(np.zeros((0, 4)), like)
+        LowLayer(0.5).grid(np.zeros((0, 4)), like)
 
 
 def test_write_map_reads_back_with_its_exact_origin(tmp_path):

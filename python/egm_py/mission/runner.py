@@ -314,12 +314,12 @@ class Mission:
         # SLAM's frame starts at its first pose; the map is anchored at the known home pose
         # (as an operator places a map), so that map = world frame for phase 2 and the truth.
         home = Pose2(*world.home)
-        low = LowLayer() if cfg.low_layer and cfg.low_band is not None else None
+        low = LowLayer(cfg.low_clear_from) if cfg.low_layer and cfg.low_band is not None else None
 
         def update(state, scan, seg, views):
-            t = time.process_time()
             if low is not None and views.low() is not None:
                 low.add(scan.stamp, views.low())
+            t = time.process_time()
             if slam.update(self._slam_odom(state), scan):
                 bx, by, _ = home * slam.best_pose
                 tx, ty, _ = state.true_pose
