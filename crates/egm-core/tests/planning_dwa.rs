@@ -546,3 +546,53 @@ fn slows_down_past_a_near_point_ahead() {
     let err = Dwa::new(bad).expect_err("a negative slow_distance");
     assert!(err.to_string().contains("slow_distance"), "{err}");
 }
+
+/// A low obstacle only the costmap holds (a lamp's base in the saved map's low layer): no
+/// scan point guards it. A robot whose estimate lies in its inscribed ring, driving along
+/// a path that grazes it, may escape the ring but keeps `footprint_radius` from its cells
+/// (the escape let it slide along and onto the base: lamp5 in the complex office).
+#[test]
+fn an_escape_keeps_the_footprint_from_what_only_the_costmap_holds() {
+    let map = room(6.0, 4.0, &[]);
+    let mut cm = Costmap::from_map(&map, CostmapConfig::default()).expect("costmap");
+    let mut low = egm_core::grid::OccupancyMap::new(120, 80, RES, Pose2::IDENTITY).expect("low");
+    low.data.iter_mut().for_each(|v| *v = 0.0);
+    for (c, r) in [(60, 40), (61, 40), (60, 41), (61, 41)] {
+        low.data[r * 120 + c] = 1.0; // a 10 cm square at (3.0..3.1, 2.0..2.1)
+    }
+    cm.set_low_layer(&low).expect("low layer");
+    let near = |x: f64, y: f64| cm.nearest_lethal(x, y, 1.0).unwrap_or(f64::INFINITY);
+    let cfg = DwaConfig::default();
+    // The robot at 0.4 m/s on a straight path `off` from the square's lower cell centres;
+    // the closest point of the commanded arc over the horizon, if DWA commands one.
+    let pass = |off: f64| -> Option<f64> {
+        let y = 2.025 - off;
+        let path: Vec<Pose2> = (0..60)
+            .map(|k| Pose2::new(2.0 + 0.05 * k as f64, y, 0.0))
+            .collect();
+        let pose = Pose2::new(2.9, y, 0.0);
+        assert!(near(pose.x, pose.y) < 0.3, "starts in the inscribed ring");
+        let mut dwa = Dwa::new(cfg.clone()).expect("dwa");
+        let cmd = dwa.step(&cm, &pose, (0.4, 0.0), &path, &[]).expect("step");
+        if cmd.status == DwaStatus::NoValidTrajectory {
+            return None;
+        }
+        let (mut p, dt) = (pose, cfg.sim_time / 200.0);
+        let mut nearest = f64::INFINITY;
+        for _ in 0..200 {
+            p = Pose2::new(
+                p.x + cmd.v * dt * p.theta.cos(),
+                p.y + cmd.v * dt * p.theta.sin(),
+                p.theta + cmd.w * dt,
+            );
+            nearest = nearest.min(near(p.x, p.y));
+        }
+        Some(nearest)
+    };
+    // 0.27 m off: the footprint (0.25 m) passes, and so does the robot.
+    let d = pass(0.27).expect("drives on");
+    assert!(d >= cfg.footprint_radius, "{d:.3}");
+    // 0.23 m off: no arc within reach keeps the footprint clear, so none is commanded (it
+    // drove straight on, 0.23 m from the square, before).
+    assert_eq!(pass(0.23), None);
+}

@@ -56,8 +56,9 @@ impl PyNavigator {
 
     /// Lays a saved map's low layer (grid, resolution, origin, as `new` takes the map; e.g.
     /// `map_low.yaml` beside a mission's `map.yaml`) on the costmap: lethal cells that a
-    /// clear-costmap recovery and static clearing keep and only the cameras' low band frees.
-    /// Returns the number of costmap cells laid.
+    /// clear-costmap recovery, static clearing and the scans' rays keep; with static clearing
+    /// on, the cameras' low band frees the cells it sees wholly as floor. Returns the number
+    /// of costmap cells laid.
     #[pyo3(signature = (grid, resolution, origin=None))]
     fn set_low_layer(
         &mut self,

@@ -114,8 +114,6 @@ pub struct Costmap {
     /// The saved map's low layer ([`Self::set_low_layer`]): obstacles under the mapping
     /// band (a lamp's 3 cm base) that the mapping run's low band saw.
     low_layer: Vec<bool>,
-    /// The bit of the observation source whose rays free `low_layer` cells (0: none).
-    low_clearer: u8,
     master: Vec<u8>,
     // inflation machinery, kept across updates
     edt: DistanceTransform,
@@ -168,7 +166,6 @@ impl Costmap {
             static_layer,
             obstacle_layer: vec![0; n],
             low_layer: vec![false; n],
-            low_clearer: 0,
             master: vec![FREE_SPACE; n],
             edt: DistanceTransform::new(),
             lethal: vec![false; n],
@@ -276,12 +273,14 @@ impl Costmap {
 
     /// Frees a low-layer cell, growing the dirty box if it changes.
     #[inline]
-    fn free_low(&mut self, col: usize, row: usize) {
+    fn free_low(&mut self, col: usize, row: usize) -> bool {
         let i = row * self.width + col;
-        if self.low_layer[i] {
+        let changed = self.low_layer[i];
+        if changed {
             self.low_layer[i] = false;
             self.grow_dirty(col, row);
         }
+        changed
     }
 
     #[inline]
@@ -370,6 +369,38 @@ impl Costmap {
         self.world_to_cell(x, y).map(|(c, r)| self.cost(c, r))
     }
 
+    /// The distance (m) from the map point (x, y) to the nearest centre of a lethal cell (of
+    /// any layer) if one lies within `max` (m); cells outside the map do not count.
+    pub fn nearest_lethal(&self, x: f64, y: f64, max: f64) -> Option<f64> {
+        let (gx, gy) = self.world_to_grid(x, y);
+        let rc = max / self.resolution;
+        if !(gx.is_finite() && gy.is_finite() && rc.is_finite() && rc >= 0.0) {
+            return None;
+        }
+        let (c1, r1) = ((gx + rc).floor(), (gy + rc).floor());
+        if c1 < 0.0 || r1 < 0.0 {
+            return None;
+        }
+        let c0 = (gx - rc - 0.5).floor().max(0.0) as usize;
+        let r0 = (gy - rc - 0.5).floor().max(0.0) as usize;
+        let c1 = (c1 as usize).min(self.width - 1);
+        let r1 = (r1 as usize).min(self.height - 1);
+        let mut best = rc * rc;
+        let mut found = false;
+        for row in r0..=r1 {
+            let dy = row as f64 + 0.5 - gy;
+            for col in c0..=c1 {
+                let dx = col as f64 + 0.5 - gx;
+                let d2 = dx * dx + dy * dy;
+                if d2 <= best && self.is_lethal(row * self.width + col) {
+                    best = d2;
+                    found = true;
+                }
+            }
+        }
+        found.then(|| best.sqrt() * self.resolution)
+    }
+
     /// The combined, inflated grid, row-major.
     pub fn costs(&self) -> &[u8] {
         &self.master
@@ -431,16 +462,13 @@ impl Costmap {
 
     /// Lays a saved map's low layer on the costmap: the cells holding the centres of
     /// `low`'s occupied cells (at or above `occupied_thresh`; any geometry) become lethal.
-    /// Like the static layer the low layer survives [`Self::clear_obstacles`], and
-    /// [`Self::clear_static`] leaves it alone (its scan sees the robot's height band, not
-    /// the floor under it); only the rays of observation source `source`, the band that
-    /// sees that low, free its cells, where they would clear that source's own marks.
+    /// Like the static layer the low layer survives [`Self::clear_obstacles`] and the
+    /// sources' rays; [`Self::clear_static`] leaves it alone (its scan sees the robot's
+    /// height band, not the floor under it), and only [`Self::clear_low`] frees its cells.
     /// Replaces an earlier low layer; returns the number of cells laid.
-    pub fn set_low_layer(&mut self, low: &OccupancyMap, source: usize) -> Result<usize> {
-        check_source(source)?;
+    pub fn set_low_layer(&mut self, low: &OccupancyMap) -> Result<usize> {
         let g = low.checked_geometry()?;
         self.low_layer.fill(false);
-        self.low_clearer = 1u8 << source;
         let mut n = 0;
         for row in 0..low.height {
             for col in 0..low.width {
@@ -588,6 +616,33 @@ impl Costmap {
         clear_from: f64,
         margin: f64,
     ) -> Result<usize> {
+        self.clear_vouched(scan, robot, sensor, clear_from, margin, false)
+    }
+
+    /// [`Self::clear_static`] for the low layer ([`Self::set_low_layer`]), with a scan of
+    /// the band that sees that low (the cameras' low band): a base that was moved away is
+    /// freed where the scan vouches for whole grown cells, and rays grazing a base's edge
+    /// cells do not erode it.
+    pub fn clear_low(
+        &mut self,
+        scan: &LaserScan,
+        robot: &Pose2,
+        sensor: &Pose2,
+        clear_from: f64,
+        margin: f64,
+    ) -> Result<usize> {
+        self.clear_vouched(scan, robot, sensor, clear_from, margin, true)
+    }
+
+    fn clear_vouched(
+        &mut self,
+        scan: &LaserScan,
+        robot: &Pose2,
+        sensor: &Pose2,
+        clear_from: f64,
+        margin: f64,
+        low: bool,
+    ) -> Result<usize> {
         for (name, v) in [("clear_from", clear_from), ("margin", margin)] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(EgmError::invalid(
@@ -646,7 +701,8 @@ impl Costmap {
         let mut freed = 0;
         for row in r0..=r1 {
             for col in c0..=c1 {
-                if self.static_layer[row * self.width + col] == FREE_SPACE {
+                let i = row * self.width + col;
+                if (low && !self.low_layer[i]) || (!low && self.static_layer[i] == FREE_SPACE) {
                     continue;
                 }
                 let (cx, cy) = self.cell_to_world(col, row);
@@ -668,7 +724,11 @@ impl Costmap {
                     k1 + n - k0 + 1 // across the seam
                 };
                 if (0..bins).all(|j| reach[(k0 + j) % n] >= beyond) {
-                    freed += usize::from(self.free_static(col, row));
+                    freed += usize::from(if low {
+                        self.free_low(col, row)
+                    } else {
+                        self.free_static(col, row)
+                    });
                 }
             }
         }
@@ -690,9 +750,6 @@ impl Costmap {
         for (x, y) in ray {
             if x >= 0 && y >= 0 && x < w && y < h {
                 self.set_obstacle(x as usize, y as usize, bit, false);
-                if bit == self.low_clearer {
-                    self.free_low(x as usize, y as usize);
-                }
             } else if (sx > 0 && x >= w)
                 || (sx < 0 && x < 0)
                 || (sy > 0 && y >= h)
@@ -917,10 +974,10 @@ mod tests {
     }
 
     /// A saved low layer (a lamp base under the mapping band): lethal and inflated; kept by
-    /// a clear-costmap, by static clearing and by the other sources' rays; freed by the rays
-    /// of the source that sees that low, beyond its blind range.
+    /// a clear-costmap, by static clearing and by every source's rays; freed by
+    /// `clear_low` where its scan vouches for the whole cell grown by the margin.
     #[test]
-    fn the_low_layer_is_kept_but_by_the_band_that_sees_it() {
+    fn the_low_layer_is_kept_but_where_the_low_band_sees_the_floor_free() {
         let mut cm = Costmap::from_map(&room(), CostmapConfig::default()).expect("costmap");
         // The low map on other cells (2.5 cm, shifted): its occupied cell centre (1.5125,
         // 0.3125) falls in the costmap's cell (30, 6); a cell under the threshold does not.
@@ -928,7 +985,7 @@ mod tests {
         low.data.iter_mut().for_each(|v| *v = 0.0);
         low.data[60] = 1.0;
         low.data[90] = 0.5;
-        assert_eq!(cm.set_low_layer(&low, 1).expect("low layer"), 1);
+        assert_eq!(cm.set_low_layer(&low).expect("low layer"), 1);
         assert_eq!(cm.cost(30, 6), LETHAL_OBSTACLE);
         assert_eq!(cm.cost_at(1.525, 0.475), Some(INSCRIBED_INFLATED_OBSTACLE));
         assert_eq!(
@@ -947,26 +1004,48 @@ mod tests {
         let robot = Pose2::new(0.5, 0.325, 0.0);
         let id = Pose2::IDENTITY;
         cm.clear_obstacles();
-        cm.update_obstacles(&beam(f32::INFINITY), &robot, &id)
-            .expect("lidar");
-        cm.update_obstacles_from(2, &beam(f32::INFINITY), &robot, &id, 0.0)
-            .expect("cameras");
+        for source in 0..3 {
+            cm.update_obstacles_from(source, &beam(f32::INFINITY), &robot, &id, 0.0)
+                .expect("rays");
+        }
         cm.clear_static(&ring(f32::INFINITY, 10.0), &robot, &id, 0.0, 0.0)
             .expect("static clearing");
         assert_eq!(cm.cost(30, 6), LETHAL_OBSTACLE, "kept");
-        // The low band itself, blind nearer than 1.2 m: keeps it; from 0.5 m out: frees it.
-        cm.update_obstacles_from(1, &beam(f32::INFINITY), &robot, &id, 1.2)
-            .expect("low band");
-        assert_eq!(cm.cost(30, 6), LETHAL_OBSTACLE, "blind");
-        cm.update_obstacles_from(1, &beam(f32::INFINITY), &robot, &id, 0.5)
-            .expect("low band");
+        // A return in front of the cell: the scan does not see it.
+        assert_eq!(
+            cm.clear_low(&ring(1.1, 10.0), &robot, &id, 0.0, 0.05)
+                .expect("low clearing"),
+            0
+        );
+        // Nearer than clear_from the low band vouches for nothing.
+        assert_eq!(
+            cm.clear_low(&ring(f32::INFINITY, 10.0), &robot, &id, 1.2, 0.0)
+                .expect("blind"),
+            0
+        );
+        assert_eq!(cm.cost(30, 6), LETHAL_OBSTACLE);
+        assert_eq!(
+            cm.clear_low(&ring(f32::INFINITY, 10.0), &robot, &id, 0.5, 0.05)
+                .expect("low clearing"),
+            1
+        );
         assert_eq!(cm.cost(30, 6), FREE_SPACE, "freed");
         let windowed = cm.master.clone();
         cm.inflate();
         assert_eq!(windowed, cm.master, "the window re-inflated what changed");
-        assert!(cm.set_low_layer(&low, OBSTACLE_SOURCES).is_err());
         low.resolution = 0.0;
-        assert!(cm.set_low_layer(&low, 1).is_err());
+        assert!(cm.set_low_layer(&low).is_err());
+    }
+
+    #[test]
+    fn nearest_lethal_finds_the_nearest_cell_centre_within_reach() {
+        let cm = Costmap::from_map(&room(), CostmapConfig::default()).expect("costmap");
+        // The obstacle cell's centre is (1.525, 1.025).
+        let d = cm.nearest_lethal(1.525, 0.725, 0.5).expect("within");
+        assert!((d - 0.3).abs() < 1e-9, "{d}");
+        assert_eq!(cm.nearest_lethal(1.525, 0.725, 0.29), None);
+        assert_eq!(cm.nearest_lethal(-5.0, -5.0, 1.0), None, "off the map");
+        assert_eq!(cm.nearest_lethal(f64::NAN, 0.0, 1.0), None);
     }
 
     fn ring(r: f32, range_max: f32) -> LaserScan {

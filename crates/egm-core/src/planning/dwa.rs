@@ -638,7 +638,8 @@ impl Dwa {
     /// A robot whose (estimated) centre already lies in inscribed space, or nearer than
     /// `robot_radius` to a scan point, may drive out: points stay allowed while the
     /// trajectory has not yet left that margin, as long as they are not lethal and keep
-    /// `footprint_radius` from the scan points; the trajectory must end outside (turning in
+    /// `footprint_radius` from the scan points and from the centres of lethal costmap cells
+    /// (a robot already nearer to one gets no nearer); the trajectory must end outside (turning in
     /// place may stay). Without this a small localization error next to a wall freezes the
     /// robot.
     fn simulate(&mut self, cm: &Costmap, pose: &Pose2, v: f64, w: f64) -> Option<f64> {
@@ -654,6 +655,9 @@ impl Dwa {
         let mut escaping = cm.cost_at(pose.x, pose.y) == Some(INSCRIBED_INFLATED_OBSTACLE)
             || self.mask.clearance(pose.x, pose.y) < c.robot_radius;
         let mut escape_points = 0usize;
+        let keep = cm
+            .nearest_lethal(pose.x, pose.y, c.footprint_radius)
+            .map_or(c.footprint_radius, |d| d - 1e-6);
         for _ in 0..steps {
             // Exact unicycle arc over dt.
             if w.abs() > 1e-9 {
@@ -671,7 +675,10 @@ impl Dwa {
                 return None; // lethal or unknown, or touching a scan point
             }
             if cost == INSCRIBED_INFLATED_OBSTACLE || clearance < c.robot_radius {
-                if !escaping {
+                // Escaping, the robot keeps `footprint_radius` from the centres of the
+                // costmap's lethal cells (or, already nearer, gets no nearer): a low base
+                // only the costmap holds must not be driven onto on the way out.
+                if !escaping || cm.nearest_lethal(p.x, p.y, keep).is_some_and(|d| d < keep) {
                     return None;
                 }
                 escape_points += 1;

@@ -321,10 +321,12 @@ impl Navigator {
         })
     }
 
-    /// Lays a saved map's low layer on the costmap ([`Costmap::set_low_layer`]), freed only
-    /// by the low band's rays (source 1); returns the number of cells laid.
+    /// Lays a saved map's low layer on the costmap ([`Costmap::set_low_layer`]); with
+    /// `static_clear_from` set, the low band frees its cells where it sees whole cells of
+    /// floor free from `low_clear_from` out ([`Costmap::clear_low`], margin
+    /// `static_clear_margin`). Returns the number of cells laid.
     pub fn set_low_layer(&mut self, low: &OccupancyMap) -> Result<usize> {
-        self.costmap.set_low_layer(low, LOW_SOURCE)
+        self.costmap.set_low_layer(low)
     }
 
     pub fn config(&self) -> &NavigatorConfig {
@@ -463,7 +465,16 @@ impl Navigator {
                 cm.clear_static(full, pose, &base, from, self.config.static_clear_margin)?;
         }
         if let Some(low) = scans.low {
-            cm.update_obstacles_from(LOW_SOURCE, low, pose, &base, self.config.low_clear_from)?;
+            cm.update_obstacles_from(LOW_SOURCE, low, pose, &base, cfg.low_clear_from)?;
+            if cfg.static_clear_from.is_some() {
+                self.stats.static_freed += cm.clear_low(
+                    low,
+                    pose,
+                    &base,
+                    cfg.low_clear_from,
+                    cfg.static_clear_margin,
+                )?;
+            }
         }
         Ok(())
     }
