@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import json
 import math
 import statistics
@@ -80,6 +81,12 @@ def main(argv=None) -> int:
     p.add_argument(
         "--slam", action="append", default=[], help="SLAM config field=JSON value (mapping)"
     )
+    p.add_argument(
+        "--mission",
+        action="append",
+        default=[],
+        help="MissionConfig field=JSON value, e.g. low_layer=true",
+    )
     p.add_argument("--out", required=True, help="CSV, one row per navigation leg")
     p.add_argument(
         "--traj", default=None, help="also save each seed's true and estimated path (npz) here"
@@ -99,6 +106,13 @@ def main(argv=None) -> int:
     for item in a.slam:
         k, v = item.split("=", 1)
         _set(slam_config, k, json.loads(v))
+    mission_fields = {}
+    known = {f.name for f in dataclasses.fields(MissionConfig)}
+    for item in a.mission:
+        k, v = item.split("=", 1)
+        if k not in known:
+            p.error(f"--mission {k}: not a MissionConfig field")
+        mission_fields[k] = json.loads(v)
     fields = [
         "seed",
         "leg",
@@ -129,6 +143,7 @@ def main(argv=None) -> int:
                 mapper=a.mapper,
                 seed=seed,
                 slam_config=slam_config or None,
+                **mission_fields,
             )
             if a.maps:
                 mdir = Path(a.maps) / f"seed{seed}"

@@ -123,7 +123,9 @@ def test_write_map_reads_back_with_its_exact_origin(tmp_path):
 def lamp_room(tmp_path_factory):
     d = tmp_path_factory.mktemp("lamp_room")
     (d / "room.toml").write_text(ROOM)
-    cfg = MissionConfig(scenario=str(d / "room.toml"), particles=8, seed=1, navigate=False)
+    cfg = MissionConfig(
+        scenario=str(d / "room.toml"), particles=8, seed=1, navigate=False, low_layer=True
+    )
     m = Mission(cfg, out=d / "out")
     m.run_mapping()
     return m, d / "out"
@@ -161,5 +163,16 @@ def test_phase_2_knows_the_base_before_seeing_it(lamp_room):
     assert (before[base] < 254).all() and (nav.costs()[base] == 254).all()
     with pytest.raises(ValueError, match="grid"):
         nav.set_low_layer(np.full((2, 2), np.nan), 0.05)
-    # Off, or without the file, phase 2 has no low layer.
     assert Mission.low_yaml(out / "map.yaml") == out / "map_low.yaml"
+
+
+def test_the_low_layer_is_off_by_default(tmp_path):
+    (tmp_path / "room.toml").write_text(ROOM)
+    cfg = MissionConfig(
+        scenario=str(tmp_path / "room.toml"), particles=8, seed=1, navigate=False, waypoints=1
+    )
+    m = Mission(cfg, out=tmp_path / "out")
+    m.run_mapping()
+    assert m.low_map is None
+    assert (tmp_path / "out" / "map.yaml").exists()
+    assert not (tmp_path / "out" / "map_low.yaml").exists()

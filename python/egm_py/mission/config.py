@@ -86,11 +86,13 @@ class MissionConfig:
     #: `map_visit_limit`); smaller forgets a person who stood still while the robot mapped
     #: sooner. 255 = GMapping; 32 did no better over 30 complex seeds (docs/concepts.md).
     map_visit_limit: int = 255
-    #: Phase 1 lays the low band's returns on the map by SLAM's trajectory, a low layer
-    #: saved beside the map (`map_low.yaml`) that phase 2's costmap holds as lethal
+    #: Phase 1 casts the low band's rays from SLAM's trajectory onto the map's cells, a low
+    #: layer saved beside the map (`map_low.yaml`) that phase 2's costmap holds as lethal
     #: (`egm_py.mission.low_layer`): a lamp's base known from every side the mapping run saw
-    #: it from. Needs `low_band`.
-    low_layer: bool = True
+    #: it from. Needs `low_band`. Off by default: with today's planner it changes nothing
+    #: measurable; with the ROS tuning guide's planner weights it is what keeps the robot
+    #: off lamp5's base (docs/concepts.md).
+    low_layer: bool = False
     #: Obstacle points for DWA: merged-scan returns within this range (m).
     dwa_scan_range: float = 3.0
     #: In phase 2 of the cameras-only setup (LRFB_C), DWA keeps the cameras' near returns

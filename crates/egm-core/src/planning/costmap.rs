@@ -822,19 +822,23 @@ mod tests {
         assert_eq!(cm.windowed_runs, 6, "the windowed path ran");
     }
 
-    /// A low box seen only by a camera band (source 1): the LiDAR's rays (source 0) pass
-    /// over it and must not clear it; the camera's own free-space ray does.
-    #[test]
-    fn a_source_clears_only_its_own_marks() {
-        let mut cm = Costmap::from_map(&room(), CostmapConfig::default()).expect("costmap");
-        let beam = |r: f32| LaserScan {
+    /// One beam along +x (range_max 10 m).
+    fn beam(r: f32) -> LaserScan {
+        LaserScan {
             stamp: 0.0,
             angle_min: 0.0,
             angle_increment: 0.1,
             range_min: 0.05,
             range_max: 10.0,
             ranges: vec![r],
-        };
+        }
+    }
+
+    /// A low box seen only by a camera band (source 1): the LiDAR's rays (source 0) pass
+    /// over it and must not clear it; the camera's own free-space ray does.
+    #[test]
+    fn a_source_clears_only_its_own_marks() {
+        let mut cm = Costmap::from_map(&room(), CostmapConfig::default()).expect("costmap");
         let robot = Pose2::new(0.5, 0.3, 0.0);
         let id = Pose2::IDENTITY;
         cm.update_obstacles_from(1, &beam(1.0), &robot, &id, 0.0)
@@ -993,14 +997,6 @@ mod tests {
             Some(FREE_SPACE),
             "under the threshold"
         );
-        let beam = |r: f32| LaserScan {
-            stamp: 0.0,
-            angle_min: 0.0,
-            angle_increment: 0.1,
-            range_min: 0.05,
-            range_max: 10.0,
-            ranges: vec![r],
-        };
         let robot = Pose2::new(0.5, 0.325, 0.0);
         let id = Pose2::IDENTITY;
         cm.clear_obstacles();
