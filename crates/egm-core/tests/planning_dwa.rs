@@ -550,7 +550,7 @@ fn slows_down_past_a_near_point_ahead() {
 /// A low obstacle only the costmap holds (a lamp's base in the saved map's low layer): no
 /// scan point guards it. A robot whose estimate lies in its inscribed ring, driving along
 /// a path that grazes it, may escape the ring but keeps `footprint_radius` from its cells
-/// (the escape let it slide along and onto the base: lamp5 in the complex office).
+/// (before, it drove straight on 0.23 m from the square, inside the footprint).
 #[test]
 fn an_escape_keeps_the_footprint_from_what_only_the_costmap_holds() {
     let map = room(6.0, 4.0, &[]);
