@@ -317,8 +317,9 @@ class Mission:
         low = LowLayer(cfg.low_clear_from) if cfg.low_layer and cfg.low_band is not None else None
 
         def update(state, scan, seg, views):
-            if low is not None and views.low() is not None:
-                low.add(scan.stamp, views.low())
+            low_scan = views.low() if low is not None else None
+            if low_scan is not None:
+                low.add(scan.stamp, low_scan)
             t = time.process_time()
             if slam.update(self._slam_odom(state), scan):
                 bx, by, _ = home * slam.best_pose

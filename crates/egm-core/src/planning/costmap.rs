@@ -114,6 +114,8 @@ pub struct Costmap {
     /// The saved map's low layer ([`Self::set_low_layer`]): obstacles under the mapping
     /// band (a lamp's 3 cm base) that the mapping run's low band saw.
     low_layer: Vec<bool>,
+    /// Whether [`Self::set_low_layer`] laid any cell.
+    has_low_layer: bool,
     master: Vec<u8>,
     // inflation machinery, kept across updates
     edt: DistanceTransform,
@@ -166,6 +168,7 @@ impl Costmap {
             static_layer,
             obstacle_layer: vec![0; n],
             low_layer: vec![false; n],
+            has_low_layer: false,
             master: vec![FREE_SPACE; n],
             edt: DistanceTransform::new(),
             lethal: vec![false; n],
@@ -484,6 +487,7 @@ impl Costmap {
                 }
             }
         }
+        self.has_low_layer = n > 0;
         self.inflate();
         Ok(n)
     }
@@ -657,6 +661,9 @@ impl Costmap {
             if !p.is_finite() {
                 return Err(EgmError::invalid(name, format!("{p:?}"), "must be finite"));
             }
+        }
+        if low && !self.has_low_layer {
+            return Ok(0); // nothing to free: skip the scan of the window every period
         }
         let n = scan.ranges.len();
         // How far each bin vouches for free space (-inf: not at all).

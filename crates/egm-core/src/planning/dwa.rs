@@ -655,9 +655,14 @@ impl Dwa {
         let mut escaping = cm.cost_at(pose.x, pose.y) == Some(INSCRIBED_INFLATED_OBSTACLE)
             || self.mask.clearance(pose.x, pose.y) < c.robot_radius;
         let mut escape_points = 0usize;
-        let keep = cm
-            .nearest_lethal(pose.x, pose.y, c.footprint_radius)
-            .map_or(c.footprint_radius, |d| d - 1e-6);
+        // Only an escape reads it (a trajectory that starts outside never re-enters one), so
+        // the other samples do not pay for the search.
+        let keep = if escaping {
+            cm.nearest_lethal(pose.x, pose.y, c.footprint_radius)
+                .map_or(c.footprint_radius, |d| d - 1e-6)
+        } else {
+            c.footprint_radius
+        };
         for _ in 0..steps {
             // Exact unicycle arc over dt.
             if w.abs() > 1e-9 {
